@@ -1,0 +1,46 @@
+"""jaxga: UAV safety-inspection routing with fuzzy time windows, solved by a batched JAX GA.
+
+The pipeline: a :class:`Scenario` (TOML, validated on load) -> 3D grid A* distances
+(:func:`flight_map`, cached on disk) -> route sets scored by the NumPy reference evaluator
+(:func:`evaluate`), the oracle of every faster path.
+"""
+
+import logging
+
+from .astar import FlightMap as FlightMap
+from .astar import flight_map as flight_map
+from .errors import JaxgaError as JaxgaError
+from .errors import ParameterError as ParameterError
+from .errors import RouteError as RouteError
+from .errors import ScenarioError as ScenarioError
+from .evaluate import evaluate as evaluate
+from .params import Params as Params
+from .params import params_from_scenario as params_from_scenario
+from .params import with_overrides as with_overrides
+from .plan import Plan as Plan
+from .scenario import Scenario as Scenario
+from .scenario import load_scenario as load_scenario
+from .scenario import shipped_scenarios as shipped_scenarios
+from .versions import show_versions as show_versions
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "FlightMap",
+    "JaxgaError",
+    "ParameterError",
+    "Params",
+    "Plan",
+    "RouteError",
+    "Scenario",
+    "ScenarioError",
+    "evaluate",
+    "flight_map",
+    "load_scenario",
+    "params_from_scenario",
+    "shipped_scenarios",
+    "show_versions",
+    "with_overrides",
+]
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())

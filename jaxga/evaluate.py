@@ -1,0 +1,221 @@
+"""The NumPy reference evaluator: the oracle every faster path is tested against (SPEC 3).
+
+Given distances, parameters and a route set, it computes in float64 the full schedule, the
+cost split of formula (4) and every violated constraint. It is written for clarity, one route
+and one point at a time.
+
+Timing policies:
+    ``wait``: the UAV takes off at ``max(0, s_i1 - t_0,i1)``, so that it reaches its first
+        point as that point's agreed window opens; it starts each inspection at
+        ``max(arrival, s_i)`` and hovers while it waits.
+    ``no_wait``: every inspection starts on arrival; the take-off time ``t >= 0`` is chosen to
+        minimise first the seconds outside tolerance windows, then the window penalty, then
+        the take-off time itself (the earliest optimal schedule).
+
+Window penalty of a start ``b`` (formula 5): ``theta1 (s - b)`` before the agreed window,
+``theta2 (b - e)`` after it, zero inside. A start outside the tolerance window ``[S, E]`` is a
+violation; its penalty is still counted by the same two lines, so that the cost of an
+infeasible plan stays meaningful.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import Counter
+from collections.abc import Sequence
+
+import numpy as np
+
+from .astar import flight_map as scenario_flight_map
+from .errors import RouteError
+from .params import Params, params_from_scenario
+from .plan import Plan, Route, Violation, Visit
+
+# Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
+TIME_EPS = 1e-9
+
+
+def window_penalty(start, s, e, early_per_s, late_per_s):
+    """Formula (5), extended linearly outside the tolerance window: yuan, same shape as start."""
+    return early_per_s * np.maximum(s - start, 0.0) + late_per_s * np.maximum(start - e, 0.0)
+
+
+def tolerance_excess(start, S, E):
+    """Seconds by which ``start`` lies outside the tolerance window ``[S, E]`` (0 inside)."""
+    return np.maximum(S - start, 0.0) + np.maximum(start - E, 0.0)
+
+
+def _no_wait_departure(offsets, s, e, S, E, early_per_s, late_per_s) -> float:
+    """Optimal take-off time under ``no_wait``: starts are ``t + offsets``.
+
+    Both criteria are convex and piecewise linear in ``t`` with kinks where a start meets a
+    window bound, so the optimum over ``t >= 0`` lies at 0 or at one of those kinks.
+    """
+    kinks = np.concatenate([S - offsets, s - offsets, e - offsets, E - offsets, [0.0]])
+    candidates = np.unique(np.maximum(kinks, 0.0))
+    starts = candidates[:, None] + offsets[None, :]
+    excess = tolerance_excess(starts, S, E).sum(axis=1)
+    penalty = window_penalty(starts, s, e, early_per_s, late_per_s).sum(axis=1)
+    best = excess <= excess.min() + TIME_EPS
+    best &= penalty <= penalty[best].min() + TIME_EPS
+    return float(candidates[np.argmax(best)])
+
+
+def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, policy: str,
+                   ids: np.ndarray) -> tuple[Route, list[Violation]]:
+    """Schedule one sortie.
+
+    Args:
+        nodes: matrix indices of the points in visiting order (1..n; the depot is implicit).
+        distances: (n + 1, n + 1) metres.
+        params: float parameters (:class:`Params`).
+        policy: ``"wait"`` or ``"no_wait"``.
+        ids: (n + 1,) node ids, for the report.
+
+    Returns:
+        The route and its violations (``route`` left unset on them).
+    """
+    p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
+    pts = np.asarray(nodes, dtype=int) - 1
+    stops = np.concatenate([[0], np.asarray(nodes, dtype=int), [0]])
+    legs = distances[stops[:-1], stops[1:]]
+    travel = legs / p["speed"]
+    s, e = p["window_start"][pts], p["window_end"][pts]
+    S, E = p["tolerance_start"][pts], p["tolerance_end"][pts]
+    service = p["service"][pts]
+
+    if policy == "wait":
+        depart = max(0.0, float(s[0] - travel[0]))
+    elif policy == "no_wait":
+        offsets = np.cumsum(travel[:-1]) + np.concatenate([[0.0], np.cumsum(service[:-1])])
+        depart = _no_wait_departure(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"])
+    else:
+        raise RouteError(f"policy: must be 'wait' or 'no_wait' (got {policy!r})")
+
+    visits, violations = [], []
+    clock = depart
+    for k in range(len(pts)):
+        arrival = clock + travel[k]
+        start = max(arrival, s[k]) if policy == "wait" else arrival
+        end = start + service[k]
+        penalty = float(window_penalty(start, s[k], e[k], p["early_per_s"], p["late_per_s"]))
+        point = int(ids[nodes[k]])
+        visits.append(Visit(point=point, arrival=float(arrival), start=float(start),
+                            wait=float(start - arrival), end=float(end),
+                            early=float(max(s[k] - start, 0.0)), late=float(max(start - e[k], 0.0)),
+                            penalty=penalty))
+        if start < S[k] - TIME_EPS:
+            violations.append(Violation("early", float(S[k] - start), point=point))
+        if start > E[k] + TIME_EPS:
+            violations.append(Violation("late", float(start - E[k]), point=point))
+        clock = end
+    returned = clock + travel[-1]
+    distance = float(legs.sum())
+    flight_s = distance / float(p["speed"])
+    hover_s = float(service.sum() + sum(v.wait for v in visits))
+    battery = flight_s / float(p["cruise_limit"]) + hover_s / float(p["hover_limit"])
+    if battery > 1.0 + TIME_EPS:
+        violations.append(Violation("battery", battery - 1.0))
+    route = Route(points=(0, *[v.point for v in visits], 0), distance=distance, flight_s=flight_s,
+                  hover_s=hover_s, battery=battery, depart=depart, return_=float(returned),
+                  schedule=tuple(visits))
+    return route, violations
+
+
+def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Sequence[int]], *,
+                     policy: str, ids: np.ndarray, flight_map=None) -> Plan:
+    """Evaluate routes given as matrix indices (1..n) of the points.
+
+    Args:
+        distances: (n + 1, n + 1) metres.
+        params: float parameters.
+        routes: each route's point indices in visiting order; empty routes are dropped.
+        policy: ``"wait"`` or ``"no_wait"``.
+        ids: (n + 1,) node ids (0 first).
+        flight_map: when given, each route carries its A* waypoints.
+    """
+    p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
+    built, violations = [], []
+    for nodes in (r for r in routes if len(r)):
+        route, broken = schedule_route(nodes, distances, params, policy, ids)
+        if flight_map is not None:
+            route = _with_path(route, nodes, flight_map)
+        violations += [_on_route(v, len(built)) for v in broken]
+        built.append(route)
+
+    counts = Counter(i for r in routes for i in r)
+    for index in range(1, len(ids)):
+        if counts[index] == 0:
+            violations.append(Violation("unvisited", 1.0, point=int(ids[index])))
+        elif counts[index] > 1:
+            violations.append(Violation("repeated", float(counts[index] - 1), point=int(ids[index])))
+    if len(built) > p["fleet"]:
+        violations.append(Violation("fleet", float(len(built) - p["fleet"])))
+
+    served = sum(p["service"][np.asarray(r, dtype=int) - 1].sum() for r in routes if len(r))
+    costs = {
+        "fixed": float(p["fixed"] * len(built)),
+        "flight": float(p["flight_per_m"] * sum(r.distance for r in built)),
+        "hover": float(p["hover_per_s"] * served),
+        "penalty": float(sum(v.penalty for r in built for v in r.schedule)),
+    }
+    return Plan(routes=tuple(built), costs=costs, violations=tuple(violations), policy=policy)
+
+
+def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None = None,
+             policy: str | None = None, flight_map=None, with_paths: bool = True) -> Plan:
+    """Evaluate a route set of a scenario, routes given by point id.
+
+    Args:
+        scenario: a :class:`jaxga.scenario.Scenario`.
+        routes: point ids in visiting order, one sequence per UAV; depot ids (0) at the ends
+            are allowed and ignored.
+        params: parameters (default: the scenario's own).
+        policy: timing policy (default: the scenario's).
+        flight_map: a precomputed :class:`jaxga.astar.FlightMap` (default: computed or cached).
+        with_paths: attach the A* waypoints to each route.
+
+    Raises:
+        RouteError: a route names an unknown id or passes the depot in its middle.
+
+    Examples:
+        >>> from jaxga.scenario import load_scenario
+        >>> plan = evaluate(load_scenario("factory20-open"),
+        ...                 [[2, 16, 6, 3, 4, 13], [14, 5, 11, 19, 7, 18, 8, 10, 17], [15, 12, 9, 20, 1]])
+        >>> round(plan.distance, 1), plan.uavs, plan.feasible
+        (750.1, 3, True)
+    """
+    index_of = {int(pid): k + 1 for k, pid in enumerate(scenario.ids)}
+    indices = []
+    for r, route in enumerate(routes):
+        nodes = list(route)
+        if nodes and nodes[0] == 0:
+            nodes = nodes[1:]
+        if nodes and nodes[-1] == 0:
+            nodes = nodes[:-1]
+        for pid in nodes:
+            if pid == 0:
+                raise RouteError(f"routes: route {r + 1} passes the depot in its middle")
+            if pid not in index_of:
+                raise RouteError(
+                    f"routes: route {r + 1} names point {pid!r}, which the scenario "
+                    f"{scenario.name!r} does not have"
+                )
+        indices.append([index_of[pid] for pid in nodes])
+    fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
+    return evaluate_indices(
+        fm.distances,
+        params if params is not None else params_from_scenario(scenario),
+        indices,
+        policy=policy or scenario.policy,
+        ids=scenario.node_ids,
+        flight_map=fm if with_paths else None,
+    )
+
+
+def _on_route(violation: Violation, route: int) -> Violation:
+    return Violation(violation.kind, violation.amount, point=violation.point, route=route)
+
+
+def _with_path(route: Route, nodes: Sequence[int], flight_map) -> Route:
+    return dataclasses.replace(route, path=flight_map.route_path([0, *nodes, 0]))

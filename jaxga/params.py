@@ -1,0 +1,138 @@
+"""Numeric parameters of a problem: the knobs a sweep varies (SPEC 6, 9).
+
+:class:`Params` is a pytree of arrays. The NumPy oracle reads it in float64; the JAX engine
+traces it, so that a sweep over any field vmaps instead of recompiling. Static choices (timing
+policy, split, population size) are not here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import chex
+import numpy as np
+
+from .errors import ParameterError
+
+
+@chex.dataclass(frozen=True)
+class Params:
+    """Numeric parameters of one run. Scalars have shape (), per-point fields shape (n,).
+
+    Attributes:
+        speed: UAV speed, m/s.
+        fleet: number of UAVs available (T).
+        fixed: cost per UAV used, yuan (C_e).
+        flight_per_m: flight cost, yuan per metre (C_d).
+        hover_per_s: hover cost, yuan per second of inspection (C_h).
+        early_per_s: penalty per second started before the agreed window, yuan (theta1).
+        late_per_s: penalty per second started after the agreed window, yuan (theta2).
+        cruise_limit: seconds of flight a full battery allows (alpha).
+        hover_limit: seconds of hover a full battery allows (delta).
+        window_start: agreed window starts s_i, seconds.
+        window_end: agreed window ends e_i, seconds.
+        tolerance_start: tolerance window starts S_i, seconds.
+        tolerance_end: tolerance window ends E_i, seconds.
+        service: inspection times A_i, seconds.
+    """
+
+    speed: chex.Array
+    fleet: chex.Array
+    fixed: chex.Array
+    flight_per_m: chex.Array
+    hover_per_s: chex.Array
+    early_per_s: chex.Array
+    late_per_s: chex.Array
+    cruise_limit: chex.Array
+    hover_limit: chex.Array
+    window_start: chex.Array
+    window_end: chex.Array
+    tolerance_start: chex.Array
+    tolerance_end: chex.Array
+    service: chex.Array
+
+
+def params_from_scenario(scenario) -> Params:
+    """The scenario's own parameters as float64 NumPy arrays."""
+    f, c = scenario.fleet, scenario.costs
+    scalar = lambda x: np.asarray(x, dtype=np.float64)  # noqa: E731
+    return Params(
+        speed=scalar(f.speed),
+        fleet=scalar(f.size),
+        fixed=scalar(c.fixed),
+        flight_per_m=scalar(c.flight_per_m),
+        hover_per_s=scalar(c.hover_per_s),
+        early_per_s=scalar(c.early_per_s),
+        late_per_s=scalar(c.late_per_s),
+        cruise_limit=scalar(f.cruise_limit),
+        hover_limit=scalar(f.hover_limit),
+        window_start=scalar(scenario.windows[:, 0]),
+        window_end=scalar(scenario.windows[:, 1]),
+        tolerance_start=scalar(scenario.tolerances[:, 0]),
+        tolerance_end=scalar(scenario.tolerances[:, 1]),
+        service=scalar(scenario.service),
+    )
+
+
+# name -> (fields it sets, whether the value multiplies them, smallest allowed value, strict)
+_OVERRIDES: dict[str, tuple[tuple[str, ...], bool, float, bool]] = {
+    "speed": (("speed",), False, 0.0, True),
+    "fleet": (("fleet",), False, 1.0, False),
+    "fixed": (("fixed",), False, 0.0, False),
+    "flight_per_m": (("flight_per_m",), False, 0.0, False),
+    "hover_per_s": (("hover_per_s",), False, 0.0, False),
+    "early_per_s": (("early_per_s",), False, 0.0, False),
+    "late_per_s": (("late_per_s",), False, 0.0, False),
+    "cruise_limit": (("cruise_limit",), False, 0.0, True),
+    "hover_limit": (("hover_limit",), False, 0.0, True),
+    "service": (("service",), False, 0.0, False),
+    "energy_scale": (("flight_per_m", "hover_per_s"), True, 0.0, False),
+    "penalty_scale": (("early_per_s", "late_per_s"), True, 0.0, False),
+}
+OVERRIDE_NAMES = tuple(_OVERRIDES)
+
+
+def with_overrides(params: Params, overrides: Mapping[str, float]) -> Params:
+    """Parameters with named overrides applied (SPEC 9's names).
+
+    ``energy_scale`` multiplies C_d and C_h, ``penalty_scale`` theta1 and theta2 (0.5 is
+    -50 %); ``service`` sets every point's inspection time; the other names set their field.
+
+    Raises:
+        ParameterError: an unknown name, or a value that is not a finite number in range.
+
+    Examples:
+        >>> from jaxga.scenario import load_scenario
+        >>> p = with_overrides(params_from_scenario(load_scenario("factory20-open")),
+        ...                    {"speed": 1.5, "penalty_scale": 2.0})
+        >>> float(p.speed), float(p.late_per_s)
+        (1.5, 33.4)
+    """
+    changes: dict[str, np.ndarray] = {}
+    for name, value in overrides.items():
+        if name not in _OVERRIDES:
+            raise ParameterError(
+                f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)})"
+            )
+        fields, scales, minimum, strict = _OVERRIDES[name]
+        value = check_value(name, value, minimum, strict)
+        if name == "fleet" and value != int(value):
+            raise ParameterError(f"parameter 'fleet': expected a whole number of UAVs (got {value!r})")
+        for field in fields:
+            current = changes.get(field, np.asarray(getattr(params, field), dtype=np.float64))
+            changes[field] = current * value if scales else np.full_like(current, value)
+    return params.replace(**changes)
+
+
+def check_value(name: str, value: object, minimum: float, strict: bool) -> float:
+    """``value`` as a float, or a :class:`ParameterError` naming ``name`` and the value."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise ParameterError(f"parameter {name!r}: expected a number (got {value!r})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(f"parameter {name!r}: expected a finite number (got {value!r})")
+    if value < minimum or (strict and value == minimum):
+        bound = "above" if strict else "at least"
+        raise ParameterError(f"parameter {name!r}: must be {bound} {minimum:g} (got {value!r})")
+    return value

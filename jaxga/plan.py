@@ -1,0 +1,191 @@
+"""A plan: routes with their schedules, cost split and violations (SPEC 7, 9).
+
+Plans are produced by the reference evaluator (:mod:`jaxga.evaluate`); this module holds the
+data and its JSON form, which scripts rely on (SPEC 9's plan document).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from .errors import RouteError
+
+
+@dataclasses.dataclass(frozen=True)
+class Visit:
+    """One inspection. Times in seconds from the start of the day.
+
+    Attributes:
+        point: point id.
+        arrival: arrival time a_i.
+        start: inspection start b_i.
+        wait: seconds hovered between arrival and start.
+        end: inspection end b_i + A_i.
+        early: seconds the start lies before the agreed window (0 if not).
+        late: seconds the start lies after the agreed window (0 if not).
+        penalty: window penalty, yuan (formula 5).
+    """
+
+    point: int
+    arrival: float
+    start: float
+    wait: float
+    end: float
+    early: float
+    late: float
+    penalty: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Violation:
+    """A broken constraint. ``kind`` is one of ``early`` / ``late`` (start outside the tolerance
+    window, ``amount`` seconds), ``battery`` (``amount``: fraction above a full battery),
+    ``fleet`` (``amount``: UAVs above the fleet size), ``unvisited`` and ``repeated`` (a point
+    not inspected, or inspected more than once)."""
+
+    kind: str
+    amount: float
+    point: int | None = None
+    route: int | None = None
+
+    def describe(self) -> str:
+        """A one-line description for people."""
+        where = []
+        if self.route is not None:
+            where.append(f"route {self.route + 1}")
+        if self.point is not None:
+            where.append(f"point {self.point}")
+        prefix = f"{', '.join(where)}: " if where else ""
+        text = {
+            "early": f"starts {self.amount:.1f} s before its tolerance window",
+            "late": f"starts {self.amount:.1f} s after its tolerance window",
+            "battery": f"needs {100 * (1 + self.amount):.1f} % of a battery",
+            "fleet": f"{self.amount:g} more UAV(s) than the fleet has",
+            "unvisited": "is not inspected",
+            "repeated": f"is inspected {self.amount + 1:g} times",
+        }[self.kind]
+        return prefix + text
+
+
+@dataclasses.dataclass(frozen=True)
+class Route:
+    """One UAV's sortie.
+
+    Attributes:
+        points: node ids, depot first and last: ``(0, i1, ..., im, 0)``.
+        distance: metres flown.
+        flight_s: seconds in flight (distance / speed).
+        hover_s: seconds hovering: inspections plus in-air waiting.
+        battery: fraction of a battery used, ``flight_s / alpha + hover_s / delta``.
+        depart: take-off time, seconds.
+        return_: landing time, seconds.
+        schedule: the visits in order.
+        path: A* waypoints depot to depot, metres, shape (k, 3); None when not computed.
+    """
+
+    points: tuple[int, ...]
+    distance: float
+    flight_s: float
+    hover_s: float
+    battery: float
+    depart: float
+    return_: float
+    schedule: tuple[Visit, ...]
+    path: np.ndarray | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """A route set as evaluated by the oracle.
+
+    Attributes:
+        routes: the UAVs' sorties (non-empty routes only).
+        costs: the split of formula (4): ``fixed`` (C_e K), ``flight`` (C_d sum d),
+            ``hover`` (C_h sum A), ``penalty`` (sum of window penalties), yuan.
+        violations: every broken constraint; empty for a plan that may be flown.
+        policy: the timing policy used.
+    """
+
+    routes: tuple[Route, ...]
+    costs: dict[str, float]
+    violations: tuple[Violation, ...]
+    policy: str
+
+    @property
+    def cost(self) -> float:
+        """Objective C of formula (4), yuan, without any infeasibility penalty."""
+        return float(sum(self.costs.values()))
+
+    @property
+    def uavs(self) -> int:
+        """K, the number of UAVs used."""
+        return len(self.routes)
+
+    @property
+    def distance(self) -> float:
+        """Total metres flown."""
+        return float(sum(r.distance for r in self.routes))
+
+    @property
+    def feasible(self) -> bool:
+        """True when the plan breaks no constraint."""
+        return not self.violations
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan document of SPEC 9 (plain JSON types)."""
+        return {
+            "cost": self.cost,
+            "costs": dict(self.costs),
+            "uavs": self.uavs,
+            "distance": self.distance,
+            "feasible": self.feasible,
+            "policy": self.policy,
+            "violations": [
+                {**dataclasses.asdict(v), "message": v.describe()} for v in self.violations
+            ],
+            "routes": [
+                {
+                    "points": list(r.points),
+                    "distance": r.distance,
+                    "flight_s": r.flight_s,
+                    "hover_s": r.hover_s,
+                    "battery": r.battery,
+                    "depart": r.depart,
+                    "return": r.return_,
+                    "schedule": [dataclasses.asdict(v) for v in r.schedule],
+                    "path": [] if r.path is None else np.round(r.path, 6).tolist(),
+                }
+                for r in self.routes
+            ],
+        }
+
+
+def parse_routes(text: str) -> list[list[int]]:
+    """Routes from the command-line form ``"0-2-16-0;0-14-5-0"`` (depot ends optional).
+
+    Raises:
+        RouteError: a part is not a whole number, or the depot appears inside a route.
+
+    Examples:
+        >>> parse_routes("0-2-16-0; 14-5")
+        [[2, 16], [14, 5]]
+    """
+    routes = []
+    for k, part in enumerate(p.strip() for p in text.split(";")):
+        if not part:
+            continue
+        try:
+            nodes = [int(x) for x in part.split("-")]
+        except ValueError:
+            raise RouteError(f"routes: route {k + 1} {part!r} is not a list of ids like 0-2-16-0") from None
+        if nodes and nodes[0] == 0:
+            nodes = nodes[1:]
+        if nodes and nodes[-1] == 0:
+            nodes = nodes[:-1]
+        if 0 in nodes:
+            raise RouteError(f"routes: route {k + 1} {part!r} passes the depot in its middle")
+        routes.append(nodes)
+    return routes

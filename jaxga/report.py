@@ -1,0 +1,105 @@
+"""Plain-text tables for the terminal: scenario summaries, distance matrices and plans."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .plan import Plan
+
+
+def format_table(headers: Sequence[str], rows: Sequence[Sequence[object]], *,
+                 title: str | None = None) -> str:
+    """A table with a header rule; numbers right-aligned, text left-aligned."""
+    cells = [[str(h) for h in headers]] + [[_cell(x) for x in row] for row in rows]
+    numeric = [all(_is_number(row[c]) for row in rows) if rows else False
+               for c in range(len(headers))]
+    widths = [max(len(r[c]) for r in cells) for c in range(len(headers))]
+
+    def line(row):
+        return "  ".join(x.rjust(w) if num else x.ljust(w)
+                         for x, w, num in zip(row, widths, numeric)).rstrip()
+
+    out = [] if title is None else [title]
+    out += [line(cells[0]), "  ".join("-" * w for w in widths)]
+    out += [line(r) for r in cells[1:]]
+    return "\n".join(out)
+
+
+def _is_number(x: object) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
+def _cell(x: object) -> str:
+    if isinstance(x, (float, np.floating)):
+        return f"{x:.2f}"
+    return str(x)
+
+
+def scenario_summary(scenario) -> str:
+    """The scenario's map, fleet, costs and points as text."""
+    g, f, c = scenario.grid, scenario.fleet, scenario.costs
+    kinds = [ob.kind for ob in g.obstacles]
+    lines = [
+        f"scenario   {scenario.name}  ({scenario.source})",
+        f"grid       {g.shape[0]} x {g.shape[1]} x {g.shape[2]} cells of {g.resolution:g} m, "
+        f"{g.connectivity}-connected; {kinds.count('building')} building(s), "
+        f"{kinds.count('no_fly')} no-fly zone(s)",
+        f"depot      {scenario.depot.tolist()}",
+        f"fleet      {f.size} UAVs at {f.speed:g} m/s; battery: {f.cruise_limit:g} s flight, "
+        f"{f.hover_limit:g} s hover",
+        f"costs      {c.fixed:g} yuan/UAV, {c.flight_per_m:g} yuan/m, {c.hover_per_s:g} yuan/s "
+        f"inspecting; early {c.early_per_s:g} yuan/s, late {c.late_per_s:g} yuan/s",
+        f"timing     policy {scenario.policy}",
+        "",
+    ]
+    rows = [
+        [int(i), ", ".join(f"{x:g}" for x in p), f"[{w[0]:g}, {w[1]:g}]", f"[{t[0]:g}, {t[1]:g}]",
+         float(a)]
+        for i, p, w, t, a in zip(scenario.ids, scenario.positions, scenario.windows,
+                                 scenario.tolerances, scenario.service)
+    ]
+    table = format_table(["id", "position (m)", "window (s)", "tolerance (s)", "service (s)"],
+                         rows, title=f"{scenario.n} inspection points")
+    return "\n".join(lines) + table
+
+
+def distance_table(ids: np.ndarray, distances: np.ndarray) -> str:
+    """The distance matrix (metres, one decimal) with node ids on both axes."""
+    rows = [[int(i)] + [f"{d:.1f}" for d in row] for i, row in zip(ids, distances)]
+    return format_table(["m"] + [str(int(i)) for i in ids], rows,
+                        title="A* distances (m), depot = 0")
+
+
+def plan_report(plan: Plan) -> str:
+    """The plan's routes, per-UAV figures, schedule, cost split and violations as text."""
+    out = []
+    route_rows = [
+        [k + 1, "-".join(map(str, r.points)), r.distance, r.depart, r.return_, r.flight_s,
+         r.hover_s, f"{100 * r.battery:.1f} %"]
+        for k, r in enumerate(plan.routes)
+    ]
+    out.append(format_table(
+        ["uav", "route", "distance (m)", "depart (s)", "return (s)", "flight (s)", "hover (s)",
+         "battery"], route_rows, title=f"{plan.uavs} UAV(s), policy {plan.policy}"))
+    visit_rows = [
+        [k + 1, v.point, v.arrival, v.start, v.wait, v.end,
+         f"{v.early:.1f} early" if v.early > 0 else (f"{v.late:.1f} late" if v.late > 0 else "on time"),
+         v.penalty]
+        for k, r in enumerate(plan.routes) for v in r.schedule
+    ]
+    out.append(format_table(
+        ["uav", "point", "arrival (s)", "start (s)", "wait (s)", "end (s)", "window", "penalty"],
+        visit_rows, title="schedule"))
+    c = plan.costs
+    out.append(
+        f"cost {plan.cost:.2f} yuan = fixed {c['fixed']:.2f} + flight {c['flight']:.2f} + "
+        f"hover {c['hover']:.2f} + penalty {c['penalty']:.2f};  distance {plan.distance:.1f} m"
+    )
+    if plan.violations:
+        out.append(f"INFEASIBLE: {len(plan.violations)} violation(s)")
+        out += [f"  - {v.describe()}" for v in plan.violations]
+    else:
+        out.append("feasible: no constraint violated")
+    return "\n\n".join(out)

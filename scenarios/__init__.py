@@ -1,0 +1,1 @@
+"""Scenario files shipped with jaxga, readable after any install (``jaxga.scenarios``)."""
