@@ -1,0 +1,65 @@
+"""Shared fixtures: an isolated A* cache, the shipped scenarios and a tiny hand-made one."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+import jaxga
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _isolated_cache(tmp_path_factory):
+    """Every test session gets its own A* cache directory."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("JAXGA_CACHE_DIR", str(tmp_path_factory.mktemp("jaxga-cache")))
+    yield
+    mp.undo()
+
+
+@pytest.fixture(scope="session")
+def open20():
+    """factory20-open: the paper's points on an empty map."""
+    return jaxga.load_scenario("factory20-open")
+
+
+@pytest.fixture(scope="session")
+def factory20():
+    """factory20: the paper's points on the shipped factory map."""
+    return jaxga.load_scenario("factory20")
+
+
+TINY = {
+    "name": "tiny",
+    "grid": {"shape": [20, 20, 5], "resolution": 1.0,
+             "obstacles": [{"min": [8.0, 0.0, 0.0], "max": [10.0, 15.0, 5.0], "kind": "building"}]},
+    "depot": {"position": [1, 1, 0]},
+    "fleet": {"size": 2, "speed": 1.0, "cruise_limit": 1000.0, "hover_limit": 1000.0},
+    "costs": {"fixed": 100.0, "flight_per_m": 0.01, "hover_per_s": 0.001,
+              "early_per_s": 0.5, "late_per_s": 10.0},
+    "timing": {"policy": "wait"},
+    "points": [
+        {"id": 1, "position": [1, 11, 0], "window": [20, 30], "tolerance": [10, 40], "service": 5.0},
+        {"id": 2, "position": [5, 11, 0], "window": [10, 50], "tolerance": [0, 60], "service": 5.0},
+        {"id": 3, "position": [15, 3, 0], "window": [100, 120], "service": 10.0},
+    ],
+}
+
+
+@pytest.fixture
+def tiny_document():
+    """A fresh copy of the tiny scenario's document, to modify in a test."""
+    return copy.deepcopy(TINY)
+
+
+@pytest.fixture
+def tiny():
+    """A tiny scenario: 3 points on a 20 x 20 x 5 grid with one wall."""
+    return jaxga.scenario.scenario_from_document(copy.deepcopy(TINY), source="tiny")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(0)

@@ -1,0 +1,104 @@
+"""The jaxga command: documents, tables, exit codes and one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from jaxga import __version__
+from jaxga.astar import octile
+from jaxga.cli import main
+
+PAPER = "0-2-16-6-3-4-13-0;0-14-5-11-19-7-18-8-10-17-0;0-15-12-9-20-1-0"
+
+
+def run(capsys, *argv):
+    """Run the command in-process; returns (exit code, stdout, stderr)."""
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_info_json_open_map_is_octile(capsys, open20):
+    """info --json gives the ids and the factory20-open matrix, which equals the octile formula."""
+    code, out, err = run(capsys, "info", "factory20-open", "--json")
+    doc = json.loads(out)
+    assert code == 0 and err == ""
+    assert doc["name"] == "factory20-open" and doc["ids"] == list(range(21))
+    cells = np.floor(open20.node_positions)
+    np.testing.assert_allclose(doc["distances"], octile(cells[:, None] - cells[None]), atol=1e-9)
+
+
+def test_info_table(capsys):
+    """info prints the summary and the matrix."""
+    code, out, _ = run(capsys, "info", "factory20")
+    assert code == 0
+    assert "5 building(s), 2 no-fly zone(s)" in out and "A* distances (m)" in out
+
+
+def test_evaluate_json_is_the_plan_document(capsys):
+    """evaluate --json prints SPEC 9's plan document."""
+    code, out, _ = run(capsys, "evaluate", "factory20-open", "--routes", PAPER, "--json")
+    plan = json.loads(out)
+    assert code == 0
+    assert set(plan) >= {"cost", "costs", "uavs", "distance", "feasible", "violations", "routes"}
+    assert set(plan["costs"]) == {"fixed", "flight", "hover", "penalty"}
+    route = plan["routes"][1]
+    assert set(route) >= {"points", "distance", "flight_s", "hover_s", "battery", "schedule",
+                          "depart", "return", "path"}
+    assert set(route["schedule"][0]) >= {"point", "arrival", "start", "penalty"}
+    assert plan["uavs"] == 3 and plan["feasible"] and abs(plan["distance"] - 750.1) < 0.05
+    assert plan["cost"] == pytest.approx(sum(plan["costs"].values()))
+
+
+def test_evaluate_table_and_override(capsys):
+    """The table shows the routes and the cost split; --set changes the parameters."""
+    code, out, _ = run(capsys, "evaluate", "factory20-open", "--routes", PAPER)
+    assert code == 0 and "0-14-5-11-19-7-18-8-10-17-0" in out and "2.0 late" in out
+    code, out, _ = run(capsys, "evaluate", "factory20-open", "--routes", PAPER, "--json",
+                       "--set", "fixed=50")
+    assert json.loads(out)["costs"]["fixed"] == 150.0
+
+
+def test_infeasible_plan_exits_3_with_warning(capsys):
+    """An infeasible plan is printed, warned about on stderr, and exits with 3."""
+    code, out, err = run(capsys, "evaluate", "factory20-open", "--routes", "0-1-2-3-0", "--json")
+    assert code == 3 and err.startswith("warning:")
+    doc = json.loads(out)
+    assert not doc["feasible"] and any(v["kind"] == "unvisited" for v in doc["violations"])
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["evaluate", "factory20-open", "--routes", "0-1-99-0"], ["point 99"]),
+    (["evaluate", "factory20-open", "--routes", "0-1-0", "--set", "speed=-1"], ["speed", "-1"]),
+    (["evaluate", "factory20-open", "--routes", "0-1-0", "--set", "colour=3"], ["colour"]),
+    (["evaluate", "factory20-open", "--routes", "0-1-0", "--set", "speed"], ["NAME=VALUE"]),
+    (["evaluate", "factory20-open"], ["--routes"]),
+    (["info", "no-such-factory"], ["no-such-factory"]),
+    (["evaluate", "factory20-open", "--routes", "0-1-0", "--policy", "late"], ["--policy", "late"]),
+])
+def test_errors_are_one_line(capsys, argv, words):
+    """Bad input gives exit 2 and a single 'error:' line naming the culprit."""
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own checks exit from inside parse_args
+        code = exc.code
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert err.startswith("error: ") and err.count("\n") == 1
+    for word in words:
+        assert word in err
+
+
+def test_console_script_version_and_help():
+    """`python -m jaxga.cli --version` prints the version; --help explains the commands."""
+    out = subprocess.run([sys.executable, "-m", "jaxga.cli", "--version"], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == f"jaxga {__version__}"
+    help_text = subprocess.run([sys.executable, "-m", "jaxga.cli", "evaluate", "--help"],
+                               capture_output=True, text=True, check=True).stdout
+    assert "--routes" in help_text and "reference evaluator" in help_text
