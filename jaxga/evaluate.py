@@ -29,6 +29,7 @@ import numpy as np
 from .astar import flight_map as scenario_flight_map
 from .errors import RouteError
 from .params import Params, params_from_scenario
+from .penalty import horizon, violation_weight
 from .plan import Plan, Route, Violation, Visit
 
 # Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
@@ -160,6 +161,16 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
         "penalty": float(sum(v.penalty for r in built for v in r.schedule)),
     }
     return Plan(routes=tuple(built), costs=costs, violations=tuple(violations), policy=policy)
+
+
+def penalised_cost(plan: Plan, distances: np.ndarray, params: Params) -> float:
+    """The GA's fitness of a plan (lower is better): its cost plus the infeasibility penalty of
+    :mod:`jaxga.penalty` for each violation and its size."""
+    p = params.replace(**{k: np.asarray(v, dtype=np.float64) for k, v in params.items()})
+    scale = float(horizon(np, p))
+    size = sum(v.amount / scale if v.kind in ("early", "late") else v.amount
+               for v in plan.violations)
+    return plan.cost + float(violation_weight(np, distances, p)) * (len(plan.violations) + size)
 
 
 def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None = None,

@@ -7,6 +7,7 @@ policy, split, population size) are not here.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 
@@ -136,3 +137,120 @@ def check_value(name: str, value: object, minimum: float, strict: bool) -> float
         bound = "above" if strict else "at least"
         raise ParameterError(f"parameter {name!r}: must be {bound} {minimum:g} (got {value!r})")
     return value
+
+
+@chex.dataclass(frozen=True)
+class GAParams:
+    """Numeric knobs of the GA itself (traced, like :class:`Params`).
+
+    Attributes:
+        crossover_high: pc1 of formula (15).
+        crossover_low: pc2 of formula (15).
+        mutation_high: pm1 of formula (15).
+        mutation_low: pm2 of formula (15).
+        crossover_fixed: crossover rate of the ``sga`` variant.
+        mutation_fixed: mutation rate of the ``sga`` variant.
+        nnc_weights: (3,) weights (d1, d2, d3) of the NNC rule: flight time, closeness of
+            windows, urgency.
+        nnc_noise: probability that a randomised NNC construction takes the runner-up
+            candidate instead of the best at a step.
+    """
+
+    crossover_high: chex.Array
+    crossover_low: chex.Array
+    mutation_high: chex.Array
+    mutation_low: chex.Array
+    crossover_fixed: chex.Array
+    mutation_fixed: chex.Array
+    nnc_weights: chex.Array
+    nnc_noise: chex.Array
+
+
+def default_ga_params() -> GAParams:
+    """The paper's rates (pc1 0.9, pc2 0.6, pm1 0.5, pm2 0.1; sga 0.9 / 0.1) and NNC weights
+    (0.6, 0.3, 0.1)."""
+    f = lambda x: np.asarray(x, dtype=np.float32)  # noqa: E731
+    return GAParams(crossover_high=f(0.9), crossover_low=f(0.6), mutation_high=f(0.5),
+                    mutation_low=f(0.1), crossover_fixed=f(0.9), mutation_fixed=f(0.1),
+                    nnc_weights=f([0.6, 0.3, 0.1]), nnc_noise=f(0.2))
+
+
+VARIANTS = ("hybrid", "aga", "sga")
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """Static choices: each fixes a shape or a branch, so each value compiles its own program.
+
+    Attributes:
+        population: NIND, individuals per run.
+        generations: MAXGEN, generations per run (generation 0 is the initial population).
+        generation_gap: GGAP, the share of the population replaced by offspring each
+            generation; the best ``population - round(gap * population)`` survive.
+        tournament: tournament size.
+        variant: ``hybrid`` (NNC seeds + adaptive rates), ``aga`` (random + adaptive) or
+            ``sga`` (random + fixed rates).
+        split: ``optimal`` or ``greedy`` route splitting.
+        policy: timing policy, ``wait`` or ``no_wait``.
+        max_routes: static upper bound on the fleet size of every run of a batch.
+        nnc_share: share of the initial population built by NNC (``hybrid`` only).
+    """
+
+    population: int = 300
+    generations: int = 200
+    generation_gap: float = 0.9
+    tournament: int = 2
+    variant: str = "hybrid"
+    split: str = "optimal"
+    policy: str = "wait"
+    max_routes: int = 5
+    nnc_share: float = 0.1
+
+    def __post_init__(self):
+        from .errors import JaxgaError
+
+        checks = [
+            ("population", self.population, isinstance(self.population, int) and self.population >= 2,
+             "a whole number >= 2"),
+            ("generations", self.generations,
+             isinstance(self.generations, int) and self.generations >= 0, "a whole number >= 0"),
+            ("generation_gap", self.generation_gap, 0 < self.generation_gap <= 1, "in (0, 1]"),
+            ("tournament", self.tournament, isinstance(self.tournament, int) and self.tournament >= 1,
+             "a whole number >= 1"),
+            ("variant", self.variant, self.variant in VARIANTS, f"one of {', '.join(VARIANTS)}"),
+            ("split", self.split, self.split in ("optimal", "greedy"), "'optimal' or 'greedy'"),
+            ("policy", self.policy, self.policy in ("wait", "no_wait"), "'wait' or 'no_wait'"),
+            ("max_routes", self.max_routes, isinstance(self.max_routes, int) and self.max_routes >= 1,
+             "a whole number >= 1"),
+            ("nnc_share", self.nnc_share, 0 <= self.nnc_share <= 1, "in [0, 1]"),
+        ]
+        for name, value, ok, what in checks:
+            if not ok:
+                raise JaxgaError(f"{name}: must be {what} (got {value!r})")
+        if self.offspring < 1:
+            raise JaxgaError(
+                f"generation_gap: {self.generation_gap!r} of a population of {self.population} "
+                "replaces no individual"
+            )
+
+    @property
+    def offspring(self) -> int:
+        """Children made each generation."""
+        return int(round(self.generation_gap * self.population))
+
+    @property
+    def elites(self) -> int:
+        """Individuals carried over unchanged each generation."""
+        return self.population - self.offspring
+
+    @property
+    def seeded(self) -> int:
+        """Individuals of the initial population built by NNC."""
+        if self.variant != "hybrid":
+            return 0
+        return max(1, int(round(self.nnc_share * self.population)))
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the rates follow formula (15)."""
+        return self.variant != "sga"

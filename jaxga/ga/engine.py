@@ -1,0 +1,126 @@
+"""The GA of one run: initial population, generation step, and the run loop (SPEC 5).
+
+Each generation: tournament selection of parent pairs, OX crossover with rate pc, one swap
+mutation per child with rate pm (both adaptive by formula (15), or fixed for ``sga``), the
+children decoded by the route split, and the best ``elites`` of the old population carried
+over (generation gap GGAP). ``lax.scan`` runs the generations; best and mean penalised cost
+are recorded per generation, generation 0 being the initial population.
+
+Everything here is one run; :mod:`jaxga.solve` vmaps it over runs.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import chex
+import jax
+import jax.numpy as jnp
+
+from ..params import Config, GAParams
+from .adaptive import adaptive_rate
+from .crossover import order_crossover
+from .decode import decode
+from .instance import Instance
+from .mutation import swap_mutation
+from .nnc import nnc_tour
+from .selection import tournament
+
+
+@chex.dataclass(frozen=True)
+class GAState:
+    """The population of one run between generations."""
+
+    population: jax.Array  # (N, n) int32 tours, permutations of 0..n-1
+    cost: jax.Array        # (N,) float32 penalised cost of each tour
+    key: jax.Array         # PRNG key of the next generation
+
+
+class RunOutput(NamedTuple):
+    """What one run returns."""
+
+    tour: jax.Array          # (n,) int32 best tour
+    starts: jax.Array        # (n,) bool route starts of the best tour's split
+    cost: jax.Array          # () penalised cost of the best tour
+    best_history: jax.Array  # (G + 1,) best penalised cost per generation
+    mean_history: jax.Array  # (G + 1,) mean penalised cost per generation
+
+
+def _fitness(tours, inst: Instance, config: Config):
+    """Penalised costs (N,) of tours (N, n)."""
+    return jax.vmap(lambda t: decode(t, inst, split=config.split, policy=config.policy,
+                                     max_routes=config.max_routes).cost)(tours)
+
+
+def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAState:
+    """Generation 0: ``config.seeded`` NNC tours (the first one the plain rule), the rest random."""
+    k_nnc, k_random, k_next = jax.random.split(key, 3)
+    n, size = inst.n, config.population
+    random = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
+        jax.random.split(k_random, size - config.seeded))
+    if config.seeded:
+        seeded = jax.vmap(lambda k, r: nnc_tour(k, inst, ga, config.policy, r))(
+            jax.random.split(k_nnc, config.seeded), jnp.arange(config.seeded) > 0)
+        population = jnp.concatenate([seeded, random])
+    else:
+        population = random
+    return GAState(population=population, cost=_fitness(population, inst, config), key=k_next)
+
+
+def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAState:
+    """One generation."""
+    key, k_select, k_cross, k_do_cross, k_mutate, k_do_mutate = jax.random.split(state.key, 6)
+    pairs = (config.offspring + 1) // 2
+    fitness = -state.cost
+    f_max, f_avg = fitness.max(), fitness.mean()
+
+    parents = tournament(k_select, state.cost, 2 * pairs, config.tournament).reshape(pairs, 2)
+    p1, p2 = state.population[parents[:, 0]], state.population[parents[:, 1]]
+    f1, f2 = fitness[parents[:, 0]], fitness[parents[:, 1]]
+    if config.adaptive:
+        pc = adaptive_rate(jnp.maximum(f1, f2), f_max, f_avg, ga.crossover_high, ga.crossover_low)
+    else:
+        pc = jnp.full((pairs,), ga.crossover_fixed)
+    cross = jax.random.uniform(k_do_cross, (pairs,)) < pc
+    keys = jax.random.split(k_cross, (pairs, 2))
+    c1 = jnp.where(cross[:, None], jax.vmap(order_crossover)(keys[:, 0], p1, p2), p1)
+    c2 = jnp.where(cross[:, None], jax.vmap(order_crossover)(keys[:, 1], p2, p1), p2)
+    children = jnp.stack([c1, c2], axis=1).reshape(2 * pairs, -1)[: config.offspring]
+    origin = jnp.stack([f1, f2], axis=1).reshape(-1)[: config.offspring]
+
+    if config.adaptive:
+        pm = adaptive_rate(origin, f_max, f_avg, ga.mutation_high, ga.mutation_low)
+    else:
+        pm = jnp.full((config.offspring,), ga.mutation_fixed)
+    mutate = jax.random.uniform(k_do_mutate, (config.offspring,)) < pm
+    mutated = jax.vmap(swap_mutation)(jax.random.split(k_mutate, config.offspring), children)
+    children = jnp.where(mutate[:, None], mutated, children)
+
+    elite = jnp.argsort(state.cost, stable=True)[: config.elites]
+    return GAState(
+        population=jnp.concatenate([state.population[elite], children]),
+        cost=jnp.concatenate([state.cost[elite], _fitness(children, inst, config)]),
+        key=key,
+    )
+
+
+def run(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> RunOutput:
+    """A whole run: ``config.generations`` generations from :func:`init`."""
+    state = init(key, inst, ga, config)
+
+    def generation(state, _):
+        state = step(state, inst, ga, config)
+        return state, (state.cost.min(), state.cost.mean())
+
+    final, (best, mean) = jax.lax.scan(generation, state, None, length=config.generations)
+    winner = jnp.argmin(final.cost)
+    tour = final.population[winner]
+    decoded = decode(tour, inst, split=config.split, policy=config.policy,
+                     max_routes=config.max_routes)
+    return RunOutput(
+        tour=tour,
+        starts=decoded.starts,
+        cost=final.cost[winner],
+        best_history=jnp.concatenate([state.cost.min()[None], best]),
+        mean_history=jnp.concatenate([state.cost.mean()[None], mean]),
+    )
