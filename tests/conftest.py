@@ -63,3 +63,26 @@ def tiny():
 @pytest.fixture
 def rng():
     return np.random.default_rng(0)
+
+
+def random_problem(rng, n, *, slack=1.0, fleet=3, hard_share=0.2, battery=3000.0):
+    """A random instance without a grid: (distances (n+1, n+1) metres, float64 Params, ids).
+
+    ``slack`` scales the tolerance margins; small values make most tours infeasible.
+    """
+    from jaxga.astar import octile
+    from jaxga.params import Params
+
+    pos = rng.integers(0, 60, size=(n + 1, 3)) * np.array([1, 1, 0.2])
+    distances = octile(pos[:, None] - pos[None]).astype(float)
+    start = rng.uniform(0, 400, n)
+    end = start + rng.uniform(10, 120, n)
+    margin = rng.uniform(0, 60, (2, n)) * slack * (rng.uniform(size=n) > hard_share)
+    f = lambda x: np.asarray(x, dtype=np.float64)  # noqa: E731
+    params = Params(speed=f(0.8), fleet=f(fleet), fixed=f(100.0), flight_per_m=f(0.002),
+                    hover_per_s=f(0.001), early_per_s=f(0.167), late_per_s=f(16.7),
+                    cruise_limit=f(battery), hover_limit=f(battery * 4 / 3),
+                    window_start=f(start), window_end=f(end),
+                    tolerance_start=f(np.maximum(start - margin[0], 0)),
+                    tolerance_end=f(end + margin[1]), service=f(rng.choice([20.0, 40.0, 60.0], n)))
+    return distances, params, np.arange(n + 1)

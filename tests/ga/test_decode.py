@@ -1,0 +1,122 @@
+"""The JAX route splits against the float64 oracle, and Prins' split against brute force."""
+
+from __future__ import annotations
+
+import functools
+import itertools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxga.evaluate import evaluate_indices, penalised_cost
+from jaxga.ga.decode import decode, routes_of
+from jaxga.ga.instance import make_instance
+from jaxga.params import params_from_scenario, with_overrides
+from tests.conftest import random_problem
+
+COMBINATIONS = [(split, policy) for split in ("optimal", "greedy") for policy in ("wait", "no_wait")]
+
+
+@functools.cache
+def _decoder(split, policy, max_routes):
+    """A jitted batch decoder; the instance is an argument, so new values do not recompile."""
+    return jax.jit(jax.vmap(lambda t, inst: decode(t, inst, split=split, policy=policy,
+                                                   max_routes=max_routes), in_axes=(0, None)))
+
+
+def _decode_all(tours, distances, params, split, policy, max_routes):
+    out = _decoder(split, policy, max_routes)(jnp.asarray(tours), make_instance(distances, params))
+    return np.asarray(out.cost), np.asarray(out.starts)
+
+
+def _check_against_oracle(tours, distances, params, ids, split, policy, max_routes):
+    costs, starts = _decode_all(tours, distances, params, split, policy, max_routes)
+    feasible = 0
+    for tour, start, cost in zip(tours, starts, costs):
+        assert start[0], "the first position always starts a route"
+        plan = evaluate_indices(distances, params, routes_of(tour, start), policy=policy, ids=ids)
+        reference = penalised_cost(plan, distances, params)
+        # float32 start times carry ~1e-4 s of rounding, which theta2 = 16.7 yuan/s turns into
+        # ~1e-3 yuan; issue 7 asks for 1e-4 relative, this asks ten times more.
+        assert cost == pytest.approx(reference, rel=1e-5, abs=1e-3), routes_of(tour, start)
+        feasible += plan.feasible
+        if split == "optimal":
+            assert plan.uavs <= max_routes
+    return feasible
+
+
+@pytest.mark.parametrize("split,policy", COMBINATIONS)
+def test_decoder_equals_oracle_on_factory20(open20, split, policy):
+    """On 1000 random tours of factory20-open (and a relaxed copy) the decoder's fitness equals
+    the oracle's penalised cost of the routes it decodes to; both feasible and infeasible occur."""
+    from jaxga.astar import flight_map
+
+    rng = np.random.default_rng(7)
+    distances = flight_map(open20).distances
+    base = params_from_scenario(open20)
+    relaxed = base.replace(tolerance_start=np.zeros(20), tolerance_end=base.tolerance_end + 900)
+    tours = np.stack([rng.permutation(20) for _ in range(500)])
+    infeasible_only = _check_against_oracle(tours, distances, base, open20.node_ids, split,
+                                            policy, 5)
+    some_feasible = _check_against_oracle(tours, distances, relaxed, open20.node_ids, split,
+                                          policy, 5)
+    assert infeasible_only < 500 and some_feasible > 0
+
+
+@pytest.mark.parametrize("split,policy", COMBINATIONS)
+def test_decoder_equals_oracle_on_random_instances(split, policy):
+    """Across random instances (tight and loose windows, small batteries, small fleets) the
+    decoder agrees with the oracle."""
+    rng = np.random.default_rng(11)
+    for n in (3, 9, 15, 9, 15, 3, 15, 9):
+        distances, params, ids = random_problem(
+            rng, n, slack=float(rng.choice([0.2, 1.0, 5.0])), fleet=int(rng.integers(1, 5)),
+            battery=float(rng.choice([300.0, 3000.0])))
+        tours = np.stack([rng.permutation(n) for _ in range(64)])
+        _check_against_oracle(tours, distances, params, ids, split, policy, 4)
+
+
+def _compositions(n, max_parts):
+    for parts in range(1, max_parts + 1):
+        for cuts in itertools.combinations(range(1, n), parts - 1):
+            yield [0, *cuts, n]
+
+
+@pytest.mark.parametrize("policy", ["wait", "no_wait"])
+def test_optimal_split_is_brute_force_minimum(policy):
+    """For small tours, Prins' split equals the minimum over every partition into <= max_routes
+    routes (fleet excess penalised as the oracle does)."""
+    rng = np.random.default_rng(3)
+    for n in (4, 8, 6, 8, 6, 4):
+        distances, params, ids = random_problem(rng, n, slack=float(rng.choice([0.3, 2.0])),
+                                                fleet=int(rng.integers(1, 4)))
+        tours = np.stack([rng.permutation(n) for _ in range(4)])
+        costs, _ = _decode_all(tours, distances, params, "optimal", policy, 4)
+        for tour, cost in zip(tours, costs):
+            best = min(
+                penalised_cost(evaluate_indices(
+                    distances, params, [list(tour[a:b] + 1) for a, b in zip(cut[:-1], cut[1:])],
+                    policy=policy, ids=ids), distances, params)
+                for cut in _compositions(n, 4))
+            assert cost == pytest.approx(best, rel=1e-5, abs=1e-3)
+
+
+def test_infeasible_ranks_below_feasible(open20):
+    """Every infeasible tour's fitness exceeds every feasible tour's, under extreme settings."""
+    from jaxga.astar import flight_map
+
+    rng = np.random.default_rng(5)
+    distances = flight_map(open20).distances
+    for overrides in [{}, {"fixed": 1e5}, {"penalty_scale": 50.0, "speed": 3.0}]:
+        params = with_overrides(params_from_scenario(open20), overrides)
+        params = params.replace(tolerance_start=np.zeros(20),
+                                tolerance_end=params.tolerance_end + 250)
+        tours = np.stack([rng.permutation(20) for _ in range(300)])
+        costs, starts = _decode_all(tours, distances, params, "optimal", "wait", 5)
+        feasible = np.array([
+            evaluate_indices(distances, params, routes_of(t, s), policy="wait",
+                             ids=open20.node_ids).feasible for t, s in zip(tours, starts)])
+        assert feasible.any() and not feasible.all()
+        assert costs[feasible].max() < costs[~feasible].min()

@@ -1,0 +1,118 @@
+"""solve(): batching, determinism, elitism, no recompilation, and results scored by the oracle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import jaxga
+from jaxga.errors import JaxgaError, ParameterError
+from jaxga.evaluate import penalised_cost
+from jaxga.solve import lowering_count, solve
+
+SMALL = dict(population=30, generations=8)
+
+
+@pytest.fixture(scope="module")
+def alone(open20):
+    return solve(open20, seeds=[5], **SMALL)
+
+
+@pytest.fixture(scope="module")
+def batch(open20):
+    return solve(open20, seeds=[9, 5, 2], **SMALL)
+
+
+def test_same_seed_alone_or_in_a_batch(alone, batch, open20):
+    """A run's result does not depend on the batch around it, its position or the batch size."""
+    np.testing.assert_array_equal(alone.tours[0], batch.tours[1])
+    np.testing.assert_array_equal(alone.best_history[0], batch.best_history[1])
+    np.testing.assert_array_equal(alone.mean_history[0], batch.mean_history[1])
+    within_settings = solve(open20, seeds=[5], params={"fixed": [100.0, 50.0, 200.0]}, **SMALL)
+    np.testing.assert_array_equal(alone.tours[0], within_settings.tours[0, 0])
+    np.testing.assert_array_equal(alone.best_history[0], within_settings.best_history[0, 0])
+
+
+def test_same_seed_same_result(alone, open20):
+    """Solving again with the same seed gives identical results."""
+    again = solve(open20, seeds=[5], **SMALL)
+    np.testing.assert_array_equal(alone.tours, again.tours)
+    np.testing.assert_array_equal(alone.best_history, again.best_history)
+
+
+def test_different_seeds_differ(batch):
+    """Different seeds explore differently."""
+    histories = {tuple(h) for h in batch.mean_history}
+    assert len(histories) == 3
+
+
+def test_elitism_best_never_rises(batch):
+    """With elites carried over, the best cost never rises from one generation to the next."""
+    assert (np.diff(batch.best_history, axis=-1) <= 0).all()
+    assert batch.best_history.shape == (3, SMALL["generations"] + 1)
+
+
+def test_new_parameter_values_do_not_recompile(open20):
+    """A second call with other values of the same shapes reuses the compiled program."""
+    solve(open20, seeds=1, params={"speed": [0.5, 1.0, 2.0]}, **SMALL)
+    before = lowering_count()
+    other = solve(open20, seeds=1, params={"speed": [0.7, 0.9, 1.1], "penalty_scale": 2.0}, **SMALL)
+    assert lowering_count() == before
+    assert other.compile_s < 0.5
+    assert other.settings["speed"].tolist() == [0.7, 0.9, 1.1]
+    assert float(other.params[2].speed) == 1.1 and float(other.params[2].late_per_s) == pytest.approx(33.4)
+
+
+def test_result_is_scored_by_the_oracle(batch, open20):
+    """Each run's plan is the oracle's evaluation of its best tour, whose fitness matches it."""
+    fm = batch.flight_map
+    for k, plan in enumerate(batch.plans):
+        assert penalised_cost(plan, fm.distances, batch.params[k]) == pytest.approx(
+            float(batch.fitness[k]), rel=1e-5)
+        assert sorted(pid for r in plan.routes for pid in r.points if pid) == list(range(1, 21))
+    assert batch.cost.shape == batch.uavs.shape == (3,)
+    best = batch.plan()
+    assert best.routes[0].path is not None and best.cost == batch.cost.reshape(-1)[batch.best_run()]
+    final = batch.best_history[:, -1:]
+    assert (batch.best_history[np.arange(3), batch.converged_at] == final[:, 0]).all()
+    assert (batch.best_history[np.arange(3), np.maximum(batch.converged_at - 1, 0)]
+            >= final[:, 0]).all()
+
+
+def test_json_document(batch):
+    """to_json() has SPEC 9's keys; runs carry a violation count."""
+    doc = batch.to_json()
+    assert set(doc) >= {"best", "runs", "timing"}
+    assert set(doc["timing"]) == {"compile_s", "run_s"}
+    assert [r["seed"] for r in doc["runs"]] == [9, 5, 2]
+    assert set(doc["runs"][0]) >= {"seed", "cost", "uavs", "distance", "violations", "converged_at"}
+    assert isinstance(doc["runs"][0]["violations"], int)
+    assert set(doc["best"]) >= {"cost", "costs", "uavs", "distance", "feasible", "violations", "routes"}
+
+
+def test_other_variant_split_and_policy_run(open20):
+    """sga with the greedy split under no_wait runs and returns complete plans."""
+    r = solve(open20, variant="sga", split="greedy", policy="no_wait", seeds=2, **SMALL)
+    assert r.config.policy == "no_wait" and r.plans[0].policy == "no_wait"
+    for plan in r.plans:
+        assert sorted(pid for route in plan.routes for pid in route.points if pid) == list(range(1, 21))
+
+
+@pytest.mark.parametrize("kwargs,words", [
+    (dict(seeds=0), "seeds"),
+    (dict(population=1), "population"),
+    (dict(variant="ga"), "variant"),
+    (dict(split="best"), "split"),
+    (dict(params={"speeed": 1.0}), "speeed"),
+    (dict(params={"speed": [1.0, 2.0], "fixed": [1.0, 2.0, 3.0]}), "broadcast"),
+    (dict(params={"fleet": 2.5}), "fleet"),
+])
+def test_bad_arguments_are_named(open20, kwargs, words):
+    """Bad arguments raise the library's own error naming the argument."""
+    with pytest.raises(JaxgaError, match=words):
+        solve(open20, **{**SMALL, **kwargs})
+
+
+def test_parameter_error_is_a_jaxga_error():
+    """ParameterError is caught by `except JaxgaError`."""
+    assert issubclass(ParameterError, jaxga.JaxgaError)
