@@ -11,15 +11,20 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
-from . import __version__
+from . import __version__, plots
 from .astar import flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
 from .plan import Plan, parse_routes
-from .report import distance_table, plan_report, scenario_summary
+from .output import write_csv, write_json
+from .report import distance_table, plan_report, runs_table, scenario_summary
 from .scenario import POLICIES, load_scenario, shipped_scenarios
+from .solve import solve
+
+VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
 
 EXIT_ERROR = 2
 EXIT_INFEASIBLE = 3
@@ -87,6 +92,32 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=str,
                     help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)}")
     ev.set_defaults(run=_evaluate)
+
+    so = sub.add_parser(
+        "solve", parents=[common], help="plan routes with the hybrid genetic algorithm",
+        description="Run the GA for one or more seeds in one batched, jit-compiled call and "
+                    "print the best plan: routes, per-UAV distance, times and battery, the "
+                    "cost split, violations, the generation of convergence, and compile and "
+                    "run time. With --out, also write the plan (JSON), every run (CSV, JSON), "
+                    "a route map, a convergence chart and a schedule chart (PNG).",
+        epilog="Example: jaxga solve factory20 --seeds 10 --out results/factory20",
+    )
+    so.add_argument("--variant", choices=("hybrid", "aga", "sga"), default="hybrid",
+                    help=f"GA variant (default hybrid). {VARIANT_HELP}")
+    so.add_argument("--seeds", type=int, default=1, metavar="N",
+                    help="number of runs, seeds K .. K+N-1 (default 1)")
+    so.add_argument("--seed-start", type=int, default=0, metavar="K", help="first seed (default 0)")
+    so.add_argument("--generations", type=int, default=200, metavar="G",
+                    help="generations per run (default 200)")
+    so.add_argument("--population", type=int, default=300, metavar="N",
+                    help="individuals per run (default 300)")
+    so.add_argument("--split", choices=("optimal", "greedy"), default="optimal",
+                    help="route splitting of a giant tour (default optimal)")
+    so.add_argument("--policy", choices=POLICIES, help="timing policy (default: the scenario's)")
+    so.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)}")
+    so.add_argument("--out", metavar="DIR", help="write plan, runs and charts into DIR")
+    so.set_defaults(run=_solve)
     return parser
 
 
@@ -112,6 +143,51 @@ def _evaluate(args) -> int:
     fm = flight_map(scenario, use_cache=not args.no_cache)
     plan = evaluate(scenario, routes, params=params, policy=args.policy, flight_map=fm)
     return _print_plan(plan, args.json)
+
+
+def _solve(args) -> int:
+    scenario = load_scenario(args.scenario)
+    overrides = dict(_parse_set(s) for s in args.set)
+    fm = flight_map(scenario, use_cache=not args.no_cache)
+    result = solve(scenario, variant=args.variant, seeds=args.seeds, seed_start=args.seed_start,
+                   params=overrides, population=args.population, generations=args.generations,
+                   split=args.split, policy=args.policy, flight_map=fm)
+    best = result.plan()
+    if args.out:
+        _write_solve_outputs(result, best, Path(args.out))
+    if not best.feasible:
+        print(f"warning: no feasible plan found: the best plan has {len(best.violations)} "
+              "violation(s): " + "; ".join(v.describe() for v in best.violations), file=sys.stderr)
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        if not best.feasible:
+            print(f"warning: no feasible plan found ({len(best.violations)} violation(s))")
+        print(runs_table(result))
+        print()
+        print(plan_report(best))
+        flat = result.best_run()
+        print(f"\nbest run: seed {result.runs()[flat]['seed']}, converged at generation "
+              f"{int(result.converged_at.reshape(-1)[flat])} of {result.config.generations}; "
+              f"compile {result.compile_s:.1f} s, run {result.run_s:.2f} s "
+              f"({len(result.plans)} run(s) in one batched call)")
+        if args.out:
+            print(f"wrote {args.out}/: plan.json, solve.json, runs.csv, route-map.png, "
+                  "convergence.png, schedule.png")
+    return 0 if best.feasible else EXIT_INFEASIBLE
+
+
+def _write_solve_outputs(result, best: Plan, out: Path) -> None:
+    write_json(out / "plan.json", best.to_dict())
+    write_json(out / "solve.json", result.to_json())
+    write_csv(out / "runs.csv", result.runs())
+    plots.route_map(best, result.scenario, out / "route-map.png")
+    plots.convergence(result.best_history.reshape(-1, result.best_history.shape[-1]),
+                      result.mean_history.reshape(-1, result.mean_history.shape[-1]),
+                      out / "convergence.png",
+                      title=f"{result.scenario.name}, {result.config.variant}: "
+                            f"{len(result.plans)} run(s), best {best.cost:.2f} yuan")
+    plots.schedule_chart(best, out / "schedule.png")
 
 
 def _print_plan(plan: Plan, as_json: bool) -> int:

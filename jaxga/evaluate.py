@@ -104,7 +104,8 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
         visits.append(Visit(point=point, arrival=float(arrival), start=float(start),
                             wait=float(start - arrival), end=float(end),
                             early=float(max(s[k] - start, 0.0)), late=float(max(start - e[k], 0.0)),
-                            penalty=penalty))
+                            penalty=penalty, window=(float(s[k]), float(e[k])),
+                            tolerance=(float(S[k]), float(E[k]))))
         if start < S[k] - TIME_EPS:
             violations.append(Violation("early", float(S[k] - start), point=point))
         if start > E[k] + TIME_EPS:

@@ -27,6 +27,8 @@ class Visit:
         early: seconds the start lies before the agreed window (0 if not).
         late: seconds the start lies after the agreed window (0 if not).
         penalty: window penalty, yuan (formula 5).
+        window: the agreed window ``(s, e)``.
+        tolerance: the maximum tolerance window ``(S, E)``.
     """
 
     point: int
@@ -37,6 +39,8 @@ class Visit:
     early: float
     late: float
     penalty: float
+    window: tuple[float, float]
+    tolerance: tuple[float, float]
 
 
 @dataclasses.dataclass(frozen=True)

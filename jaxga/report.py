@@ -103,3 +103,16 @@ def plan_report(plan: Plan) -> str:
     else:
         out.append("feasible: no constraint violated")
     return "\n\n".join(out)
+
+
+def runs_table(result) -> str:
+    """One line per run of a :class:`jaxga.solve.Result`: seed, setting, cost, UAVs, distance,
+    violations, convergence generation."""
+    names = list(result.settings)
+    rows = [[r["seed"], *[f"{r['params'][k]:g}" for k in names], r["cost"], r["uavs"],
+             r["distance"], r["violations"], r["converged_at"]] for r in result.runs()]
+    return format_table(["seed", *names, "cost (yuan)", "uavs", "distance (m)", "violations",
+                         "converged at"], rows,
+                        title=f"{len(rows)} run(s): {result.config.variant}, split "
+                              f"{result.config.split}, policy {result.config.policy}, "
+                              f"{result.config.population} x {result.config.generations}")

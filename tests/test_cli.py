@@ -102,3 +102,32 @@ def test_console_script_version_and_help():
     help_text = subprocess.run([sys.executable, "-m", "jaxga.cli", "evaluate", "--help"],
                                capture_output=True, text=True, check=True).stdout
     assert "--routes" in help_text and "reference evaluator" in help_text
+
+
+SOLVE_SMALL = ["--population", "30", "--generations", "8"]
+
+
+def test_solve_json_and_outputs(capsys, tmp_path):
+    """solve --json prints SPEC 9's document; --out writes the plan, runs and three PNG charts."""
+    out = tmp_path / "out"
+    code, stdout, _ = run(capsys, "solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL,
+                          "--json", "--out", str(out))
+    doc = json.loads(stdout)
+    assert code in (0, 3)
+    assert set(doc) >= {"best", "runs", "timing"} and len(doc["runs"]) == 3
+    assert [r["seed"] for r in doc["runs"]] == [0, 1, 2]
+    assert json.loads((out / "plan.json").read_text())["cost"] == doc["best"]["cost"]
+    assert (out / "runs.csv").read_text().splitlines()[0].startswith("seed,")
+    for name in ("route-map.png", "convergence.png", "schedule.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_solve_table_and_infeasible_exit(capsys):
+    """With one UAV for 20 points no plan is feasible: the table's first line warns, exit 3."""
+    code, stdout, err = run(capsys, "solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL,
+                            "--set", "fleet=1")
+    assert code == 3
+    assert stdout.splitlines()[0].startswith("warning: no feasible plan")
+    assert err.startswith("warning:") and "after its tolerance window" in err
+    assert "compile" in stdout and "converged at" in stdout

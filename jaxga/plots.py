@@ -1,0 +1,163 @@
+"""Charts: the route map, the convergence curve and the schedule (written as PNG files).
+
+Figures are drawn on matplotlib's object API with the Agg canvas, so importing jaxga never
+changes the user's pyplot backend or global state.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Rectangle
+
+from .grid import Box
+from .plan import Plan
+
+COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b",
+           "#e377c2", "#7f7f7f", "#bcbd22"]
+OBSTACLE_STYLE = {"building": dict(facecolor="#b0b0b0", edgecolor="#606060"),
+                  "no_fly": dict(facecolor="#f4c7c3", edgecolor="#c0392b", hatch="//")}
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    FigureCanvasAgg(fig)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    return path
+
+
+def route_map(plan: Plan, scenario, path: str | Path) -> Path:
+    """Top view and 3D view of the factory with each UAV's A* path in its own colour."""
+    fig = Figure(figsize=(15, 7))
+    top = fig.add_subplot(1, 2, 1)
+    view = fig.add_subplot(1, 2, 2, projection="3d")
+    ex, ey, ez = scenario.grid.extent
+
+    for ob in scenario.grid.obstacles:
+        style = OBSTACLE_STYLE[ob.kind]
+        if isinstance(ob, Box):
+            top.add_patch(Rectangle(ob.min[:2], ob.max[0] - ob.min[0], ob.max[1] - ob.min[1],
+                                    alpha=0.8, **style))
+            _box_3d(view, ob.min, ob.max, style["edgecolor"])
+        else:
+            top.add_patch(Circle(ob.center, ob.radius, alpha=0.8, **style))
+            theta = np.linspace(0, 2 * np.pi, 40)
+            for z in ob.z:
+                view.plot(ob.center[0] + ob.radius * np.cos(theta),
+                          ob.center[1] + ob.radius * np.sin(theta), z, color=style["edgecolor"],
+                          lw=0.8)
+
+    for k, route in enumerate(plan.routes):
+        colour = COLOURS[k % len(COLOURS)]
+        waypoints = route.path if route.path is not None else np.zeros((0, 3))
+        label = f"UAV {k + 1}: {route.distance:.0f} m, {100 * route.battery:.0f} % battery"
+        top.plot(waypoints[:, 0], waypoints[:, 1], color=colour, lw=2, label=label)
+        for a, b in zip(waypoints[:-1], waypoints[1:]):
+            if np.hypot(*(b - a)[:2]) > 4:
+                mid = (a + b) / 2
+                top.annotate("", xy=mid[:2] + (b - a)[:2] * 0.01, xytext=mid[:2],
+                             arrowprops=dict(arrowstyle="->", color=colour, lw=1.5))
+        view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color=colour, lw=2)
+
+    pts = scenario.positions
+    top.scatter(pts[:, 0], pts[:, 1], s=60, c="white", edgecolors="black", zorder=5)
+    for pid, (x, y, _) in zip(scenario.ids, pts):
+        top.annotate(str(pid), (x, y), xytext=(5, 5), textcoords="offset points", fontsize=9,
+                     zorder=6)
+    top.scatter(*scenario.depot[:2], marker="s", s=120, c="black", zorder=6, label="depot")
+    view.scatter(pts[:, 0], pts[:, 1], pts[:, 2], c="black", s=15)
+    view.scatter(*scenario.depot, marker="s", c="black", s=50)
+
+    top.set(xlim=(0, ex), ylim=(0, ey), xlabel="x (m)", ylabel="y (m)", aspect="equal",
+            title=f"{scenario.name}: {plan.uavs} UAVs, {plan.distance:.1f} m, "
+                  f"cost {plan.cost:.2f} yuan" + ("" if plan.feasible else "  (INFEASIBLE)"))
+    top.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    view.set(xlim=(0, ex), ylim=(0, ey), zlim=(0, min(ez, 40)), xlabel="x (m)", ylabel="y (m)",
+             zlabel="z (m)", title="3D view")
+    view.view_init(elev=35, azim=-60)
+    return _save(fig, path)
+
+
+def _box_3d(ax, lo, hi, colour):
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    for z in (z0, z1):
+        ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], z, color=colour, lw=0.8)
+    for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
+        ax.plot([x, x], [y, y], [z0, z1], color=colour, lw=0.8)
+
+
+def convergence(best: np.ndarray, mean: np.ndarray, path: str | Path, *, title: str = "") -> Path:
+    """Best (linear scale) and mean (log scale: infeasible plans cost far more) penalised cost
+    per generation.
+
+    Args:
+        best, mean: (G + 1,) one run, or (R, G + 1) several runs (median line, min-max band).
+    """
+    fig = Figure(figsize=(8, 6.5))
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    gens = np.arange(np.shape(best)[-1])
+    final = float(np.min(np.atleast_2d(best)[:, -1]))
+    for ax, values, colour, name in ((top, best, "#1f77b4", "best"),
+                                     (bottom, mean, "#ff7f0e", "mean")):
+        values = np.atleast_2d(values)
+        many = len(values) > 1
+        ax.plot(gens, np.median(values, axis=0), color=colour, lw=2,
+                label=f"{name}, median of {len(values)} runs" if many else name)
+        if many:
+            ax.fill_between(gens, values.min(axis=0), values.max(axis=0), color=colour,
+                            alpha=0.2, label="min to max over runs")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    top.axhline(final, color="black", ls=":", lw=1)
+    top.set(ylabel="best penalised cost (yuan)",
+            title=title or f"convergence (final best {final:.2f} yuan)")
+    bottom.set(yscale="log", xlabel="generation", ylabel="mean (yuan, log)")
+    return _save(fig, path)
+
+
+def schedule_chart(plan: Plan, path: str | Path) -> Path:
+    """One row per UAV: flight, waiting and inspection as bars, and under them each point's
+    tolerance window (light) and agreed window (dark); late or early starts in red."""
+    fig = Figure(figsize=(13, 1.6 + 1.3 * max(plan.uavs, 1)))
+    ax = fig.add_subplot()
+    for k, route in enumerate(plan.routes):
+        y = plan.uavs - 1 - k
+        clock = route.depart
+        for visit in route.schedule:
+            ax.barh(y + 0.22, visit.arrival - clock, left=clock, height=0.3, color="#9ecae1")
+            if visit.wait > 0:
+                ax.barh(y + 0.22, visit.wait, left=visit.arrival, height=0.3, color="#fdd0a2",
+                        hatch="..", edgecolor="#e6550d", lw=0)
+            off = visit.early > 0 or visit.late > 0
+            ax.barh(y + 0.22, visit.end - visit.start, left=visit.start, height=0.3,
+                    color="#d62728" if off else "#31a354")
+            ax.text((visit.start + visit.end) / 2, y + 0.42, str(visit.point), ha="center",
+                    va="bottom", fontsize=8)
+            if off:
+                ax.annotate(f"{visit.late:.0f} s late" if visit.late else f"{visit.early:.0f} s early",
+                            (visit.start, y + 0.37), xytext=(0, 12), textcoords="offset points",
+                            ha="center", fontsize=7, color="#d62728",
+                            arrowprops=dict(arrowstyle="-", color="#d62728"))
+            clock = visit.end
+        ax.barh(y + 0.22, route.return_ - clock, left=clock, height=0.3, color="#9ecae1")
+        for m, visit in enumerate(route.schedule):
+            lane = y - 0.05 - 0.09 * (m % 3)
+            ax.plot(visit.tolerance, [lane, lane], color="#bdbdbd", lw=4, solid_capstyle="butt")
+            ax.plot(visit.window, [lane, lane], color="#636363", lw=4, solid_capstyle="butt")
+            ax.text(visit.tolerance[0] - 3, lane, str(visit.point), ha="right", va="center",
+                    fontsize=6, color="#404040")
+            ax.plot([visit.start], [lane], marker="|", color="#d62728" if (visit.late or visit.early)
+                    else "black", ms=9)
+    ax.set_yticks(range(plan.uavs), [f"UAV {plan.uavs - k}" for k in range(plan.uavs)])
+    ax.set(xlabel="time (s)", title="schedule: flight (blue), waiting (orange), inspection "
+           "(green, red when outside the agreed window); windows below: agreed (dark), "
+           "tolerance (light), start |")
+    ax.title.set_fontsize(9)
+    ax.set_ylim(-0.5, plan.uavs)
+    ax.grid(True, axis="x", alpha=0.3)
+    return _save(fig, path)
+
