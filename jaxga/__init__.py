@@ -2,7 +2,7 @@
 
 The pipeline: a :class:`Scenario` (TOML, validated on load) -> 3D grid A* distances
 (:func:`flight_map`, cached on disk) -> route sets scored by the NumPy reference evaluator
-(:func:`evaluate`), the oracle of every faster path.
+(:func:`evaluate`), the oracle of every faster path -> the batched JAX GA (:func:`solve`).
 """
 
 import logging
@@ -21,6 +21,8 @@ from .plan import Plan as Plan
 from .scenario import Scenario as Scenario
 from .scenario import load_scenario as load_scenario
 from .scenario import shipped_scenarios as shipped_scenarios
+from .solve import Result as Result
+from .solve import solve as solve
 from .versions import show_versions as show_versions
 
 __version__ = "0.1.0"
@@ -31,6 +33,7 @@ __all__ = [
     "ParameterError",
     "Params",
     "Plan",
+    "Result",
     "RouteError",
     "Scenario",
     "ScenarioError",
@@ -40,6 +43,7 @@ __all__ = [
     "params_from_scenario",
     "shipped_scenarios",
     "show_versions",
+    "solve",
     "with_overrides",
 ]
 
