@@ -108,8 +108,9 @@ def plan_report(plan: Plan) -> str:
 def runs_table(result) -> str:
     """One line per run of a :class:`jaxga.solve.Result`: seed, setting, cost, UAVs, distance,
     violations, convergence generation."""
-    names = list(result.settings)
-    rows = [[r["seed"], *[f"{r['params'][k]:g}" for k in names], r["cost"], r["uavs"],
+    names = list(dict.fromkeys(k for setting in result.settings for k in setting))
+    rows = [[r["seed"], *[f"{r['params'][k]:g}" if k in r["params"] else "-" for k in names],
+             r["cost"], r["uavs"],
              r["distance"], r["violations"], r["converged_at"]] for r in result.runs()]
     return format_table(["seed", *names, "cost (yuan)", "uavs", "distance (m)", "violations",
                          "converged at"], rows,

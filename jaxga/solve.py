@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import jax
@@ -21,13 +21,14 @@ from .astar import FlightMap, flight_map as scenario_flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate_indices
 from .ga.decode import routes_of
-from .ga.engine import RunOutput, run
+from .ga.engine import advance, best_so_far, init
 from .ga.instance import make_instance
 from .params import Config, GAParams, Params, default_ga_params, params_from_scenario, with_overrides
 from .plan import Plan
 from .scenario import Scenario, load_scenario
 
 BASE_SEED = 0
+DEFAULT_CHUNK = 10
 _compiled_programs: dict[Any, Any] = {}
 _lowerings = 0
 
@@ -42,45 +43,63 @@ def run_key(seed: int) -> jax.Array:
     return jax.random.fold_in(jax.random.key(BASE_SEED), seed)
 
 
-def _batched(keys, distances, params, ga, config: Config) -> RunOutput:
+def _start_batch(keys, distances, params, ga, config: Config):
+    def one(key, p):
+        inst = make_instance(distances, p)
+        state = init(key, inst, ga, config)
+        return state, (state.cost.min(), state.cost.mean(), *best_so_far(state, inst, config))
+
+    return jax.vmap(one)(keys, params)
+
+
+def _advance_batch(state, done, distances, params, ga, config: Config, length: int):
+    return jax.vmap(lambda s, p: advance(s, done, make_instance(distances, p), ga, config, length),
+                    in_axes=(0, 0))(state, params)
+
+
+def _program(function, static: dict, args):
+    """``function`` compiled for these static arguments and argument shapes, on first use."""
     global _lowerings
-    _lowerings += 1  # runs while tracing only
-    return jax.vmap(lambda k, p: run(k, make_instance(distances, p), ga, config))(keys, params)
-
-
-def _program(config: Config, args):
-    """The compiled batched GA for ``config`` and these argument shapes, compiled on first use."""
-    signature = (config, jax.tree.structure(args),
+    signature = (function.__name__, tuple(sorted(static.items())), jax.tree.structure(args),
                  tuple((x.shape, str(x.dtype)) for x in jax.tree.leaves(args)))
     if signature not in _compiled_programs:
-        jitted = jax.jit(_batched, static_argnames="config")
-        _compiled_programs[signature] = jitted.lower(*args, config=config).compile()
+        _lowerings += 1
+        jitted = jax.jit(function, static_argnames=tuple(static))
+        _compiled_programs[signature] = jitted.lower(*args, **static).compile()
     return _compiled_programs[signature]
 
 
-def settings_grid(base: Params, overrides: Mapping[str, Any] | None):
-    """Broadcast named overrides (scalars or arrays) into one :class:`Params` per setting.
+Settings = Mapping[str, Any] | Sequence[Mapping[str, float]] | None
 
-    Returns:
-        (shape of the settings, the settings' values by name as arrays of that shape,
-        a list of Params in C order).
+
+def settings_list(params: Settings) -> tuple[tuple[int, ...], list[dict[str, float]]]:
+    """The parameter settings of a batch, as (settings shape, one override dict per setting in
+    C order).
+
+    ``params`` is either a mapping of names to numbers or arrays, broadcast together (shape:
+    the broadcast shape), or a sequence of override mappings, one per setting (shape (S,));
+    a setting leaves every parameter it does not name at the scenario's value.
     """
-    overrides = dict(overrides or {})
-    arrays = {}
-    for name, value in overrides.items():
+    if params is None:
+        return (), [{}]
+    if isinstance(params, Mapping):
+        arrays = {}
+        for name, value in params.items():
+            try:
+                arrays[name] = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ParameterError(f"parameter {name!r}: expected numbers (got {value!r})") from None
         try:
-            arrays[name] = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError(f"parameter {name!r}: expected numbers (got {value!r})") from None
-    try:
-        shape = np.broadcast_shapes(*(a.shape for a in arrays.values())) if arrays else ()
-    except ValueError:
-        shapes = ", ".join(f"{k}: {a.shape}" for k, a in arrays.items())
-        raise ParameterError(f"parameters: value shapes do not broadcast ({shapes})") from None
-    arrays = {k: np.broadcast_to(a, shape) for k, a in arrays.items()}
-    runs = [with_overrides(base, {k: float(a[idx]) for k, a in arrays.items()})
-            for idx in np.ndindex(shape)]
-    return shape, arrays, runs
+            shape = np.broadcast_shapes(*(a.shape for a in arrays.values())) if arrays else ()
+        except ValueError:
+            shapes = ", ".join(f"{k}: {a.shape}" for k, a in arrays.items())
+            raise ParameterError(f"parameters: value shapes do not broadcast ({shapes})") from None
+        arrays = {k: np.broadcast_to(a, shape) for k, a in arrays.items()}
+        return shape, [{k: float(a[i]) for k, a in arrays.items()} for i in np.ndindex(shape)]
+    settings = [dict(s) for s in params]
+    if not settings:
+        raise ParameterError("parameters: the list of settings is empty")
+    return (len(settings),), settings
 
 
 def _seed_list(seeds: int | Sequence[int], seed_start: int) -> np.ndarray:
@@ -94,11 +113,20 @@ def _seed_list(seeds: int | Sequence[int], seed_start: int) -> np.ndarray:
     return values.astype(int)
 
 
+def _positive_or_none(name: str, value: float | None) -> float | None:
+    if value is not None and not (isinstance(value, (int, float)) and value > 0):
+        raise JaxgaError(f"{name}: must be a positive number (got {value!r})")
+    return value
+
+
 def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
-          seed_start: int = 0, params: Mapping[str, Any] | None = None, population: int = 300,
+          seed_start: int = 0, params: Settings = None, population: int = 300,
           generations: int = 200, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
-          ga_params: GAParams | None = None, flight_map: FlightMap | None = None) -> "Result":
+          ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
+          time_limit: float | None = None, patience: int | None = None,
+          chunk: int = DEFAULT_CHUNK, progress: Callable[[int, int], None] | None = None
+          ) -> "Result":
     """Run the GA for every (parameter setting, seed) in one batched call.
 
     Args:
@@ -106,14 +134,20 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         variant: ``hybrid``, ``aga`` or ``sga`` (Table 5 of the paper).
         seeds: a number of seeds (``seed_start .. seed_start + seeds - 1``) or a list.
         seed_start: first seed when ``seeds`` is a number.
-        params: parameter overrides by name (see :data:`jaxga.params.OVERRIDE_NAMES`); each a
-            number or an array. Arrays broadcast together into the settings' shape.
+        params: parameter overrides (names: :data:`jaxga.params.OVERRIDE_NAMES`): a mapping
+            of numbers or arrays that broadcast together, or a list of override mappings,
+            one per setting (see :func:`settings_list`).
         population: NIND. generations: MAXGEN.
         split: ``optimal`` or ``greedy``.
         policy: timing policy (default: the scenario's).
         tournament, generation_gap, nnc_share: see :class:`~jaxga.params.Config`.
         ga_params: GA rates and NNC weights (default: the paper's).
         flight_map: precomputed distances (default: computed or read from the cache).
+        time_limit: stop after the chunk during which this many seconds of GA have passed.
+        patience: stop once no run's best has improved for this many generations.
+        chunk: generations per compiled call; checks, progress and stops happen between
+            chunks. It changes no result.
+        progress: called as ``progress(generations_done, generations)`` after each chunk.
 
     Returns:
         A :class:`Result` whose arrays have shape ``settings_shape + (number of seeds,)``.
@@ -126,9 +160,15 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
+    time_limit = _positive_or_none("time_limit", time_limit)
+    patience = _positive_or_none("patience", patience)
+    if not isinstance(chunk, int) or chunk < 1:
+        raise JaxgaError(f"chunk: must be a whole number >= 1 (got {chunk!r})")
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
     seed_values = _seed_list(seeds, seed_start)
-    shape, settings, run_params = settings_grid(params_from_scenario(scenario), params)
+    shape, settings = settings_list(params)
+    base = params_from_scenario(scenario)
+    run_params = [with_overrides(base, s) for s in settings]
     config = Config(population=population, generations=generations,
                     generation_gap=generation_gap, tournament=tournament, variant=variant,
                     split=split, policy=policy or scenario.policy,
@@ -138,18 +178,56 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32), *per_run)
     keys = jax.vmap(run_key)(jnp.asarray(np.tile(seed_values, len(run_params))))
     ga = jax.tree.map(jnp.asarray, ga_params if ga_params is not None else default_ga_params())
-    args = (keys, jnp.asarray(fm.distances, jnp.float32), batched, ga)
+    distances = jnp.asarray(fm.distances, jnp.float32)
+    length = min(chunk, max(generations, 1))
 
-    started = time.perf_counter()
-    program = _program(config, args)
-    compiled = time.perf_counter()
-    out = jax.block_until_ready(program(*args))
-    finished = time.perf_counter()
+    compile_s = run_s = 0.0
+    clock = time.perf_counter()
+    start = _program(_start_batch, {"config": config}, (keys, distances, batched, ga))
+    compile_s += time.perf_counter() - clock
+    clock = time.perf_counter()
+    state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(
+        start(keys, distances, batched, ga))
+    run_s += time.perf_counter() - clock
+    best_parts, mean_parts = [np.asarray(best0)[:, None]], [np.asarray(mean0)[:, None]]
+
+    done = 0
+    while done < generations:
+        args = (state, jnp.asarray(done, jnp.int32), distances, batched, ga)
+        clock = time.perf_counter()
+        program = _program(_advance_batch, {"config": config, "length": length}, args)
+        compile_s += time.perf_counter() - clock
+        clock = time.perf_counter()
+        state, out = jax.block_until_ready(program(*args))
+        run_s += time.perf_counter() - clock
+        steps = min(length, generations - done)
+        done += steps
+        best_parts.append(np.asarray(out.best)[:, :steps])
+        mean_parts.append(np.asarray(out.mean)[:, :steps])
+        tour, starts, cost = out.tour, out.starts, out.cost
+        if progress is not None:
+            progress(done, generations)
+        if time_limit is not None and run_s >= time_limit:
+            break
+        if patience is not None and _stalled(np.concatenate(best_parts, axis=1), patience):
+            break
 
     batch_shape = shape + (len(seed_values),)
-    arrays = {k: np.asarray(v).reshape(batch_shape + np.shape(v)[1:]) for k, v in out._asdict().items()}
-    return Result.build(scenario, fm, config, seed_values, settings, per_run, arrays,
-                        compile_s=compiled - started, run_s=finished - compiled)
+    arrays = {
+        "tour": np.asarray(tour), "starts": np.asarray(starts), "cost": np.asarray(cost),
+        "best_history": np.concatenate(best_parts, axis=1),
+        "mean_history": np.concatenate(mean_parts, axis=1),
+    }
+    arrays = {k: v.reshape(batch_shape + v.shape[1:]) for k, v in arrays.items()}
+    return Result.build(scenario, fm, config, seed_values, shape, settings, per_run, arrays,
+                        compile_s=compile_s, run_s=run_s)
+
+
+def _stalled(best_history: np.ndarray, patience: int) -> bool:
+    """Whether no run's best improved during the last ``patience`` generations."""
+    if best_history.shape[1] <= patience:
+        return False
+    return bool((best_history[:, -1] >= best_history[:, -1 - patience]).all())
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -160,7 +238,8 @@ class Result:
     Attributes:
         scenario, flight_map, config: what was solved, and how.
         seeds: (S,) the seeds.
-        settings: parameter values by name, each of ``settings_shape``.
+        settings_shape: shape of the parameter settings (``()`` for none).
+        settings: the override mapping of each setting, flat in C order.
         params: per-run parameters, flat in C order of the batch.
         tours: (..., n) best tour of each run (points 0..n-1).
         starts: (..., n) bool route starts of that tour.
@@ -175,7 +254,8 @@ class Result:
     flight_map: FlightMap
     config: Config
     seeds: np.ndarray
-    settings: dict[str, np.ndarray]
+    settings_shape: tuple[int, ...]
+    settings: list[dict[str, float]]
     params: list[Params]
     tours: np.ndarray
     starts: np.ndarray
@@ -187,7 +267,8 @@ class Result:
     run_s: float
 
     @classmethod
-    def build(cls, scenario, fm, config, seeds, settings, params, arrays, *, compile_s, run_s):
+    def build(cls, scenario, fm, config, seeds, settings_shape, settings, params, arrays, *,
+              compile_s, run_s):
         """Score each run's best tour with the oracle and assemble the result."""
         tours = arrays["tour"].reshape(-1, scenario.n)
         starts = arrays["starts"].reshape(-1, scenario.n)
@@ -195,7 +276,7 @@ class Result:
                                   ids=scenario.node_ids)
                  for t, s, p in zip(tours, starts, params)]
         return cls(scenario=scenario, flight_map=fm, config=config, seeds=seeds,
-                   settings=settings, params=params, tours=arrays["tour"], starts=arrays["starts"],
+                   settings_shape=settings_shape, settings=settings, params=params, tours=arrays["tour"], starts=arrays["starts"],
                    fitness=arrays["cost"], best_history=arrays["best_history"],
                    mean_history=arrays["mean_history"], plans=plans, compile_s=compile_s,
                    run_s=run_s)
@@ -204,6 +285,11 @@ class Result:
     def batch_shape(self) -> tuple[int, ...]:
         """``settings_shape + (number of seeds,)``."""
         return self.fitness.shape
+
+    @property
+    def generations_done(self) -> int:
+        """Generations run (fewer than configured when a time limit or patience stopped it)."""
+        return self.best_history.shape[-1] - 1
 
     def _grid(self, values) -> np.ndarray:
         return np.asarray(values).reshape(self.batch_shape)
@@ -268,10 +354,10 @@ class Result:
         converged = self.converged_at.reshape(-1)
         records = []
         for flat, plan in enumerate(self.plans):
-            index = np.unravel_index(flat, self.batch_shape)
+            setting, seed = divmod(flat, len(self.seeds))
             records.append({
-                "seed": int(self.seeds[index[-1]]),
-                "params": {k: float(v[index[:-1]]) for k, v in self.settings.items()},
+                "seed": int(self.seeds[seed]),
+                "params": dict(self.settings[setting]),
                 "cost": plan.cost,
                 "uavs": plan.uavs,
                 "distance": plan.distance,
@@ -287,6 +373,7 @@ class Result:
             "best": self.plan().to_dict(),
             "runs": self.runs(),
             "timing": {"compile_s": self.compile_s, "run_s": self.run_s},
+            "generations_done": self.generations_done,
             "config": dataclasses.asdict(self.config),
             "scenario": {"name": self.scenario.name, "fingerprint": self.scenario.fingerprint()},
         }

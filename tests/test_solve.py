@@ -59,7 +59,7 @@ def test_new_parameter_values_do_not_recompile(open20):
     other = solve(open20, seeds=1, params={"speed": [0.7, 0.9, 1.1], "penalty_scale": 2.0}, **SMALL)
     assert lowering_count() == before
     assert other.compile_s < 0.5
-    assert other.settings["speed"].tolist() == [0.7, 0.9, 1.1]
+    assert [s["speed"] for s in other.settings] == [0.7, 0.9, 1.1]
     assert float(other.params[2].speed) == 1.1 and float(other.params[2].late_per_s) == pytest.approx(33.4)
 
 
@@ -116,3 +116,35 @@ def test_bad_arguments_are_named(open20, kwargs, words):
 def test_parameter_error_is_a_jaxga_error():
     """ParameterError is caught by `except JaxgaError`."""
     assert issubclass(ParameterError, jaxga.JaxgaError)
+
+
+def test_chunking_changes_no_result(alone, open20):
+    """Running the generations in chunks of 3 (with a partial last chunk) or 10 is identical."""
+    chunked = solve(open20, seeds=[5], chunk=3, **SMALL)
+    np.testing.assert_array_equal(alone.tours, chunked.tours)
+    np.testing.assert_array_equal(alone.best_history, chunked.best_history)
+    np.testing.assert_array_equal(alone.mean_history, chunked.mean_history)
+
+
+def test_stopping_rules(open20):
+    """A tiny time limit stops after the first chunk; patience stops a stalled run early;
+    progress is reported after each chunk."""
+    seen = []
+    quick = solve(open20, seeds=[5], population=30, generations=40, chunk=4, time_limit=1e-9,
+                  progress=lambda done, total: seen.append((done, total)))
+    assert quick.generations_done == 4 and seen == [(4, 40)]
+    assert quick.best_history.shape == (1, 5)
+    patient = solve(open20, seeds=[5], population=30, generations=400, chunk=4, patience=8)
+    assert patient.generations_done < 400
+    best = patient.best_history[0]
+    assert best[-1] == best[-9]
+
+
+def test_list_of_settings(open20):
+    """A list of settings overrides only what each names: service=40 sets point 1's 60 s too,
+    while a speed-only setting keeps it."""
+    r = solve(open20, seeds=1, params=[{"speed": 1.5}, {"service": 40.0}], **SMALL)
+    assert r.batch_shape == (2, 1)
+    assert float(r.params[0].service[0]) == 60.0 and float(r.params[1].service[0]) == 40.0
+    assert float(r.params[1].speed) == pytest.approx(0.8)
+    assert [rec["params"] for rec in r.runs()] == [{"speed": 1.5}, {"service": 40.0}]

@@ -6,7 +6,9 @@ children decoded by the route split, and the best ``elites`` of the old populati
 over (generation gap GGAP). ``lax.scan`` runs the generations; best and mean penalised cost
 are recorded per generation, generation 0 being the initial population.
 
-Everything here is one run; :mod:`jaxga.solve` vmaps it over runs.
+Everything here is one run; :mod:`jaxga.solve` vmaps it over runs and drives the chunks of
+generations from the host (progress, time limits), which changes no result: the PRNG key
+travels in the state.
 """
 
 from __future__ import annotations
@@ -36,14 +38,14 @@ class GAState:
     key: jax.Array         # PRNG key of the next generation
 
 
-class RunOutput(NamedTuple):
-    """What one run returns."""
+class Chunk(NamedTuple):
+    """What one run reports after a chunk of generations."""
 
-    tour: jax.Array          # (n,) int32 best tour
-    starts: jax.Array        # (n,) bool route starts of the best tour's split
-    cost: jax.Array          # () penalised cost of the best tour
-    best_history: jax.Array  # (G + 1,) best penalised cost per generation
-    mean_history: jax.Array  # (G + 1,) mean penalised cost per generation
+    best: jax.Array          # (C,) best penalised cost after each generation of the chunk
+    mean: jax.Array          # (C,) mean penalised cost after each generation
+    tour: jax.Array          # (n,) int32 best tour so far
+    starts: jax.Array        # (n,) bool route starts of that tour's split
+    cost: jax.Array          # () its penalised cost
 
 
 def _fitness(tours, inst: Instance, config: Config):
@@ -104,23 +106,28 @@ def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAStat
     )
 
 
-def run(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> RunOutput:
-    """A whole run: ``config.generations`` generations from :func:`init`."""
-    state = init(key, inst, ga, config)
-
-    def generation(state, _):
-        state = step(state, inst, ga, config)
-        return state, (state.cost.min(), state.cost.mean())
-
-    final, (best, mean) = jax.lax.scan(generation, state, None, length=config.generations)
-    winner = jnp.argmin(final.cost)
-    tour = final.population[winner]
+def best_so_far(state: GAState, inst: Instance, config: Config):
+    """(tour, route starts, penalised cost) of the population's best individual."""
+    winner = jnp.argmin(state.cost)
+    tour = state.population[winner]
     decoded = decode(tour, inst, split=config.split, policy=config.policy,
                      max_routes=config.max_routes)
-    return RunOutput(
-        tour=tour,
-        starts=decoded.starts,
-        cost=final.cost[winner],
-        best_history=jnp.concatenate([state.cost.min()[None], best]),
-        mean_history=jnp.concatenate([state.cost.mean()[None], mean]),
-    )
+    return tour, decoded.starts, state.cost[winner]
+
+
+def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
+            length: int) -> tuple[GAState, Chunk]:
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all.
+
+    Args:
+        done: () int32 generations already run; the same for every run of a batch, so that
+            under ``vmap`` the stop stays a real branch.
+        length: generations per chunk (static).
+    """
+    def generation(state, index):
+        state = jax.lax.cond(done + index < config.generations,
+                             lambda s: step(s, inst, ga, config), lambda s: s, state)
+        return state, (state.cost.min(), state.cost.mean())
+
+    state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
+    return state, Chunk(best, mean, *best_so_far(state, inst, config))
