@@ -185,7 +185,7 @@ def _write_solve_outputs(result, best: Plan, out: Path) -> None:
     plots.convergence(result.best_history.reshape(-1, result.best_history.shape[-1]),
                       result.mean_history.reshape(-1, result.mean_history.shape[-1]),
                       out / "convergence.png",
-                      title=f"{result.scenario.name}, {result.config.variant}: "
+                      title=f"{result.scenario.name}, {result.variant}: "
                             f"{len(result.plans)} run(s), best {best.cost:.2f} yuan")
     plots.schedule_chart(best, out / "schedule.png")
 

@@ -154,6 +154,9 @@ class GAParams:
             windows, urgency.
         nnc_noise: probability that a randomised NNC construction takes the runner-up
             candidate instead of the best at a step.
+        nnc_init: bool (): seed the initial population with NNC tours (``hybrid``).
+        adaptive: bool (): adaptive rates of formula (15) (``hybrid``, ``aga``); else the
+            fixed rates (``sga``).
     """
 
     crossover_high: chex.Array
@@ -164,18 +167,28 @@ class GAParams:
     mutation_fixed: chex.Array
     nnc_weights: chex.Array
     nnc_noise: chex.Array
-
-
-def default_ga_params() -> GAParams:
-    """The paper's rates (pc1 0.9, pc2 0.6, pm1 0.5, pm2 0.1; sga 0.9 / 0.1) and NNC weights
-    (0.6, 0.3, 0.1)."""
-    f = lambda x: np.asarray(x, dtype=np.float32)  # noqa: E731
-    return GAParams(crossover_high=f(0.9), crossover_low=f(0.6), mutation_high=f(0.5),
-                    mutation_low=f(0.1), crossover_fixed=f(0.9), mutation_fixed=f(0.1),
-                    nnc_weights=f([0.6, 0.3, 0.1]), nnc_noise=f(0.2))
+    nnc_init: chex.Array
+    adaptive: chex.Array
 
 
 VARIANTS = ("hybrid", "aga", "sga")
+
+
+def variant_ga_params(variant: str = "hybrid") -> GAParams:
+    """The paper's GA parameters for a variant of Table 5: rates pc1 0.9, pc2 0.6, pm1 0.5,
+    pm2 0.1 (fixed 0.9 / 0.1 for ``sga``), NNC weights (0.6, 0.3, 0.1), NNC seeding for
+    ``hybrid`` only. The variant is data, not a compile-time choice: all three share one
+    compiled program."""
+    from .errors import JaxgaError
+
+    if variant not in VARIANTS:
+        raise JaxgaError(f"variant: must be one of {', '.join(VARIANTS)} (got {variant!r})")
+    f = lambda x: np.asarray(x, dtype=np.float32)  # noqa: E731
+    return GAParams(crossover_high=f(0.9), crossover_low=f(0.6), mutation_high=f(0.5),
+                    mutation_low=f(0.1), crossover_fixed=f(0.9), mutation_fixed=f(0.1),
+                    nnc_weights=f([0.6, 0.3, 0.1]), nnc_noise=f(0.2),
+                    nnc_init=np.asarray(variant == "hybrid"),
+                    adaptive=np.asarray(variant != "sga"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,19 +201,17 @@ class Config:
         generation_gap: GGAP, the share of the population replaced by offspring each
             generation; the best ``population - round(gap * population)`` survive.
         tournament: tournament size.
-        variant: ``hybrid`` (NNC seeds + adaptive rates), ``aga`` (random + adaptive) or
-            ``sga`` (random + fixed rates).
         split: ``optimal`` or ``greedy`` route splitting.
         policy: timing policy, ``wait`` or ``no_wait``.
         max_routes: static upper bound on the fleet size of every run of a batch.
-        nnc_share: share of the initial population built by NNC (``hybrid`` only).
+        nnc_share: share of the initial population built by NNC when the run's GA parameters
+            ask for NNC seeding (``hybrid``).
     """
 
     population: int = 300
     generations: int = 200
     generation_gap: float = 0.9
     tournament: int = 2
-    variant: str = "hybrid"
     split: str = "optimal"
     policy: str = "wait"
     max_routes: int = 5
@@ -217,7 +228,6 @@ class Config:
             ("generation_gap", self.generation_gap, 0 < self.generation_gap <= 1, "in (0, 1]"),
             ("tournament", self.tournament, isinstance(self.tournament, int) and self.tournament >= 1,
              "a whole number >= 1"),
-            ("variant", self.variant, self.variant in VARIANTS, f"one of {', '.join(VARIANTS)}"),
             ("split", self.split, self.split in ("optimal", "greedy"), "'optimal' or 'greedy'"),
             ("policy", self.policy, self.policy in ("wait", "no_wait"), "'wait' or 'no_wait'"),
             ("max_routes", self.max_routes, isinstance(self.max_routes, int) and self.max_routes >= 1,
@@ -245,12 +255,7 @@ class Config:
 
     @property
     def seeded(self) -> int:
-        """Individuals of the initial population built by NNC."""
-        if self.variant != "hybrid":
+        """Individuals of the initial population built by NNC in NNC-seeded runs."""
+        if self.nnc_share == 0:
             return 0
         return max(1, int(round(self.nnc_share * self.population)))
-
-    @property
-    def adaptive(self) -> bool:
-        """Whether the rates follow formula (15)."""
-        return self.variant != "sga"

@@ -114,6 +114,6 @@ def runs_table(result) -> str:
              r["distance"], r["violations"], r["converged_at"]] for r in result.runs()]
     return format_table(["seed", *names, "cost (yuan)", "uavs", "distance (m)", "violations",
                          "converged at"], rows,
-                        title=f"{len(rows)} run(s): {result.config.variant}, split "
+                        title=f"{len(rows)} run(s): {result.variant}, split "
                               f"{result.config.split}, policy {result.config.policy}, "
                               f"{result.config.population} x {result.config.generations}")

@@ -23,7 +23,7 @@ from .evaluate import evaluate_indices
 from .ga.decode import routes_of
 from .ga.engine import advance, best_so_far, init
 from .ga.instance import make_instance
-from .params import Config, GAParams, Params, default_ga_params, params_from_scenario, with_overrides
+from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
 from .plan import Plan
 from .scenario import Scenario, load_scenario
 
@@ -141,7 +141,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         split: ``optimal`` or ``greedy``.
         policy: timing policy (default: the scenario's).
         tournament, generation_gap, nnc_share: see :class:`~jaxga.params.Config`.
-        ga_params: GA rates and NNC weights (default: the paper's).
+        ga_params: GA rates and NNC weights (default: the paper's for ``variant``; when given,
+            it decides the variant's behaviour and ``variant`` only labels the result).
         flight_map: precomputed distances (default: computed or read from the cache).
         time_limit: stop after the chunk during which this many seconds of GA have passed.
         patience: stop once no run's best has improved for this many generations.
@@ -169,15 +170,15 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     shape, settings = settings_list(params)
     base = params_from_scenario(scenario)
     run_params = [with_overrides(base, s) for s in settings]
+    ga_defaults = variant_ga_params(variant)
     config = Config(population=population, generations=generations,
-                    generation_gap=generation_gap, tournament=tournament, variant=variant,
-                    split=split, policy=policy or scenario.policy,
+                    generation_gap=generation_gap, tournament=tournament, split=split, policy=policy or scenario.policy,
                     max_routes=int(max(float(p.fleet) for p in run_params)), nnc_share=nnc_share)
 
     per_run = [p for p in run_params for _ in seed_values]
     batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32), *per_run)
     keys = jax.vmap(run_key)(jnp.asarray(np.tile(seed_values, len(run_params))))
-    ga = jax.tree.map(jnp.asarray, ga_params if ga_params is not None else default_ga_params())
+    ga = jax.tree.map(jnp.asarray, ga_params if ga_params is not None else ga_defaults)
     distances = jnp.asarray(fm.distances, jnp.float32)
     length = min(chunk, max(generations, 1))
 
@@ -219,8 +220,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         "mean_history": np.concatenate(mean_parts, axis=1),
     }
     arrays = {k: v.reshape(batch_shape + v.shape[1:]) for k, v in arrays.items()}
-    return Result.build(scenario, fm, config, seed_values, shape, settings, per_run, arrays,
-                        compile_s=compile_s, run_s=run_s)
+    return Result.build(scenario, fm, config, variant, seed_values, shape, settings, per_run,
+                        arrays, compile_s=compile_s, run_s=run_s)
 
 
 def _stalled(best_history: np.ndarray, patience: int) -> bool:
@@ -237,6 +238,7 @@ class Result:
 
     Attributes:
         scenario, flight_map, config: what was solved, and how.
+        variant: the GA variant.
         seeds: (S,) the seeds.
         settings_shape: shape of the parameter settings (``()`` for none).
         settings: the override mapping of each setting, flat in C order.
@@ -253,6 +255,7 @@ class Result:
     scenario: Scenario
     flight_map: FlightMap
     config: Config
+    variant: str
     seeds: np.ndarray
     settings_shape: tuple[int, ...]
     settings: list[dict[str, float]]
@@ -267,15 +270,15 @@ class Result:
     run_s: float
 
     @classmethod
-    def build(cls, scenario, fm, config, seeds, settings_shape, settings, params, arrays, *,
-              compile_s, run_s):
+    def build(cls, scenario, fm, config, variant, seeds, settings_shape, settings, params, arrays,
+              *, compile_s, run_s):
         """Score each run's best tour with the oracle and assemble the result."""
         tours = arrays["tour"].reshape(-1, scenario.n)
         starts = arrays["starts"].reshape(-1, scenario.n)
         plans = [evaluate_indices(fm.distances, p, routes_of(t, s), policy=config.policy,
                                   ids=scenario.node_ids)
                  for t, s, p in zip(tours, starts, params)]
-        return cls(scenario=scenario, flight_map=fm, config=config, seeds=seeds,
+        return cls(scenario=scenario, flight_map=fm, config=config, variant=variant, seeds=seeds,
                    settings_shape=settings_shape, settings=settings, params=params, tours=arrays["tour"], starts=arrays["starts"],
                    fitness=arrays["cost"], best_history=arrays["best_history"],
                    mean_history=arrays["mean_history"], plans=plans, compile_s=compile_s,
@@ -374,7 +377,7 @@ class Result:
             "runs": self.runs(),
             "timing": {"compile_s": self.compile_s, "run_s": self.run_s},
             "generations_done": self.generations_done,
-            "config": dataclasses.asdict(self.config),
+            "config": {"variant": self.variant, **dataclasses.asdict(self.config)},
             "scenario": {"name": self.scenario.name, "fingerprint": self.scenario.fingerprint()},
         }
 

@@ -148,3 +148,14 @@ def test_list_of_settings(open20):
     assert float(r.params[0].service[0]) == 60.0 and float(r.params[1].service[0]) == 40.0
     assert float(r.params[1].speed) == pytest.approx(0.8)
     assert [rec["params"] for rec in r.runs()] == [{"speed": 1.5}, {"service": 40.0}]
+
+
+def test_variants_share_one_program(open20):
+    """hybrid, aga and sga differ in data only: after one of them, the others compile nothing;
+    only hybrid starts from NNC tours."""
+    solve(open20, variant="hybrid", seeds=[5], **SMALL)
+    before = lowering_count()
+    runs = {v: solve(open20, variant=v, seeds=[5], **SMALL) for v in ("aga", "sga")}
+    assert lowering_count() == before
+    assert runs["aga"].variant == "aga"
+    assert not np.array_equal(runs["aga"].mean_history, runs["sga"].mean_history)

@@ -55,17 +55,17 @@ def _fitness(tours, inst: Instance, config: Config):
 
 
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAState:
-    """Generation 0: ``config.seeded`` NNC tours (the first one the plain rule), the rest random."""
+    """Generation 0: random tours; with ``ga.nnc_init``, the first ``config.seeded`` are NNC
+    tours instead (the first one the plain rule, the others randomised)."""
     k_nnc, k_random, k_next = jax.random.split(key, 3)
     n, size = inst.n, config.population
-    random = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
-        jax.random.split(k_random, size - config.seeded))
+    population = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
+        jax.random.split(k_random, size))
     if config.seeded:
         seeded = jax.vmap(lambda k, r: nnc_tour(k, inst, ga, config.policy, r))(
             jax.random.split(k_nnc, config.seeded), jnp.arange(config.seeded) > 0)
-        population = jnp.concatenate([seeded, random])
-    else:
-        population = random
+        head = jnp.where(ga.nnc_init, seeded, population[: config.seeded])
+        population = population.at[: config.seeded].set(head)
     return GAState(population=population, cost=_fitness(population, inst, config), key=k_next)
 
 
@@ -79,10 +79,9 @@ def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAStat
     parents = tournament(k_select, state.cost, 2 * pairs, config.tournament).reshape(pairs, 2)
     p1, p2 = state.population[parents[:, 0]], state.population[parents[:, 1]]
     f1, f2 = fitness[parents[:, 0]], fitness[parents[:, 1]]
-    if config.adaptive:
-        pc = adaptive_rate(jnp.maximum(f1, f2), f_max, f_avg, ga.crossover_high, ga.crossover_low)
-    else:
-        pc = jnp.full((pairs,), ga.crossover_fixed)
+    pc = jnp.where(ga.adaptive, adaptive_rate(jnp.maximum(f1, f2), f_max, f_avg,
+                                              ga.crossover_high, ga.crossover_low),
+                   ga.crossover_fixed)
     cross = jax.random.uniform(k_do_cross, (pairs,)) < pc
     keys = jax.random.split(k_cross, (pairs, 2))
     c1 = jnp.where(cross[:, None], jax.vmap(order_crossover)(keys[:, 0], p1, p2), p1)
@@ -90,10 +89,8 @@ def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAStat
     children = jnp.stack([c1, c2], axis=1).reshape(2 * pairs, -1)[: config.offspring]
     origin = jnp.stack([f1, f2], axis=1).reshape(-1)[: config.offspring]
 
-    if config.adaptive:
-        pm = adaptive_rate(origin, f_max, f_avg, ga.mutation_high, ga.mutation_low)
-    else:
-        pm = jnp.full((config.offspring,), ga.mutation_fixed)
+    pm = jnp.where(ga.adaptive, adaptive_rate(origin, f_max, f_avg, ga.mutation_high,
+                                              ga.mutation_low), ga.mutation_fixed)
     mutate = jax.random.uniform(k_do_mutate, (config.offspring,)) < pm
     mutated = jax.vmap(swap_mutation)(jax.random.split(k_mutate, config.offspring), children)
     children = jnp.where(mutate[:, None], mutated, children)

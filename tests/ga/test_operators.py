@@ -15,7 +15,7 @@ from jaxga.ga.instance import make_instance
 from jaxga.ga.mutation import swap_mutation
 from jaxga.ga.nnc import nnc_tour
 from jaxga.ga.selection import tournament
-from jaxga.params import default_ga_params, params_from_scenario
+from jaxga.params import params_from_scenario, variant_ga_params
 
 
 def _reference_ox(p1, p2, a, b):
@@ -87,7 +87,7 @@ def open_instance(open20):
 
 def test_nnc_tours_are_permutations_and_diverse(open_instance):
     """NNC gives permutations; the plain rule is the same for every key; randomised ones differ."""
-    ga = jax.tree.map(jnp.asarray, default_ga_params())
+    ga = jax.tree.map(jnp.asarray, variant_ga_params("hybrid"))
     keys = jax.random.split(jax.random.key(0), 32)
     plain = np.asarray(jax.vmap(lambda k: nnc_tour(k, open_instance, ga, "wait", False))(keys))
     varied = np.asarray(jax.vmap(lambda k: nnc_tour(k, open_instance, ga, "wait", True))(keys))
@@ -99,7 +99,7 @@ def test_nnc_tours_are_permutations_and_diverse(open_instance):
 
 def test_nnc_beats_random_tours(open_instance):
     """The plain NNC tour decodes cheaper than the best of 300 random tours."""
-    ga = jax.tree.map(jnp.asarray, default_ga_params())
+    ga = jax.tree.map(jnp.asarray, variant_ga_params("hybrid"))
     tour = nnc_tour(jax.random.key(0), open_instance, ga, "wait", False)
     cost = lambda t: decode(t, open_instance, split="optimal", policy="wait", max_routes=5).cost  # noqa: E731
     random = jax.vmap(lambda k: jax.random.permutation(k, 20))(jax.random.split(jax.random.key(1), 300))

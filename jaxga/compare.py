@@ -1,0 +1,68 @@
+"""Comparison of GA variants on one scenario (the paper's Table 5)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .params import VARIANTS
+from .solve import Result, solve
+from .stats import summarise
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Comparison:
+    """One :class:`~jaxga.solve.Result` per variant, same seeds and parameters."""
+
+    results: dict[str, Result]
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Per variant: the best run's convergence generation, UAVs, distance, cost and
+        violations (Table 5 reports the best of 10 runs), and the spread over seeds."""
+        rows = []
+        for name, r in self.results.items():
+            best = r.best_run()
+            plan = r.plans[best]
+            summary = summarise(r.cost.reshape(-1), r.uavs.reshape(-1), r.feasible.reshape(-1))
+            rows.append({
+                "variant": name,
+                "converged_at": int(r.converged_at.reshape(-1)[best]),
+                "uavs": plan.uavs,
+                "distance": plan.distance,
+                "cost": plan.cost,
+                "violations": len(plan.violations),
+                "median_cost": summary["median_cost"],
+                "worst_cost": summary["worst_cost"],
+                "median_converged_at": float(np.median(r.converged_at)),
+                "uav_counts": summary["uavs"],
+                "feasible_share": summary["feasible_share"],
+                "routes": ["-".join(map(str, route.points)) for route in plan.routes],
+                "run_s": r.run_s,
+                "compile_s": r.compile_s,
+            })
+        return rows
+
+    def to_json(self) -> dict[str, Any]:
+        """The comparison document: per variant its summary row and its runs."""
+        return {
+            "variants": {row["variant"]: {"summary": row, "runs": self.results[row["variant"]].runs()}
+                         for row in self.rows()},
+            "timing": {"compile_s": sum(r.compile_s for r in self.results.values()),
+                       "run_s": sum(r.run_s for r in self.results.values())},
+        }
+
+
+def compare(scenario, *, variants: Sequence[str] = VARIANTS, seeds: int | Sequence[int] = 10,
+            **solve_options) -> Comparison:
+    """Solve ``scenario`` with each variant on the same seeds (one batched call per variant).
+
+    Examples:
+        >>> c = compare("factory20-open", seeds=4, population=20, generations=4)
+        >>> [row["variant"] for row in c.rows()]
+        ['hybrid', 'aga', 'sga']
+    """
+    return Comparison({v: solve(scenario, variant=v, seeds=seeds, **solve_options)
+                       for v in variants})
