@@ -19,10 +19,14 @@ from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
 from .plan import Plan, parse_routes
+from .compare import compare
 from .output import write_csv, write_json
-from .report import distance_table, plan_report, runs_table, scenario_summary
+from .progress import ProgressLine
+from .progress import wanted as progress_wanted
+from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
 from .scenario import POLICIES, load_scenario, shipped_scenarios
 from .solve import solve
+from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
 
@@ -93,8 +97,32 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)}")
     ev.set_defaults(run=_evaluate)
 
+    ga = _Parser(add_help=False)
+    group = ga.add_argument_group("GA options")
+    group.add_argument("--seeds", type=int, metavar="N",
+                       help="runs per setting, seeds K .. K+N-1 (default 1; sweep and compare: 10)")
+    group.add_argument("--seed-start", type=int, default=0, metavar="K", help="first seed (default 0)")
+    group.add_argument("--generations", type=int, default=200, metavar="G",
+                       help="generations per run (default 200)")
+    group.add_argument("--population", type=int, default=300, metavar="N",
+                       help="individuals per run (default 300)")
+    group.add_argument("--split", choices=("optimal", "greedy"), default="optimal",
+                       help="route splitting of a giant tour (default optimal)")
+    group.add_argument("--policy", choices=POLICIES, help="timing policy (default: the scenario's)")
+    group.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help=f"override a parameter for every run; names: {', '.join(OVERRIDE_NAMES)}")
+    group.add_argument("--time-limit", type=float, metavar="SECONDS",
+                       help="stop after the chunk of generations in which this much GA time passed")
+    group.add_argument("--patience", type=int, metavar="G",
+                       help="stop once no run's best improved for G generations")
+    group.add_argument("--out", metavar="DIR", help="write results and charts into DIR")
+    group.add_argument("--quiet", action="store_true", help="no progress line")
+    variant = _Parser(add_help=False)
+    variant.add_argument("--variant", choices=("hybrid", "aga", "sga"), default="hybrid",
+                         help=f"GA variant (default hybrid). {VARIANT_HELP}")
+
     so = sub.add_parser(
-        "solve", parents=[common], help="plan routes with the hybrid genetic algorithm",
+        "solve", parents=[common, variant, ga], help="plan routes with the hybrid genetic algorithm",
         description="Run the GA for one or more seeds in one batched, jit-compiled call and "
                     "print the best plan: routes, per-UAV distance, times and battery, the "
                     "cost split, violations, the generation of convergence, and compile and "
@@ -102,22 +130,34 @@ def build_parser() -> argparse.ArgumentParser:
                     "a route map, a convergence chart and a schedule chart (PNG).",
         epilog="Example: jaxga solve factory20 --seeds 10 --out results/factory20",
     )
-    so.add_argument("--variant", choices=("hybrid", "aga", "sga"), default="hybrid",
-                    help=f"GA variant (default hybrid). {VARIANT_HELP}")
-    so.add_argument("--seeds", type=int, default=1, metavar="N",
-                    help="number of runs, seeds K .. K+N-1 (default 1)")
-    so.add_argument("--seed-start", type=int, default=0, metavar="K", help="first seed (default 0)")
-    so.add_argument("--generations", type=int, default=200, metavar="G",
-                    help="generations per run (default 200)")
-    so.add_argument("--population", type=int, default=300, metavar="N",
-                    help="individuals per run (default 300)")
-    so.add_argument("--split", choices=("optimal", "greedy"), default="optimal",
-                    help="route splitting of a giant tour (default optimal)")
-    so.add_argument("--policy", choices=POLICIES, help="timing policy (default: the scenario's)")
-    so.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                    help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)}")
-    so.add_argument("--out", metavar="DIR", help="write plan, runs and charts into DIR")
-    so.set_defaults(run=_solve)
+    so.set_defaults(run=_solve, default_seeds=1)
+
+    sw = sub.add_parser(
+        "sweep", parents=[common, variant, ga], help="sensitivity sweep in one batched call",
+        description="Vary parameters (one at a time around the scenario's values, or over the "
+                    "full grid), run every setting for every seed in one batched call, and "
+                    "print a summary per setting: mean, std, best and worst cost, UAV counts. "
+                    "With --out, also write sweep.json, runs.csv, summary.csv and one chart "
+                    "per parameter (cost, distance and UAVs against the parameter).",
+        epilog="Example (the paper's Tables 6 and 9): jaxga sweep factory20 --param "
+               "speed=0.5,0.8,1.5,3 --param service=30,40,55,60 --seeds 10 --out results/sweep",
+    )
+    sw.add_argument("--param", action="append", default=[], metavar="NAME=V1,V2,...",
+                    required=True, help="a parameter and its values (repeat for several); "
+                                        "energy_scale and penalty_scale are factors (0.5 is -50 %%)")
+    sw.add_argument("--mode", choices=("one-at-a-time", "grid"), default="one-at-a-time",
+                    help="vary each parameter alone (default) or run the full product")
+    sw.set_defaults(run=_sweep, default_seeds=10)
+
+    co = sub.add_parser(
+        "compare", parents=[common, ga], help="hybrid, aga and sga side by side (Table 5)",
+        description="Solve with the three GA variants on the same seeds and print, per "
+                    "variant, the best run's convergence generation, UAVs, distance, cost, "
+                    "violations and routes, with the median and worst cost over seeds. With "
+                    "--out, also write compare.json and a chart of the convergence curves.",
+        epilog="Example: jaxga compare factory20 --seeds 10 --out results/compare",
+    )
+    co.set_defaults(run=_compare, default_seeds=10)
     return parser
 
 
@@ -145,13 +185,29 @@ def _evaluate(args) -> int:
     return _print_plan(plan, args.json)
 
 
+def _seeds(args) -> int:
+    """--seeds as given, else the command's default."""
+    return args.seeds if args.seeds is not None else args.default_seeds
+
+
+def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
+    """The keyword arguments of solve() that the GA options give."""
+    seeds = _seeds(args)
+    show = progress_wanted(args.quiet)
+    return dict(
+        seeds=seeds, seed_start=args.seed_start, population=args.population,
+        generations=args.generations, split=args.split, policy=args.policy,
+        time_limit=args.time_limit, patience=args.patience,
+        flight_map=flight_map(scenario, use_cache=not args.no_cache),
+        progress=ProgressLine(seeds * runs_per_seed, f"{args.command} {scenario.name}") if show else None,
+    )
+
+
 def _solve(args) -> int:
     scenario = load_scenario(args.scenario)
     overrides = dict(_parse_set(s) for s in args.set)
-    fm = flight_map(scenario, use_cache=not args.no_cache)
-    result = solve(scenario, variant=args.variant, seeds=args.seeds, seed_start=args.seed_start,
-                   params=overrides, population=args.population, generations=args.generations,
-                   split=args.split, policy=args.policy, flight_map=fm)
+    result = solve(scenario, variant=args.variant, params=overrides,
+                   **_solve_options(args, scenario))
     best = result.plan()
     if args.out:
         _write_solve_outputs(result, best, Path(args.out))
@@ -168,13 +224,78 @@ def _solve(args) -> int:
         print(plan_report(best))
         flat = result.best_run()
         print(f"\nbest run: seed {result.runs()[flat]['seed']}, converged at generation "
-              f"{int(result.converged_at.reshape(-1)[flat])} of {result.config.generations}; "
+              f"{int(result.converged_at.reshape(-1)[flat])} of {result.generations_done}; "
               f"compile {result.compile_s:.1f} s, run {result.run_s:.2f} s "
               f"({len(result.plans)} run(s) in one batched call)")
         if args.out:
             print(f"wrote {args.out}/: plan.json, solve.json, runs.csv, route-map.png, "
                   "convergence.png, schedule.png")
     return 0 if best.feasible else EXIT_INFEASIBLE
+
+
+def _parse_param(text: str) -> tuple[str, list[float]]:
+    name, sep, values = text.partition("=")
+    if not sep or not values.strip():
+        raise ParameterError(f"--param {text!r}: expected NAME=V1,V2,..., e.g. speed=0.5,0.8")
+    try:
+        return name.strip(), [float(v) for v in values.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError(f"--param {text!r}: the values must be numbers") from None
+
+
+def _sweep(args) -> int:
+    scenario = load_scenario(args.scenario)
+    values = dict(_parse_param(p) for p in args.param)
+    base = dict(_parse_set(s) for s in args.set)
+    settings = len(sweep_settings(values, args.mode, base))
+    study = sweep(scenario, values, mode=args.mode, base=base, variant=args.variant,
+                  **_solve_options(args, scenario, settings))
+    if args.out:
+        out = Path(args.out)
+        write_json(out / "sweep.json", study.to_json())
+        write_csv(out / "runs.csv", study.records())
+        write_csv(out / "summary.csv", study.summary_rows())
+        for name in values:
+            plots.sensitivity(study, name, out / f"sensitivity-{name}.png")
+    infeasible = [s for s in study.settings() if s["summary"]["feasible_share"] == 0]
+    for s in infeasible:
+        print(f"warning: no feasible plan for setting {s['params']}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(study.to_json()))
+    else:
+        if infeasible:
+            print(f"warning: {len(infeasible)} setting(s) without a feasible plan")
+        print(sweep_table(study))
+        r = study.result
+        print(f"\n{len(r.plans)} runs in one batched call: compile {r.compile_s:.1f} s, "
+              f"run {r.run_s:.2f} s")
+        if args.out:
+            print(f"wrote {args.out}/: sweep.json, runs.csv, summary.csv, "
+                  + ", ".join(f"sensitivity-{n}.png" for n in values))
+    return EXIT_INFEASIBLE if infeasible else 0
+
+
+def _compare(args) -> int:
+    scenario = load_scenario(args.scenario)
+    overrides = dict(_parse_set(s) for s in args.set)
+    comparison = compare(scenario, params=overrides, **_solve_options(args, scenario))
+    if args.out:
+        out = Path(args.out)
+        write_json(out / "compare.json", comparison.to_json())
+        plots.variant_convergence(comparison, out / "convergence.png")
+    rows = comparison.rows()
+    infeasible = [r["variant"] for r in rows if r["violations"]]
+    for name in infeasible:
+        print(f"warning: {name} found no feasible plan", file=sys.stderr)
+    if args.json:
+        print(json.dumps(comparison.to_json()))
+    else:
+        if infeasible:
+            print(f"warning: no feasible plan from {', '.join(infeasible)}")
+        print(compare_table(comparison))
+        if args.out:
+            print(f"\nwrote {args.out}/: compare.json, convergence.png")
+    return EXIT_INFEASIBLE if infeasible else 0
 
 
 def _write_solve_outputs(result, best: Plan, out: Path) -> None:

@@ -161,3 +161,52 @@ def schedule_chart(plan: Plan, path: str | Path) -> Path:
     ax.grid(True, axis="x", alpha=0.3)
     return _save(fig, path)
 
+
+
+def sensitivity(sweep, name: str, path: str | Path) -> Path:
+    """Cost, distance and UAVs against one swept parameter: each seed as a dot, the mean as a
+    line, the min-max spread as a band (the paper's Figures 8-11)."""
+    groups: dict[float, list[dict]] = {}
+    for setting in sweep.settings():
+        if name in setting["params"]:
+            groups.setdefault(setting["params"][name], []).extend(setting["runs"])
+    xs = sorted(groups)
+    fig = Figure(figsize=(13, 4))
+    axes = fig.subplots(1, 3)
+    for ax, key, label in zip(axes, ("cost", "distance", "uavs"),
+                              ("cost (yuan)", "distance (m)", "UAVs")):
+        values = [np.array([r[key] for r in groups[x]], dtype=float) for x in xs]
+        for x, v in zip(xs, values):
+            jitter = (np.arange(len(v)) - (len(v) - 1) / 2) * 0.004 * (max(xs) - min(xs) or 1)
+            ax.scatter(x + jitter, v, s=14, alpha=0.6, color="#1f77b4",
+                       label="runs" if x == xs[0] else None)
+        ax.plot(xs, [v.mean() for v in values], color="#d62728", lw=2, marker="o", label="mean")
+        ax.fill_between(xs, [v.min() for v in values], [v.max() for v in values],
+                        color="#d62728", alpha=0.12, label="min to max")
+        ax.set(xlabel=name, ylabel=label)
+        ax.set_xticks(xs)
+        ax.grid(True, alpha=0.3)
+        if key == "uavs":
+            ax.yaxis.get_major_locator().set_params(integer=True)
+    axes[0].legend(fontsize=8)
+    seeds = len(sweep.result.seeds)
+    fig.suptitle(f"{sweep.result.scenario.name}: sensitivity to {name} ({seeds} seeds per value)")
+    return _save(fig, path)
+
+
+def variant_convergence(comparison, path: str | Path) -> Path:
+    """Best penalised cost per generation of each variant: median over seeds and min-max band."""
+    fig = Figure(figsize=(8, 4.8))
+    ax = fig.add_subplot()
+    for k, (name, result) in enumerate(comparison.results.items()):
+        best = result.best_history.reshape(-1, result.best_history.shape[-1])
+        gens = np.arange(best.shape[1])
+        colour = COLOURS[k % len(COLOURS)]
+        ax.plot(gens, np.median(best, axis=0), color=colour, lw=2,
+                label=f"{name} (median of {len(best)} runs)")
+        ax.fill_between(gens, best.min(axis=0), best.max(axis=0), color=colour, alpha=0.15)
+    ax.set(yscale="log", xlabel="generation", ylabel="best penalised cost (yuan, log)",
+           title="convergence of the GA variants (band: min to max over seeds)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    return _save(fig, path)

@@ -117,3 +117,33 @@ def runs_table(result) -> str:
                         title=f"{len(rows)} run(s): {result.variant}, split "
                               f"{result.config.split}, policy {result.config.policy}, "
                               f"{result.config.population} x {result.config.generations}")
+
+
+def sweep_table(sweep) -> str:
+    """One line per setting of a :class:`jaxga.sweep.Sweep`."""
+    rows = sweep.summary_rows()
+    names = list(dict.fromkeys(k for r in rows for k in r if k.startswith("param.")))
+    body = [[*[f"{r[k]:g}" if k in r else "-" for k in names], r["mean_cost"], r["std_cost"],
+             r["best_cost"], r["worst_cost"], r["uavs"], r["mean_distance"],
+             f"{100 * r['feasible_share']:.0f} %"] for r in rows]
+    headers = [k[len("param."):] for k in names] + [
+        "mean cost", "std", "best", "worst", "UAVs (count x runs)", "mean distance (m)",
+        "feasible"]
+    r = sweep.result
+    return format_table(headers, body, title=f"{sweep.mode} sweep of {r.scenario.name}: "
+                        f"{len(rows)} settings x {len(r.seeds)} seeds, {r.variant}, policy "
+                        f"{r.config.policy}, {r.config.population} x {r.config.generations}")
+
+
+def compare_table(comparison) -> str:
+    """Table 5: one line per variant (best run), with the spread over seeds and its routes."""
+    rows = comparison.rows()
+    body = [[r["variant"], r["converged_at"], r["uavs"], r["distance"], r["cost"],
+             r["violations"], r["median_cost"], r["worst_cost"],
+             " ".join(f"{u}x{c}" for u, c in r["uav_counts"].items())] for r in rows]
+    table = format_table(
+        ["variant", "converged at", "UAVs", "distance (m)", "cost", "violations", "median cost",
+         "worst cost", "UAVs over seeds"], body,
+        title="GA variants (best run of each; median and worst over seeds)")
+    routes = [f"{r['variant']:>7}: " + "  ".join(r["routes"]) for r in rows]
+    return table + "\n\nbest routes\n" + "\n".join(routes)
