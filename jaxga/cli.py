@@ -13,14 +13,14 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import __version__, plots
+from . import __version__, paper, plots
 from .astar import flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
 from .plan import Plan, parse_routes
 from .compare import compare
-from .output import write_csv, write_json
+from .output import write_csv, write_json, write_text
 from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
@@ -158,7 +158,43 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Example: jaxga compare factory20 --seeds 10 --out results/compare",
     )
     co.set_defaults(run=_compare, default_seeds=10)
+
+    pa = sub.add_parser(
+        "paper", help="reproduce the paper's Tables 5-9 and write the report",
+        description="Run the paper's study on factory20 and factory20-open: Table 5 (the "
+                    "three variants) and Tables 6-9 (speed, energy cost, penalty cost and "
+                    "inspection time, one at a time, 16 settings in one batched call), and "
+                    "write a markdown report with the paper's numbers beside ours, its charts, "
+                    "and the numbers as JSON.",
+    )
+    pa.add_argument("--seeds", type=int, default=10, metavar="N", help="seeds per setting (default 10)")
+    pa.add_argument("--population", type=int, default=300, metavar="N", help="default 300")
+    pa.add_argument("--generations", type=int, default=200, metavar="G", help="default 200")
+    pa.add_argument("--out", default="docs/reproducing-the-paper.md", metavar="FILE.md",
+                    help="the report (default docs/reproducing-the-paper.md); the numbers go "
+                         "beside it as FILE.json and the charts into a figures/ folder beside it")
+    pa.add_argument("--json", action="store_true", help="print the numbers as JSON on stdout")
+    pa.add_argument("--quiet", action="store_true", help="no progress lines")
+    pa.set_defaults(run=_paper)
     return parser
+
+
+def _paper(args) -> int:
+    report = Path(args.out)
+    figures = report.parent / "figures"
+    show = progress_wanted(args.quiet)
+    study = paper.reproduce(
+        seeds=args.seeds, population=args.population, generations=args.generations,
+        figures=figures, progress=(lambda label: ProgressLine(args.seeds, label)) if show else None)
+    document = paper.study_json(study)
+    write_text(report, paper.render(study, figures_link="figures"))
+    write_json(report.with_suffix(".json"), document)
+    if args.json:
+        print(json.dumps(document))
+    else:
+        print(f"wrote {report}, {report.with_suffix('.json')} and {figures}/ "
+              f"({study['wall_s']:.0f} s, {study['programs']} compiled programs)")
+    return 0
 
 
 def _info(args) -> int:
