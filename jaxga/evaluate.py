@@ -11,6 +11,11 @@ Timing policies:
     ``no_wait``: every inspection starts on arrival; the take-off time ``t >= 0`` is chosen to
         minimise first the seconds outside tolerance windows, then the window penalty, then
         the take-off time itself (the earliest optimal schedule).
+    ``flexible``: the start times are chosen freely, ``b_i >= arrival`` and inside the
+        tolerance windows, to minimise the route's total window penalty: starting a point early
+        (at theta1 per second) to be on time further on can pay. The earliest optimal schedule
+        is reported. When no schedule fits every tolerance window, the route is infeasible and
+        is scheduled as under ``wait``. The battery is checked for the chosen schedule.
 
 Window penalty of a start ``b`` (formula 5): ``theta1 (s - b)`` before the agreed window,
 ``theta2 (b - e)`` after it, zero inside. A start outside the tolerance window ``[S, E]`` is a
@@ -62,6 +67,39 @@ def _no_wait_departure(offsets, s, e, S, E, early_per_s, late_per_s) -> float:
     return float(candidates[np.argmax(best)])
 
 
+def _flexible_starts(offsets, s, e, S, E, early_per_s, late_per_s) -> np.ndarray | None:
+    """Earliest penalty-optimal start times under ``flexible``, or None when none fits the
+    tolerance windows.
+
+    With ``offsets`` the no-wait arrival times after a take-off at 0, write each start as
+    ``b_k = offsets_k + c_k``: the constraints become ``0 <= c_1 <= ... <= c_m`` (a start may
+    wait, never precede its arrival) and the problem is isotonic regression with convex
+    piecewise-linear losses. Its componentwise-earliest optimum takes values among the kinks
+    ``bound - offset_k`` of the losses and 0, so a dynamic program over those candidates, with
+    prefix minima, is exact.
+    """
+    lower = np.maximum.accumulate(np.maximum(S - offsets, 0.0))
+    if np.any(lower > E - offsets + TIME_EPS):
+        return None
+    kinks = np.concatenate([S - offsets, s - offsets, e - offsets, E - offsets, [0.0]])
+    grid = np.unique(kinks[kinks >= 0.0])
+    starts = grid[None, :] + offsets[:, None]
+    inside = (starts >= S[:, None] - TIME_EPS) & (starts <= E[:, None] + TIME_EPS)
+    loss = np.where(inside, window_penalty(starts, s[:, None], e[:, None], early_per_s,
+                                           late_per_s), np.inf)
+    values = [loss[0]]
+    for k in range(1, len(offsets)):
+        values.append(loss[k] + np.minimum.accumulate(values[-1]))
+    c = np.empty(len(offsets))
+    limit = len(grid)
+    for k in range(len(offsets) - 1, -1, -1):
+        v = values[k][:limit]
+        best = v.min()
+        c[k] = grid[np.argmax(v <= best + TIME_EPS * max(1.0, abs(best)))]
+        limit = int(np.searchsorted(grid, c[k], side="right"))
+    return offsets + c
+
+
 def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, policy: str,
                    ids: np.ndarray) -> tuple[Route, list[Violation]]:
     """Schedule one sortie.
@@ -70,7 +108,7 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
         nodes: matrix indices of the points in visiting order (1..n; the depot is implicit).
         distances: (n + 1, n + 1) metres.
         params: float parameters (:class:`Params`).
-        policy: ``"wait"`` or ``"no_wait"``.
+        policy: ``"wait"``, ``"no_wait"`` or ``"flexible"``.
         ids: (n + 1,) node ids, for the report.
 
     Returns:
@@ -85,19 +123,29 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
     S, E = p["tolerance_start"][pts], p["tolerance_end"][pts]
     service = p["service"][pts]
 
-    if policy == "wait":
+    offsets = np.cumsum(travel[:-1]) + np.concatenate([[0.0], np.cumsum(service[:-1])])
+    planned = None
+    if policy == "flexible":
+        planned = _flexible_starts(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"])
+    if planned is not None:
+        depart = float(planned[0] - travel[0])
+    elif policy in ("wait", "flexible"):
         depart = max(0.0, float(s[0] - travel[0]))
     elif policy == "no_wait":
-        offsets = np.cumsum(travel[:-1]) + np.concatenate([[0.0], np.cumsum(service[:-1])])
         depart = _no_wait_departure(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"])
     else:
-        raise RouteError(f"policy: must be 'wait' or 'no_wait' (got {policy!r})")
+        raise RouteError(f"policy: must be one of 'wait', 'no_wait', 'flexible' (got {policy!r})")
 
     visits, violations = [], []
     clock = depart
     for k in range(len(pts)):
         arrival = clock + travel[k]
-        start = max(arrival, s[k]) if policy == "wait" else arrival
+        if planned is not None:
+            start = max(arrival, float(planned[k]))
+        elif policy in ("wait", "flexible"):
+            start = max(arrival, s[k])
+        else:
+            start = arrival
         end = start + service[k]
         penalty = float(window_penalty(start, s[k], e[k], p["early_per_s"], p["late_per_s"]))
         point = int(ids[nodes[k]])

@@ -202,7 +202,7 @@ class Config:
             generation; the best ``population - round(gap * population)`` survive.
         tournament: tournament size.
         split: ``optimal`` or ``greedy`` route splitting.
-        policy: timing policy, ``wait`` or ``no_wait``.
+        policy: timing policy, ``wait``, ``no_wait`` or ``flexible``.
         max_routes: static upper bound on the fleet size of every run of a batch.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding (``hybrid``).
@@ -229,7 +229,8 @@ class Config:
             ("tournament", self.tournament, isinstance(self.tournament, int) and self.tournament >= 1,
              "a whole number >= 1"),
             ("split", self.split, self.split in ("optimal", "greedy"), "'optimal' or 'greedy'"),
-            ("policy", self.policy, self.policy in ("wait", "no_wait"), "'wait' or 'no_wait'"),
+            ("policy", self.policy, self.policy in ("wait", "no_wait", "flexible"),
+             "'wait', 'no_wait' or 'flexible'"),
             ("max_routes", self.max_routes, isinstance(self.max_routes, int) and self.max_routes >= 1,
              "a whole number >= 1"),
             ("nnc_share", self.nnc_share, 0 <= self.nnc_share <= 1, "in [0, 1]"),

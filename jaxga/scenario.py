@@ -23,7 +23,7 @@ import numpy as np
 from .errors import ScenarioError
 from .grid import Box, Cylinder, Grid, Obstacle, cell_of, occupancy, reachable
 
-POLICIES = ("wait", "no_wait")
+POLICIES = ("wait", "no_wait", "flexible")
 OBSTACLE_KINDS = ("building", "no_fly")
 CONNECTIVITIES = (26, 6)
 
@@ -61,7 +61,7 @@ class Scenario:
         depot: depot position, metres, shape (3,).
         fleet: UAV count, speed and battery limits.
         costs: cost rates.
-        policy: timing policy, ``"wait"`` or ``"no_wait"`` (SPEC 3).
+        policy: timing policy, ``"wait"``, ``"no_wait"`` or ``"flexible"`` (SPEC 3).
         ids: point ids in file order, shape (n,) int; the depot is id 0.
         positions: point positions, metres, shape (n, 3).
         windows: agreed windows ``[s, e]``, seconds, shape (n, 2).

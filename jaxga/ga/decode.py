@@ -20,9 +20,7 @@ import jax
 import jax.numpy as jnp
 
 from .instance import Instance
-from .routes import (
-    accumulate, empty_route, extend, fleet_penalty, is_feasible, route_cost, takeoff_candidates,
-)
+from .routes import accumulate, candidates, empty_route, extend, fleet_penalty, is_feasible, route_cost
 
 SPLITS = ("optimal", "greedy")
 
@@ -45,11 +43,9 @@ def arrival_offsets(tour_nodes, inst: Instance):
 
 
 def _candidates_for(start, tour_nodes, offsets, inst: Instance, policy: str):
-    """The take-off scan of a route starting at tour position ``start`` (None under wait)."""
-    if policy != "no_wait":
-        return None
+    """The empty scan of a route starting at tour position ``start`` (None under wait)."""
     relative = offsets - offsets[start] + inst.travel[0, tour_nodes[start]]
-    return takeoff_candidates(relative, tour_nodes, inst)
+    return candidates(relative, tour_nodes, inst, policy)
 
 
 def segment_costs(tour, inst: Instance, policy: str):
@@ -75,8 +71,9 @@ def segment_costs(tour, inst: Instance, policy: str):
         node = nodes[position]
         routes, arrival = jax.vmap(lambda r, v: extend(r, v, inst, policy))(routes, node)
         if scans is not None:
-            scans = jax.vmap(lambda s, a, v: accumulate(s, a, v, inst))(scans, arrival, node)
-        cost = jax.vmap(lambda r, s: route_cost(r, s, inst))(routes, scans)
+            scans = jax.vmap(lambda s, a, v, q: accumulate(s, a, v, q, inst))(
+                scans, arrival, node, position)
+        cost = jax.vmap(lambda r, s: route_cost(r, s, inst, policy))(routes, scans)
         return (routes, scans), jnp.where(starts + length < n, cost, jnp.inf)
 
     _, costs = jax.lax.scan(step, (routes, scans), jnp.arange(n))
@@ -122,17 +119,15 @@ def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
     def opened(position):
         route, arrival = extend(empty_route(), nodes[position], inst, policy)
         scan = _candidates_for(position, nodes, offsets, inst, policy)
-        if scan is not None:
-            scan = accumulate(scan, arrival, nodes[position], inst)
-        return route, scan
+        return route, accumulate(scan, arrival, nodes[position], position, inst)
 
     def step(carry, position):
         route, scan, total, count = carry
         grown, arrival = extend(route, nodes[position], inst, policy)
-        grown_scan = None if scan is None else accumulate(scan, arrival, nodes[position], inst)
-        keep = is_feasible(grown, inst, policy)
+        grown_scan = accumulate(scan, arrival, nodes[position], position, inst)
+        keep = is_feasible(grown, grown_scan, inst, policy)
         fresh, fresh_scan = opened(position)
-        closed = route_cost(route, scan, inst)
+        closed = route_cost(route, scan, inst, policy)
         pick = lambda a, b: jax.tree.map(lambda x, y: jnp.where(keep, x, y), a, b)  # noqa: E731
         return (pick(grown, fresh), pick(grown_scan, fresh_scan),
                 total + jnp.where(keep, 0.0, closed), count + jnp.where(keep, 0, 1)), ~keep
@@ -140,7 +135,7 @@ def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
     route, scan = opened(0)
     init = (route, scan, jnp.zeros((), jnp.float32), jnp.ones((), jnp.int32))
     (route, scan, total, count), new_route = jax.lax.scan(step, init, jnp.arange(1, n))
-    total = total + route_cost(route, scan, inst) + fleet_penalty(count, inst)
+    total = total + route_cost(route, scan, inst, policy) + fleet_penalty(count, inst)
     return Decoded(total, jnp.concatenate([jnp.ones(1, bool), new_route]))
 
 

@@ -36,7 +36,7 @@ def nnc_tour(key: jax.Array, inst: Instance, ga: GAParams, policy: str, randomis
     first = jax.random.randint(k_first, (), 0, n)
     d1, d2, d3 = ga.nnc_weights[0], ga.nnc_weights[1], ga.nnc_weights[2]
     grow = jax.vmap(lambda r, v: extend(r, v, inst, policy)[0], in_axes=(None, 0))
-    feasible = jax.vmap(lambda r: is_feasible(r, inst, policy))
+    feasible = jax.vmap(lambda r: is_feasible(r, None, inst, policy))
 
     def step(carry, inputs):
         route, visited = carry

@@ -16,7 +16,8 @@ from jaxga.ga.instance import make_instance
 from jaxga.params import params_from_scenario, with_overrides
 from tests.conftest import random_problem
 
-COMBINATIONS = [(split, policy) for split in ("optimal", "greedy") for policy in ("wait", "no_wait")]
+POLICIES = ("wait", "no_wait", "flexible")
+COMBINATIONS = [(split, policy) for split in ("optimal", "greedy") for policy in POLICIES]
 
 
 @functools.cache
@@ -38,9 +39,9 @@ def _check_against_oracle(tours, distances, params, ids, split, policy, max_rout
         assert start[0], "the first position always starts a route"
         plan = evaluate_indices(distances, params, routes_of(tour, start), policy=policy, ids=ids)
         reference = penalised_cost(plan, distances, params)
-        # float32 start times carry ~1e-4 s of rounding, which theta2 = 16.7 yuan/s turns into
-        # ~1e-3 yuan; issue 7 asks for 1e-4 relative, this asks ten times more.
-        assert cost == pytest.approx(reference, rel=1e-5, abs=1e-3), routes_of(tour, start)
+        # float32 start times near 1000 s carry ~1e-4 s of rounding, which theta2 = 16.7
+        # yuan/s turns into ~2e-3 yuan per late point; issue 7 asks for 1e-4 relative.
+        assert cost == pytest.approx(reference, rel=3e-5, abs=1e-3), routes_of(tour, start)
         feasible += plan.feasible
         if split == "optimal":
             assert plan.uavs <= max_routes
@@ -84,7 +85,7 @@ def _compositions(n, max_parts):
             yield [0, *cuts, n]
 
 
-@pytest.mark.parametrize("policy", ["wait", "no_wait"])
+@pytest.mark.parametrize("policy", POLICIES)
 def test_optimal_split_is_brute_force_minimum(policy):
     """For small tours, Prins' split equals the minimum over every partition into <= max_routes
     routes (fleet excess penalised as the oracle does)."""
@@ -100,7 +101,7 @@ def test_optimal_split_is_brute_force_minimum(policy):
                     distances, params, [list(tour[a:b] + 1) for a, b in zip(cut[:-1], cut[1:])],
                     policy=policy, ids=ids), distances, params)
                 for cut in _compositions(n, 4))
-            assert cost == pytest.approx(best, rel=1e-5, abs=1e-3)
+            assert cost == pytest.approx(best, rel=3e-5, abs=1e-3)
 
 
 def test_infeasible_ranks_below_feasible(open20):
