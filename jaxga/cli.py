@@ -176,7 +176,34 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--json", action="store_true", help="print the numbers as JSON on stdout")
     pa.add_argument("--quiet", action="store_true", help="no progress lines")
     pa.set_defaults(run=_paper)
+
+    po = sub.add_parser(
+        "policies", help="compare the timing policies on the paper's settings",
+        description="Run the sensitivity settings of Tables 6-9 under each timing policy "
+                    "(wait, no_wait, flexible) on factory20 and factory20-open and write a "
+                    "markdown comparison: per setting, the best plan's UAVs, distance, cost "
+                    "and penalty under each policy.",
+    )
+    po.add_argument("--seeds", type=int, default=2, metavar="N", help="seeds per setting (default 2)")
+    po.add_argument("--population", type=int, default=300, metavar="N", help="default 300")
+    po.add_argument("--generations", type=int, default=100, metavar="G", help="default 100")
+    po.add_argument("--split", choices=("optimal", "greedy"), default="greedy",
+                    help="route splitting (default greedy: flexible's optimal split is slow)")
+    po.add_argument("--out", default="docs/policies.md", metavar="FILE.md",
+                    help="the report (default docs/policies.md)")
+    po.add_argument("--quiet", action="store_true", help="no progress lines")
+    po.set_defaults(run=_policies)
     return parser
+
+
+def _policies(args) -> int:
+    show = progress_wanted(args.quiet)
+    study = paper.policy_study(
+        seeds=args.seeds, population=args.population, generations=args.generations,
+        split=args.split, progress=(lambda label: ProgressLine(16 * args.seeds, label)) if show else None)
+    write_text(args.out, paper.render_policies(study))
+    print(f"wrote {args.out} ({study['wall_s']:.0f} s)")
+    return 0
 
 
 def _paper(args) -> int:

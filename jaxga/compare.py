@@ -50,6 +50,7 @@ class Comparison:
         return {
             "variants": {row["variant"]: {"summary": row, "runs": self.results[row["variant"]].runs()}
                          for row in self.rows()},
+            "policy": next(iter(self.results.values())).config.policy,
             "timing": {"compile_s": sum(r.compile_s for r in self.results.values()),
                        "run_s": sum(r.run_s for r in self.results.values())},
         }

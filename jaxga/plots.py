@@ -133,15 +133,16 @@ def schedule_chart(plan: Plan, path: str | Path) -> Path:
                 ax.barh(y + 0.22, visit.wait, left=visit.arrival, height=0.3, color="#fdd0a2",
                         hatch="..", edgecolor="#e6550d", lw=0)
             off = visit.early > 0 or visit.late > 0
+            mark = "#d62728" if visit.late > 0 else "#7b3294"
             ax.barh(y + 0.22, visit.end - visit.start, left=visit.start, height=0.3,
-                    color="#d62728" if off else "#31a354")
+                    color=mark if off else "#31a354")
             ax.text((visit.start + visit.end) / 2, y + 0.42, str(visit.point), ha="center",
                     va="bottom", fontsize=8)
             if off:
                 ax.annotate(f"{visit.late:.0f} s late" if visit.late else f"{visit.early:.0f} s early",
                             (visit.start, y + 0.37), xytext=(0, 12), textcoords="offset points",
-                            ha="center", fontsize=7, color="#d62728",
-                            arrowprops=dict(arrowstyle="-", color="#d62728"))
+                            ha="center", fontsize=7, color=mark,
+                            arrowprops=dict(arrowstyle="-", color=mark))
             clock = visit.end
         ax.barh(y + 0.22, route.return_ - clock, left=clock, height=0.3, color="#9ecae1")
         for m, visit in enumerate(route.schedule):
@@ -154,7 +155,7 @@ def schedule_chart(plan: Plan, path: str | Path) -> Path:
                     else "black", ms=9)
     ax.set_yticks(range(plan.uavs), [f"UAV {plan.uavs - k}" for k in range(plan.uavs)])
     ax.set(xlabel="time (s)", title="schedule: flight (blue), waiting (orange), inspection "
-           "(green, red when outside the agreed window); windows below: agreed (dark), "
+           "(green; red when late, purple when early); windows below: agreed (dark), "
            "tolerance (light), start |")
     ax.title.set_fontsize(9)
     ax.set_ylim(-0.5, plan.uavs)

@@ -90,10 +90,12 @@ def test_json_document(batch):
     assert set(doc["best"]) >= {"cost", "costs", "uavs", "distance", "feasible", "violations", "routes"}
 
 
-def test_other_variant_split_and_policy_run(open20):
-    """sga with the greedy split under no_wait runs and returns complete plans."""
-    r = solve(open20, variant="sga", split="greedy", policy="no_wait", seeds=2, **SMALL)
-    assert r.config.policy == "no_wait" and r.plans[0].policy == "no_wait"
+@pytest.mark.parametrize("split,policy", [("greedy", "no_wait"), ("optimal", "flexible")])
+def test_other_variant_split_and_policy_run(open20, split, policy):
+    """sga with other splits and policies runs, records the policy and returns complete plans."""
+    r = solve(open20, variant="sga", split=split, policy=policy, seeds=2, **SMALL)
+    assert r.config.policy == policy and r.plans[0].policy == policy
+    assert r.to_json()["config"]["policy"] == policy
     for plan in r.plans:
         assert sorted(pid for route in plan.routes for pid in route.points if pid) == list(range(1, 21))
 
