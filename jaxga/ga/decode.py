@@ -1,10 +1,12 @@
 """Route splitting: a giant tour (a permutation of the points) into at most T routes (SPEC 4).
 
-- ``optimal``: Prins' split. The penalised cost of every segment ``tour[i..j]`` as one route is
-  tabulated (all starts at once, one point per step), then a shortest path over the tour's
-  prefixes, layered by the number of routes, picks the cheapest partition. Layers run up to
-  the static ``max_routes``; partitions with more routes than the run's fleet size T pay the
-  fleet penalty, so the split is exact for every T <= max_routes.
+- ``optimal``: Prins' split, a shortest path over the tour's prefixes layered by the number of
+  routes. One scan runs over the tour's end position ``j``: every route start ``i <= j``
+  appends point ``j`` at once (the same point for all, so no per-start gathers), which gives
+  the cost of every segment ``i..j`` as one route, and the layers of the shortest path
+  advance in the same step. Layers run up to the static ``max_routes``; partitions with more
+  routes than the run's fleet size T pay the fleet penalty, so the split is exact for every
+  T <= max_routes.
 - ``greedy``: append points to the current route while it stays feasible, else open a new
   route; routes beyond T are a fleet violation.
 
@@ -18,9 +20,13 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .instance import Instance
-from .routes import accumulate, candidates, empty_route, extend, fleet_penalty, is_feasible, route_cost
+from .routes import (
+    accumulate, at_candidates, candidates, empty_route, extend, fleet_penalty, is_feasible,
+    no_wait_offsets, open_scan, route_cost, stops_along,
+)
 
 SPLITS = ("optimal", "greedy")
 
@@ -32,117 +38,104 @@ class Decoded(NamedTuple):
     starts: jax.Array  # (n,) bool: a route starts at this tour position
 
 
-def arrival_offsets(tour_nodes, inst: Instance):
-    """Seconds after take-off at which each tour position would be reached by a route that
-    starts at position 0 and runs over the whole tour without waiting, shape (n,).
-
-    The offsets of a route starting at position q are ``offsets - offsets[q] + t_0,tour[q]``.
-    """
-    legs = inst.travel[tour_nodes[:-1], tour_nodes[1:]] + inst.service[tour_nodes[:-1]]
-    return jnp.concatenate([jnp.zeros((1,), jnp.float32), jnp.cumsum(legs)])
+def _take(tree, j):
+    return jax.tree.map(lambda x: x[j], tree)
 
 
-def _candidates_for(start, tour_nodes, offsets, inst: Instance, policy: str):
-    """The empty scan of a route starting at tour position ``start`` (None under wait)."""
-    relative = offsets - offsets[start] + inst.travel[0, tour_nodes[start]]
-    return candidates(relative, tour_nodes, inst, policy)
+def _where(mask, a, b):
+    return jax.tree.map(lambda x, y: jnp.where(mask, x, y), a, b)
 
 
-def segment_costs(tour, inst: Instance, policy: str):
-    """Penalised cost of each segment as one route.
+def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
+                  with_routes: bool = True) -> Decoded:
+    """Prins' split with at most ``max_routes`` routes (exact; see the module docstring).
 
-    Args:
-        tour: (n,) int permutation of the points 0..n-1.
-
-    Returns:
-        (n, n) float: entry ``[i, L]`` is the cost of the route over tour positions
-        ``i .. i + L``; ``inf`` where ``i + L >= n``.
+    ``with_routes=False`` skips the bookkeeping of the route starts (the GA's fitness needs
+    the cost only); ``starts`` is then all False.
     """
     n = tour.shape[0]
-    nodes = tour + 1
-    offsets = arrival_offsets(nodes, inst)
+    stops = stops_along(tour, inst)
+    offsets = no_wait_offsets(stops)
+    cands = candidates(stops, offsets, policy)
     starts = jnp.arange(n)
     routes = jax.vmap(lambda _: empty_route())(starts)
-    scans = jax.vmap(lambda q: _candidates_for(q, nodes, offsets, inst, policy))(starts)
+    scans = None if cands is None else jax.vmap(
+        lambda q: open_scan(cands, stops.takeoff[q] - offsets[q], policy))(starts)
+    # best[k, q]: least cost of covering the first q points with exactly k routes.
+    best = jnp.full((max_routes + 1, n + 1), jnp.inf, jnp.float32).at[0, 0].set(0.0)
+    pred = jnp.zeros((max_routes + 1, n + 1), jnp.int32)
 
-    def step(carry, length):
-        routes, scans = carry
-        position = jnp.minimum(starts + length, n - 1)
-        node = nodes[position]
-        routes, arrival = jax.vmap(lambda r, v: extend(r, v, inst, policy))(routes, node)
+    def step(carry, j):
+        routes, scans, best, pred = carry
+        stop = _take(stops, j)
+        active = starts <= j
+        routes = _where(active, jax.vmap(lambda r: extend(r, stop, inst))(routes), routes)
         if scans is not None:
-            scans = jax.vmap(lambda s, a, v, q: accumulate(s, a, v, q, inst))(
-                scans, arrival, node, position)
-        cost = jax.vmap(lambda r, s: route_cost(r, s, inst, policy))(routes, scans)
-        return (routes, scans), jnp.where(starts + length < n, cost, jnp.inf)
+            point = at_candidates(cands, stop, offsets[j], j, inst)
+            scans = _where(active[:, None], jax.vmap(lambda s: accumulate(s, point))(scans), scans)
+        cost = jax.vmap(lambda r, s: route_cost(r, s, cands, inst, policy))(routes, scans)
+        through = best[:-1, :n] + jnp.where(active, cost, jnp.inf)[None, :]
+        best = best.at[1:, j + 1].set(through.min(axis=1))
+        if with_routes:
+            pred = pred.at[1:, j + 1].set(through.argmin(axis=1).astype(jnp.int32))
+        return (routes, scans, best, pred), None
 
-    _, costs = jax.lax.scan(step, (routes, scans), jnp.arange(n))
-    return costs.T
-
-
-def split_optimal(tour, inst: Instance, policy: str, max_routes: int) -> Decoded:
-    """Prins' split with at most ``max_routes`` routes (exact; see the module docstring)."""
-    n = tour.shape[0]
-    table = segment_costs(tour, inst, policy)
-    # arc[p, q]: cost of one route over tour positions p .. q-1 (prefix lengths p < q).
-    p, q = jnp.meshgrid(jnp.arange(n + 1), jnp.arange(n + 1), indexing="ij")
-    arc = jnp.where(q > p, table[jnp.minimum(p, n - 1), jnp.clip(q - 1 - p, 0, n - 1)], jnp.inf)
-
-    def layer(best, _):
-        through = best[:, None] + arc
-        return through.min(axis=0), (through.min(axis=0), through.argmin(axis=0))
-
-    first = jnp.full((n + 1,), jnp.inf, jnp.float32).at[0].set(0.0)
-    _, (best, pred) = jax.lax.scan(layer, first, None, length=max_routes)
-    routes = jnp.arange(1, max_routes + 1)
-    totals = best[:, n] + fleet_penalty(routes, inst)
+    (_, _, best, pred), _ = jax.lax.scan(step, (routes, scans, best, pred), starts)
+    totals = best[1:, n] + fleet_penalty(jnp.arange(1, max_routes + 1), inst)
     used = jnp.argmin(totals)
+    if not with_routes:
+        return Decoded(totals[used], jnp.zeros(n, bool))
 
     def back(k, carry):
-        end, starts = carry
-        layer_k = used - k
-        active = layer_k >= 0
-        begin = pred[jnp.maximum(layer_k, 0), end]
-        starts = jnp.where(active, starts.at[jnp.minimum(begin, n - 1)].set(True), starts)
-        return jnp.where(active, begin, end), starts
+        end, marks = carry
+        layer = used + 1 - k
+        active = layer >= 1
+        begin = pred[jnp.maximum(layer, 1), end]
+        marks = jnp.where(active, marks.at[jnp.minimum(begin, n - 1)].set(True), marks)
+        return jnp.where(active, begin, end), marks
 
-    _, starts = jax.lax.fori_loop(0, max_routes, back, (jnp.asarray(n), jnp.zeros(n, bool)))
-    return Decoded(totals[used], starts)
+    _, marks = jax.lax.fori_loop(0, max_routes, back, (jnp.asarray(n), jnp.zeros(n, bool)))
+    return Decoded(totals[used], marks)
 
 
 def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
     """Greedy split: one pass, a new route whenever the next point would break the current one."""
     n = tour.shape[0]
-    nodes = tour + 1
-    offsets = arrival_offsets(nodes, inst)
+    stops = stops_along(tour, inst)
+    offsets = no_wait_offsets(stops)
+    cands = candidates(stops, offsets, policy)
 
-    def opened(position):
-        route, arrival = extend(empty_route(), nodes[position], inst, policy)
-        scan = _candidates_for(position, nodes, offsets, inst, policy)
-        return route, accumulate(scan, arrival, nodes[position], position, inst)
+    def opened(j, stop, point):
+        route = extend(empty_route(), stop, inst)
+        scan = accumulate(open_scan(cands, stop.takeoff - offsets[j], policy), point)
+        return route, scan
 
-    def step(carry, position):
+    def evaluate(j):
+        stop = _take(stops, j)
+        return stop, None if cands is None else at_candidates(cands, stop, offsets[j], j, inst)
+
+    def step(carry, j):
         route, scan, total, count = carry
-        grown, arrival = extend(route, nodes[position], inst, policy)
-        grown_scan = accumulate(scan, arrival, nodes[position], position, inst)
-        keep = is_feasible(grown, grown_scan, inst, policy)
-        fresh, fresh_scan = opened(position)
-        closed = route_cost(route, scan, inst, policy)
-        pick = lambda a, b: jax.tree.map(lambda x, y: jnp.where(keep, x, y), a, b)  # noqa: E731
-        return (pick(grown, fresh), pick(grown_scan, fresh_scan),
+        stop, point = evaluate(j)
+        grown, grown_scan = extend(route, stop, inst), accumulate(scan, point)
+        keep = is_feasible(grown, grown_scan, cands, inst, policy)
+        fresh, fresh_scan = opened(j, stop, point)
+        closed = route_cost(route, scan, cands, inst, policy)
+        return (_where(keep, grown, fresh), _where(keep, grown_scan, fresh_scan),
                 total + jnp.where(keep, 0.0, closed), count + jnp.where(keep, 0, 1)), ~keep
 
-    route, scan = opened(0)
+    route, scan = opened(0, *evaluate(0))
     init = (route, scan, jnp.zeros((), jnp.float32), jnp.ones((), jnp.int32))
     (route, scan, total, count), new_route = jax.lax.scan(step, init, jnp.arange(1, n))
-    total = total + route_cost(route, scan, inst, policy) + fleet_penalty(count, inst)
+    total = total + route_cost(route, scan, cands, inst, policy) + fleet_penalty(count, inst)
     return Decoded(total, jnp.concatenate([jnp.ones(1, bool), new_route]))
 
 
-def decode(tour, inst: Instance, *, split: str, policy: str, max_routes: int) -> Decoded:
+def decode(tour, inst: Instance, *, split: str, policy: str, max_routes: int,
+           with_routes: bool = True) -> Decoded:
     """Split ``tour`` (n,) by ``split`` under ``policy``; see the module docstring."""
     if split == "optimal":
-        return split_optimal(tour, inst, policy, max_routes)
+        return split_optimal(tour, inst, policy, max_routes, with_routes=with_routes)
     if split == "greedy":
         return split_greedy(tour, inst, policy)
     raise ValueError(f"split: must be one of {SPLITS} (got {split!r})")
@@ -150,8 +143,6 @@ def decode(tour, inst: Instance, *, split: str, policy: str, max_routes: int) ->
 
 def routes_of(tour, starts) -> list[list[int]]:
     """The routes of a decoded tour as lists of node indices (1..n), in NumPy."""
-    import numpy as np
-
     tour, starts = np.asarray(tour), np.asarray(starts)
     cuts = np.flatnonzero(starts)
     return [list(map(int, part + 1)) for part in np.split(tour, cuts[1:]) if len(part)]

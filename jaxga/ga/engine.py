@@ -51,7 +51,7 @@ class Chunk(NamedTuple):
 def _fitness(tours, inst: Instance, config: Config):
     """Penalised costs (N,) of tours (N, n)."""
     return jax.vmap(lambda t: decode(t, inst, split=config.split, policy=config.policy,
-                                     max_routes=config.max_routes).cost)(tours)
+                                     max_routes=config.max_routes, with_routes=False).cost)(tours)
 
 
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAState:

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 
 from ..params import GAParams
 from .instance import Instance
-from .routes import empty_route, extend, is_feasible
+from .routes import empty_route, extend, is_feasible, stops_from
 
 
 def nnc_tour(key: jax.Array, inst: Instance, ga: GAParams, policy: str, randomised) -> jax.Array:
@@ -35,20 +35,22 @@ def nnc_tour(key: jax.Array, inst: Instance, ga: GAParams, policy: str, randomis
     k_first, k_steps = jax.random.split(key)
     first = jax.random.randint(k_first, (), 0, n)
     d1, d2, d3 = ga.nnc_weights[0], ga.nnc_weights[1], ga.nnc_weights[2]
-    grow = jax.vmap(lambda r, v: extend(r, v, inst, policy)[0], in_axes=(None, 0))
-    feasible = jax.vmap(lambda r: is_feasible(r, None, inst, policy))
+    grow = jax.vmap(lambda r, stop: extend(r, stop, inst), in_axes=(None, 0))
+    feasible = jax.vmap(lambda r: is_feasible(r, None, None, inst, policy))
 
     def step(carry, inputs):
-        route, visited = carry
+        route, last, visited = carry
         index, k = inputs
         fresh = empty_route()
-        ok_here = feasible(grow(route, nodes)) & ~visited
-        ok_fresh = feasible(grow(fresh, nodes)) & ~visited
+        stops = stops_from(last, nodes, inst)
+        ok_here = feasible(grow(route, stops)) & ~visited
+        ok_fresh = feasible(grow(fresh, stops)) & ~visited
         carry_on = ok_here.any()
         base = jax.tree.map(lambda a, b: jnp.where(carry_on, a, b), route, fresh)
+        last = jnp.where(carry_on, last, 0)
         allowed = jnp.where(carry_on, ok_here, jnp.where(ok_fresh.any(), ok_fresh, ~visited))
         tau = base.clock
-        leg = inst.travel[base.last, nodes]
+        leg = inst.travel[last, nodes]
         score = (d1 * leg + d2 * (inst.window_start[nodes] - tau)
                  + d3 * (inst.window_end[nodes] - (tau + leg)))
         score = jnp.where(allowed, score, jnp.inf)
@@ -58,9 +60,10 @@ def nnc_tour(key: jax.Array, inst: Instance, ga: GAParams, policy: str, randomis
                           & jnp.isfinite(score[runner_up]))
         choice = jnp.where(take_runner_up, runner_up, best)
         choice = jnp.where(randomised & (index == 0), first, choice)
-        route = extend(base, nodes[choice], inst, policy)[0]
-        return (route, visited.at[choice].set(True)), choice
+        route = extend(base, stops_from(last, nodes[choice], inst), inst)
+        return (route, nodes[choice], visited.at[choice].set(True)), choice
 
     keys = jax.random.split(k_steps, n)
-    _, tour = jax.lax.scan(step, (empty_route(), jnp.zeros(n, bool)), (jnp.arange(n), keys))
+    init = (empty_route(), jnp.zeros((), jnp.int32), jnp.zeros(n, bool))
+    _, tour = jax.lax.scan(step, init, (jnp.arange(n), keys))
     return tour.astype(jnp.int32)

@@ -1,17 +1,26 @@
 """One route's timing in JAX, point by point, for the timing policies of SPEC 3.
 
-A route grows one point at a time (:func:`extend`); its penalised cost is read off when it is
-closed (:func:`route_cost`). The same step serves the two splits and the NNC construction.
+A route grows one point at a time (:func:`extend`), fed a :class:`Stop` (the point's legs and
+windows, gathered once per tour); its penalised cost is read off when it is closed
+(:func:`route_cost`). The same step serves the two splits and the NNC construction.
 
 - ``wait``: take off to reach the first point as its window opens, start at
   ``max(arrival, s)``; penalty, violations and their size accumulate along the route.
-- ``no_wait``: starts are the take-off time plus fixed offsets. The best take-off is chosen
-  exactly, as in the oracle, among a fixed candidate set that contains every kink of the
-  (convex, piecewise-linear) criteria: ``bound - offset`` for every window bound of every
-  point of the tour, and 0. :class:`TakeoffScan` evaluates all candidates at once.
-- ``flexible``: starts ``b_k = offset_k + c_k`` with ``0 <= c_1 <= ... <= c_m``; the same
-  candidate values carry a dynamic program of prefix minima (:class:`StartScan`), exact as in
-  the oracle. A route that fits no tolerance schedule falls back to the ``wait`` schedule.
+- ``no_wait`` and ``flexible`` choose times among candidates. Along a tour, let ``offset_k``
+  be the no-wait arrival at position k after a take-off at 0 from position 0. Every start of
+  any route over the tour is then ``offset_k + d`` for a shift ``d`` that is shared by the
+  points of a block without waiting: a point's penalty at a shift ``d`` does not depend on
+  where its route began. The candidate shifts are the kinks ``bound - offset_k`` of every
+  window bound of every point, and each route start's own "take off at 0" shift; the set
+  is shared by the whole tour (:func:`candidates`) and each point is evaluated on it once
+  (:func:`at_candidates`).
+
+  - ``no_wait``: one shift per route (the take-off); least excess outside tolerance, then
+    least penalty, then earliest (:class:`TakeoffScan`).
+  - ``flexible``: shifts non-decreasing along the route (waiting allowed, never starting
+    before arrival): a dynamic program of prefix minima over the sorted candidates
+    (:class:`StartScan`), exact as in the oracle. A route that fits no tolerance schedule
+    falls back to the ``wait`` schedule.
 """
 
 from __future__ import annotations
@@ -29,209 +38,255 @@ BATTERY_TOL = 1e-6
 POLICIES = ("wait", "no_wait", "flexible")
 
 
+class Stop(NamedTuple):
+    """What a route needs to know of one point, as reached from the previous point of a tour
+    (``leg``, ``hop``) or straight from the depot (``takeoff``, ``lift``). Shapes () or (n,)."""
+
+    leg: jax.Array       # seconds of flight from the previous point
+    hop: jax.Array       # metres from the previous point
+    takeoff: jax.Array   # seconds of flight from the depot
+    lift: jax.Array      # metres from the depot
+    home: jax.Array      # metres back to the depot
+    window_start: jax.Array
+    window_end: jax.Array
+    tolerance_start: jax.Array
+    tolerance_end: jax.Array
+    service: jax.Array
+
+
+def stops_along(tour, inst: Instance) -> Stop:
+    """The stops of a tour (n,) of points 0..n-1, in tour order, each reached from its
+    predecessor in the tour."""
+    nodes = tour + 1
+    previous = jnp.concatenate([jnp.zeros(1, nodes.dtype), nodes[:-1]])
+    return stops_from(previous, nodes, inst)
+
+
+def stops_from(previous, nodes, inst: Instance) -> Stop:
+    """Stops for ``nodes`` reached from ``previous`` nodes (broadcasting)."""
+    return Stop(
+        leg=inst.travel[previous, nodes], hop=inst.distances[previous, nodes],
+        takeoff=inst.travel[0, nodes], lift=inst.distances[0, nodes],
+        home=inst.distances[nodes, 0],
+        window_start=inst.window_start[nodes], window_end=inst.window_end[nodes],
+        tolerance_start=inst.tolerance_start[nodes], tolerance_end=inst.tolerance_end[nodes],
+        service=inst.service[nodes],
+    )
+
+
+def no_wait_offsets(stops: Stop):
+    """``offset_k``: the no-wait arrival at each tour position after a take-off at 0 from
+    position 0, seconds, shape (n,)."""
+    legs = stops.service[:-1] + stops.leg[1:]
+    return stops.takeoff[0] + jnp.concatenate([jnp.zeros(1, legs.dtype), jnp.cumsum(legs)])
+
+
 class RouteState(NamedTuple):
     """A route under construction (all fields shape ())."""
 
-    last: jax.Array     # int32 node of the last point; 0 while empty
     size: jax.Array     # int32 number of points
+    home: jax.Array     # metres from the last point back to the depot
     dist: jax.Array     # metres flown so far, return leg excluded
     service: jax.Array  # seconds of inspection
-    wait: jax.Array     # seconds hovered before starts
+    wait: jax.Array     # seconds hovered before starts (wait schedule)
     clock: jax.Array    # end of the last inspection under the wait schedule, seconds
-    offset: jax.Array   # end of the last inspection without any waiting, seconds after take-off
+    offset: jax.Array   # end of the last inspection without any waiting, after take-off
     penalty: jax.Array  # yuan of window penalties (wait schedule)
     count: jax.Array    # starts outside their tolerance window (wait schedule)
     excess: jax.Array   # seconds outside tolerance of those starts (wait schedule)
-    lo: jax.Array       # no_wait: earliest take-off keeping every start >= S;
-                        # flexible: earliest c_k keeping every start >= S
+    lo: jax.Array       # earliest shift keeping every start >= S (relative to take-off)
     hi: jax.Array       # latest take-off keeping every start <= E (no_wait)
     fits: jax.Array     # bool: some flexible schedule keeps every start in tolerance
-
-
-class StartScan(NamedTuple):
-    """The ``flexible`` dynamic program over candidate values of ``c``, shape (C,) each,
-    candidates ascending."""
-
-    times: jax.Array    # candidate values of c (start minus no-wait arrival), >= 0
-    owner: jax.Array    # int32 tour position whose window bound made the candidate (-1: none)
-    bound: jax.Array    # that bound, seconds: the owner's start at this candidate, exactly
-    best: jax.Array     # least penalty of the points so far with the last point's c <= times
-    first: jax.Array    # c of the first point in that (earliest) optimum
-
-
-class TakeoffScan(NamedTuple):
-    """The ``no_wait`` criteria at every candidate take-off time, shape (C,) each."""
-
-    times: jax.Array    # candidate take-off times, seconds >= 0
-    owner: jax.Array    # int32 tour position whose window bound made the candidate (-1: none)
-    bound: jax.Array    # that bound, seconds: the owner's start at this candidate, exactly
-    excess: jax.Array   # seconds outside tolerance windows, summed over the route
-    penalty: jax.Array  # window penalty, yuan
-    count: jax.Array    # starts outside tolerance (beyond TIME_TOL)
-    flagged: jax.Array  # seconds outside tolerance of those starts
 
 
 def empty_route() -> RouteState:
     """A route with no point yet."""
     zero = jnp.zeros((), jnp.float32)
-    izero = jnp.zeros((), jnp.int32)
-    return RouteState(izero, izero, zero, zero, zero, zero, zero, zero, zero, zero, zero,
-                      jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool))
+    return RouteState(jnp.zeros((), jnp.int32), zero, zero, zero, zero, zero, zero, zero, zero,
+                      zero, zero, jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool))
 
 
-def window_penalty(start, node, inst: Instance):
-    """Formula (5) at ``start`` for ``node``, yuan."""
+def window_penalty(start, stop: Stop, inst: Instance):
+    """Formula (5) at ``start``, yuan."""
     p = inst.params
-    return (p.early_per_s * jnp.maximum(inst.window_start[node] - start, 0.0)
-            + p.late_per_s * jnp.maximum(start - inst.window_end[node], 0.0))
+    return (p.early_per_s * jnp.maximum(stop.window_start - start, 0.0)
+            + p.late_per_s * jnp.maximum(start - stop.window_end, 0.0))
 
 
-def _outside(start, node, inst: Instance):
+def _outside(start, stop: Stop):
     """(raw seconds outside the tolerance window, whether beyond the tolerance slack)."""
-    below = inst.tolerance_start[node] - start
-    above = start - inst.tolerance_end[node]
-    raw = jnp.maximum(below, 0.0) + jnp.maximum(above, 0.0)
-    return raw, (below > TIME_TOL) | (above > TIME_TOL)
+    below = stop.tolerance_start - start
+    above = start - stop.tolerance_end
+    return jnp.maximum(below, 0.0) + jnp.maximum(above, 0.0), (below > TIME_TOL) | (above > TIME_TOL)
 
 
-def extend(route: RouteState, node, inst: Instance, policy: str) -> tuple[RouteState, jax.Array]:
-    """Append ``node`` to ``route``.
-
-    Returns:
-        The extended route, and the arrival at ``node``: seconds under ``wait``, the offset
-        from take-off without waiting under ``no_wait`` and ``flexible``.
-    """
-    if policy not in POLICIES:
-        raise ValueError(f"policy: must be one of {POLICIES} (got {policy!r})")
+def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
+    """Append the point of ``stop`` to ``route`` (every policy's bookkeeping at once; each
+    policy reads the fields it needs, and XLA drops the rest)."""
     first = route.size == 0
-    leg = inst.travel[route.last, node]
+    leg = jnp.where(first, stop.takeoff, stop.leg)
     offset = jnp.where(first, leg, route.offset + leg)
-    depart = jnp.maximum(inst.window_start[node] - leg, 0.0)
+    depart = jnp.maximum(stop.window_start - leg, 0.0)
     arrival = jnp.where(first, depart + leg, route.clock + leg)
-    start = jnp.maximum(arrival, inst.window_start[node])
-    raw, flag = _outside(start, node, inst)
-    lo_start = jnp.maximum(route.lo, inst.tolerance_start[node] - offset)
-    extended = route._replace(
-        last=jnp.asarray(node, jnp.int32), size=route.size + 1,
-        dist=route.dist + inst.distances[route.last, node],
-        service=route.service + inst.service[node],
-        wait=route.wait + (start - arrival), clock=start + inst.service[node],
-        offset=offset + inst.service[node],
-        penalty=route.penalty + window_penalty(start, node, inst),
+    start = jnp.maximum(arrival, stop.window_start)
+    raw, flag = _outside(start, stop)
+    lo = jnp.maximum(route.lo, stop.tolerance_start - offset)
+    return RouteState(
+        size=route.size + 1, home=stop.home,
+        dist=route.dist + jnp.where(first, stop.lift, stop.hop),
+        service=route.service + stop.service,
+        wait=route.wait + (start - arrival), clock=start + stop.service,
+        offset=offset + stop.service,
+        penalty=route.penalty + window_penalty(start, stop, inst),
         count=route.count + flag, excess=route.excess + jnp.where(flag, raw, 0.0),
-        lo=lo_start,
-        hi=jnp.minimum(route.hi, inst.tolerance_end[node] - offset),
-        fits=route.fits & (lo_start <= inst.tolerance_end[node] - offset + TIME_TOL),
+        lo=lo, hi=jnp.minimum(route.hi, stop.tolerance_end - offset),
+        fits=route.fits & (lo <= stop.tolerance_end - offset + TIME_TOL),
     )
-    return extended, arrival if policy == "wait" else offset
 
 
 def battery(route: RouteState, wait, inst: Instance):
     """Fraction of a battery the closed route uses (return leg included), hovering ``wait``
     seconds besides its inspections."""
     p = inst.params
-    flight = (route.dist + inst.distances[route.last, 0]) / p.speed
+    flight = (route.dist + route.home) / p.speed
     return flight / p.cruise_limit + (route.service + wait) / p.hover_limit
 
 
-def is_feasible(route: RouteState, scan, inst: Instance, policy: str):
-    """Whether the closed route breaks no constraint. ``scan`` is the route's take-off or
-    start scan; without one, a ``flexible`` route's battery is judged by its wait schedule."""
-    if policy == "wait":
-        windows_ok = route.count == 0
-    elif policy == "no_wait":
-        windows_ok = route.lo <= route.hi + TIME_TOL
-    else:
-        windows_ok = route.fits
-    wait = route.wait if scan is None else window_terms(route, scan, policy)[3]
-    return windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
+class Candidates(NamedTuple):
+    """The candidate shifts of a tour, shape (C,) each, C = 5n (sorted under ``flexible``)."""
+
+    shift: jax.Array    # candidate shift d, seconds
+    owner: jax.Array    # int32 tour position whose window bound made it (-1: a take-off shift)
+    bound: jax.Array    # that bound: the owner's start at this shift, exactly
 
 
-def candidates(arrival_offsets, tour_nodes, inst: Instance, policy: str):
-    """The empty scan (None under ``wait``) of a route whose points would be reached at
-    ``arrival_offsets`` (seconds after take-off without waiting, shape (n,)) if it ran over
-    the whole tour: candidate values ``bound - offset`` for every window bound, and 0."""
+def candidates(stops: Stop, offsets, policy: str) -> Candidates | None:
+    """The tour's candidate shifts (None under ``wait``): ``bound - offset_k`` for the four
+    window bounds of each position k, and ``takeoff_k - offset_k``, the shift at which a route
+    starting at position k takes off at 0."""
     if policy == "wait":
         return None
-    n = tour_nodes.shape[0]
-    bounds = jnp.stack([inst.tolerance_start[tour_nodes], inst.window_start[tour_nodes],
-                        inst.window_end[tour_nodes], inst.tolerance_end[tour_nodes]])
-    raw = jnp.concatenate([(bounds - arrival_offsets).ravel(), jnp.zeros((1,), jnp.float32)])
-    # A candidate clipped to 0 no longer puts its owner on its bound.
-    owner = jnp.where(raw >= 0.0, jnp.concatenate([jnp.tile(jnp.arange(n), 4), jnp.array([-1])]), -1)
-    bound = jnp.concatenate([bounds.ravel(), jnp.zeros((1,), jnp.float32)])
-    times = jnp.maximum(raw, 0.0)
+    n = offsets.shape[0]
+    bounds = jnp.stack([stops.tolerance_start, stops.window_start, stops.window_end,
+                        stops.tolerance_end])
+    shift = jnp.concatenate([(bounds - offsets).ravel(), stops.takeoff - offsets])
+    owner = jnp.concatenate([jnp.tile(jnp.arange(n), 4), jnp.full(n, -1)]).astype(jnp.int32)
+    bound = jnp.concatenate([bounds.ravel(), jnp.zeros(n, bounds.dtype)])
     if policy == "flexible":
-        order = jnp.argsort(times, stable=True)
-        times, owner, bound = times[order], owner[order], bound[order]
-        return StartScan(times, owner.astype(jnp.int32), bound, jnp.zeros_like(times), times)
-    zeros = jnp.zeros_like(times)
-    return TakeoffScan(times, owner.astype(jnp.int32), bound, zeros, zeros, zeros, zeros)
+        order = jnp.argsort(shift, stable=True)
+        return Candidates(shift[order], owner[order], bound[order])
+    return Candidates(shift, owner, bound)
 
 
-def accumulate(scan, arrival, node, position, inst: Instance):
-    """Add the point ``node`` (at tour position ``position``), reached ``arrival`` seconds after
-    take-off without waiting, to a route's scan (None under ``wait``).
+class PointAtCandidates(NamedTuple):
+    """One point's criteria at every candidate shift, shape (C,) each."""
 
-    At the candidates its own window bounds made, the point starts exactly on the bound: the
-    float32 sum ``(bound - arrival) + arrival`` may miss it by a rounding, which would break
-    the ties between equally good schedules that the earliest-schedule rule relies on.
+    excess: jax.Array   # raw seconds outside its tolerance window
+    flagged: jax.Array  # those seconds where beyond the slack, else 0
+    count: jax.Array    # 1 where beyond the slack
+    penalty: jax.Array  # window penalty, yuan
+    inside: jax.Array   # bool: within the tolerance window (with slack)
+
+
+def at_candidates(cands: Candidates, stop: Stop, offset, position, inst: Instance
+                  ) -> PointAtCandidates:
+    """The point at tour ``position`` (no-wait arrival ``offset``) at every candidate shift.
+
+    At the shifts its own window bounds made, it starts exactly on the bound: the float32
+    sum ``(bound - offset) + offset`` may miss it by a rounding, which would break the ties
+    between equally good schedules that the earliest-schedule rules rely on.
     """
+    start = jnp.where(cands.owner == position, cands.bound, cands.shift + offset)
+    raw, flag = _outside(start, stop)
+    return PointAtCandidates(excess=raw, flagged=jnp.where(flag, raw, 0.0),
+                             count=flag.astype(jnp.float32),
+                             penalty=window_penalty(start, stop, inst), inside=~flag)
+
+
+class TakeoffScan(NamedTuple):
+    """``no_wait``: one route's criteria summed over its points at every candidate shift."""
+
+    excess: jax.Array   # (C,) seconds outside tolerance windows; inf where taking off < 0
+    penalty: jax.Array  # (C,) window penalty, yuan
+    count: jax.Array    # (C,) starts outside tolerance (beyond TIME_TOL)
+    flagged: jax.Array  # (C,) seconds outside tolerance of those starts
+
+
+class StartScan(NamedTuple):
+    """``flexible``: the dynamic program of one route over the sorted candidate shifts."""
+
+    best: jax.Array     # (C,) least penalty of its points so far with the last shift <= d
+    first: jax.Array    # (C,) the first point's shift in that (earliest) optimum
+
+
+def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
+    """The empty scan of a route whose take-off at 0 is the shift ``takeoff_shift``."""
+    if cands is None:
+        return None
+    valid = cands.shift >= takeoff_shift
+    if policy == "flexible":
+        return StartScan(best=jnp.where(valid, 0.0, jnp.inf), first=cands.shift)
+    zero = jnp.zeros_like(cands.shift)
+    return TakeoffScan(excess=jnp.where(valid, 0.0, jnp.inf), penalty=zero, count=zero,
+                       flagged=zero)
+
+
+def accumulate(scan, point: PointAtCandidates):
+    """Add a point (evaluated by :func:`at_candidates`) to a route's scan (None: ``wait``)."""
     if scan is None:
         return None
-    start = jnp.where(scan.owner == position, scan.bound, scan.times + arrival)
     if isinstance(scan, StartScan):
-        inside = ((start >= inst.tolerance_start[node] - TIME_TOL)
-                  & (start <= inst.tolerance_end[node] + TIME_TOL))
-        value = jnp.where(inside, window_penalty(start, node, inst), jnp.inf) + scan.best
+        value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
         best = jax.lax.cummin(value)
         # The earliest candidate attaining each prefix minimum: where the minimum last fell.
         before = jnp.concatenate([jnp.full((1,), jnp.inf, value.dtype), best[:-1]])
-        index = jnp.arange(value.shape[0])
-        argmin = jax.lax.cummax(jnp.where(value < before, index, 0))
-        return scan._replace(best=best, first=scan.first[argmin])
-    raw, flag = _outside(start, node, inst)
-    return scan._replace(
-        excess=scan.excess + raw,
-        penalty=scan.penalty + window_penalty(start, node, inst),
-        count=scan.count + flag,
-        flagged=scan.flagged + jnp.where(flag, raw, 0.0),
-    )
+        argmin = jax.lax.cummax(jnp.where(value < before, jnp.arange(value.shape[0]), 0))
+        return StartScan(best=best, first=scan.first[argmin])
+    return TakeoffScan(excess=scan.excess + point.excess, penalty=scan.penalty + point.penalty,
+                       count=scan.count + point.count, flagged=scan.flagged + point.flagged)
 
 
-def best_takeoff(scan: TakeoffScan):
-    """Index of the oracle's choice: least excess, then least penalty, then earliest."""
-    least = scan.excess <= scan.excess.min() + TIME_TOL
-    penalty = jnp.where(least, scan.penalty, jnp.inf)
-    cheapest = least & (penalty <= penalty.min() * (1 + 1e-6) + 1e-5)
-    return jnp.argmin(jnp.where(cheapest, scan.times, jnp.inf))
-
-
-def window_terms(route: RouteState, scan, policy: str):
+def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str):
     """(penalty, violations, seconds outside tolerance, seconds hovered waiting) of the closed
     route's chosen schedule."""
     if policy == "wait":
         return route.penalty, route.count, route.excess, route.wait
     if policy == "no_wait":
-        k = best_takeoff(scan)
+        least = scan.excess <= scan.excess.min() + TIME_TOL
+        penalty = jnp.where(least, scan.penalty, jnp.inf)
+        cheapest = least & (penalty <= penalty.min() * (1 + 1e-6) + 1e-5)
+        k = jnp.argmin(jnp.where(cheapest, cands.shift, jnp.inf))
         return scan.penalty[k], scan.count[k], scan.flagged[k], jnp.zeros((), jnp.float32)
     optimum = scan.best[-1]
     k = jnp.argmax(scan.best <= optimum + TIME_TOL * jnp.maximum(1.0, jnp.abs(optimum)))
-    waited = scan.times[k] - scan.first[k]
+    waited = cands.shift[k] - scan.first[k]
     pick = lambda a, b: jnp.where(route.fits, a, b)  # noqa: E731
     zero = jnp.zeros((), jnp.float32)
     return (pick(optimum, route.penalty), pick(zero, route.count), pick(zero, route.excess),
             pick(waited, route.wait))
 
 
-def route_cost(route: RouteState, scan, inst: Instance, policy: str):
+def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
+    """Whether the closed route breaks no constraint. Without a scan, a ``flexible`` route's
+    battery is judged by its wait schedule."""
+    if policy == "wait":
+        windows_ok = route.count == 0
+    elif policy == "no_wait":
+        windows_ok = route.lo <= route.hi + TIME_TOL
+    else:
+        windows_ok = route.fits
+    wait = route.wait if scan is None else window_terms(route, scan, cands, policy)[3]
+    return windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
+
+
+def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
     """Penalised cost of the closed route (C_e + C_d d + C_h A + penalties + infeasibility)."""
     p = inst.params
-    penalty, count, excess, wait = window_terms(route, scan, policy)
+    penalty, count, excess, wait = window_terms(route, scan, cands, policy)
     use = battery(route, wait, inst)
     over = use > 1.0 + BATTERY_TOL
-    distance = route.dist + inst.distances[route.last, 0]
-    cost = p.fixed + p.flight_per_m * distance + p.hover_per_s * route.service + penalty
+    cost = (p.fixed + p.flight_per_m * (route.dist + route.home) + p.hover_per_s * route.service
+            + penalty)
     size = excess / inst.horizon + jnp.where(over, use - 1.0, 0.0)
     return cost + inst.weight * (count + over + size)
 
