@@ -48,7 +48,26 @@ def variants_section(doc: dict) -> list[str]:
     return lines
 
 
-SECTIONS = {"variants": variants_section}
+def throughput_section(doc: dict) -> list[str]:
+    """Evaluations per second by batch size, split, policy and device count."""
+    lines = [
+        f"## Throughput on {doc['scenario']} (population {doc['population']}, "
+        f"{doc['generations']} generations timed)",
+        "",
+        f"`benchmarks/throughput.py`, {doc['date']}: {_machine(doc['machine'])}. An evaluation "
+        "is one decoded individual with the selection, crossover and mutation that made it; "
+        "compile time is that of a fresh process without the persistent cache.",
+        "",
+        "| policy | split | runs (B) | host devices | evaluations/s | run (s) | compile (s) |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for c in doc["cases"]:
+        lines.append(f"| {c['policy']} | {c['split']} | {c['runs']} | {c['devices']} | "
+                     f"{c['evaluations_per_s']:,.0f} | {c['run_s']:.2f} | {c['compile_s']:.1f} |")
+    return lines
+
+
+SECTIONS = {"variants": variants_section, "throughput": throughput_section}
 
 
 def main() -> None:

@@ -7,6 +7,11 @@ The pipeline: a :class:`Scenario` (TOML, validated on load) -> 3D grid A* distan
 
 import logging
 
+from ._devices import request_host_devices
+
+request_host_devices()  # before the first import of jax below
+
+from ._devices import enable_compilation_cache as enable_compilation_cache
 from .astar import FlightMap as FlightMap
 from .astar import flight_map as flight_map
 from .errors import JaxgaError as JaxgaError
@@ -37,6 +42,7 @@ __all__ = [
     "RouteError",
     "Scenario",
     "ScenarioError",
+    "enable_compilation_cache",
     "evaluate",
     "flight_map",
     "load_scenario",

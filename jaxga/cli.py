@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__, paper, plots
+from ._devices import enable_compilation_cache
 from .astar import flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
@@ -394,6 +395,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_ERROR
+    enable_compilation_cache()
     try:
         return args.run(args)
     except JaxgaError as exc:

@@ -102,6 +102,18 @@ def settings_list(params: Settings) -> tuple[tuple[int, ...], list[dict[str, flo
     return (len(settings),), settings
 
 
+def _layout(count: int):
+    """(padded batch size, sharding of the run axis, replicated sharding) over the local
+    devices; None shardings on a single device."""
+    devices = jax.local_devices()
+    if len(devices) == 1:
+        return count, None, None
+    mesh = jax.sharding.Mesh(np.array(devices), ("runs",))
+    padded = -(-count // len(devices)) * len(devices)
+    return (padded, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("runs")),
+            jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
+
+
 def _seed_list(seeds: int | Sequence[int], seed_start: int) -> np.ndarray:
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
         if seeds < 1:
@@ -176,10 +188,18 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                     max_routes=int(max(float(p.fleet) for p in run_params)), nnc_share=nnc_share)
 
     per_run = [p for p in run_params for _ in seed_values]
-    batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32), *per_run)
-    keys = jax.vmap(run_key)(jnp.asarray(np.tile(seed_values, len(run_params))))
+    runs = len(per_run)
+    padded, across, replicated = _layout(runs)
+    # Pad the batch to a multiple of the device count with copies of the last run.
+    padding = [per_run[-1]] * (padded - runs)
+    batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32), *per_run, *padding)
+    run_seeds = np.tile(seed_values, len(run_params))
+    keys = jax.vmap(run_key)(jnp.asarray(np.concatenate([run_seeds, run_seeds[-1:].repeat(padded - runs)])))
     ga = jax.tree.map(jnp.asarray, ga_params if ga_params is not None else ga_defaults)
     distances = jnp.asarray(fm.distances, jnp.float32)
+    if across is not None:
+        keys, batched = jax.device_put((keys, batched), across)
+        distances, ga = jax.device_put((distances, ga), replicated)
     length = min(chunk, max(generations, 1))
 
     compile_s = run_s = 0.0
@@ -190,11 +210,14 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(
         start(keys, distances, batched, ga))
     run_s += time.perf_counter() - clock
-    best_parts, mean_parts = [np.asarray(best0)[:, None]], [np.asarray(mean0)[:, None]]
+    best_parts, mean_parts = [np.asarray(best0)[:runs, None]], [np.asarray(mean0)[:runs, None]]
 
     done = 0
     while done < generations:
-        args = (state, jnp.asarray(done, jnp.int32), distances, batched, ga)
+        counter = jnp.asarray(done, jnp.int32)
+        if replicated is not None:
+            counter = jax.device_put(counter, replicated)
+        args = (state, counter, distances, batched, ga)
         clock = time.perf_counter()
         program = _program(_advance_batch, {"config": config, "length": length}, args)
         compile_s += time.perf_counter() - clock
@@ -203,8 +226,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         run_s += time.perf_counter() - clock
         steps = min(length, generations - done)
         done += steps
-        best_parts.append(np.asarray(out.best)[:, :steps])
-        mean_parts.append(np.asarray(out.mean)[:, :steps])
+        best_parts.append(np.asarray(out.best)[:runs, :steps])
+        mean_parts.append(np.asarray(out.mean)[:runs, :steps])
         tour, starts, cost = out.tour, out.starts, out.cost
         if progress is not None:
             progress(done, generations)
@@ -215,7 +238,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
 
     batch_shape = shape + (len(seed_values),)
     arrays = {
-        "tour": np.asarray(tour), "starts": np.asarray(starts), "cost": np.asarray(cost),
+        "tour": np.asarray(tour)[:runs], "starts": np.asarray(starts)[:runs],
+        "cost": np.asarray(cost)[:runs],
         "best_history": np.concatenate(best_parts, axis=1),
         "mean_history": np.concatenate(mean_parts, axis=1),
     }
