@@ -22,9 +22,8 @@ CASES = [("wait", "optimal", 1), ("wait", "optimal", 10), ("wait", "optimal", 16
 
 def measure(generations: int) -> list[dict]:
     """Run every case in this process; returns one record per case."""
+    import jaxga  # first: it sets up the host devices before JAX starts
     import jax
-
-    import jaxga
     from jaxga.params import Config
 
     scenario = jaxga.load_scenario("factory20-open")
