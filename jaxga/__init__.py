@@ -13,6 +13,8 @@ request_host_devices()  # before the first import of jax below
 
 from ._devices import enable_compilation_cache as enable_compilation_cache
 from .astar import FlightMap as FlightMap
+from .compare import Comparison as Comparison
+from .compare import compare as compare
 from .astar import flight_map as flight_map
 from .errors import JaxgaError as JaxgaError
 from .errors import ParameterError as ParameterError
@@ -28,11 +30,14 @@ from .scenario import load_scenario as load_scenario
 from .scenario import shipped_scenarios as shipped_scenarios
 from .solve import Result as Result
 from .solve import solve as solve
+from .sweep import Sweep as Sweep
+from .sweep import sweep as sweep
 from .versions import show_versions as show_versions
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Comparison",
     "FlightMap",
     "JaxgaError",
     "ParameterError",
@@ -42,6 +47,8 @@ __all__ = [
     "RouteError",
     "Scenario",
     "ScenarioError",
+    "Sweep",
+    "compare",
     "enable_compilation_cache",
     "evaluate",
     "flight_map",
@@ -50,6 +57,7 @@ __all__ = [
     "shipped_scenarios",
     "show_versions",
     "solve",
+    "sweep",
     "with_overrides",
 ]
 
