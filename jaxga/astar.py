@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
-from .grid import Box, Grid, cell_centers, cell_of, occupancy
+from .grid import Box, Grid, cell_of, occupancy
 
 logger = logging.getLogger(__name__)
 

@@ -86,11 +86,6 @@ def cell_of(grid: Grid, position: np.ndarray) -> tuple[int, int, int] | None:
     return tuple(int(c) for c in cell)  # type: ignore[return-value]
 
 
-def cell_centers(grid: Grid, cells: np.ndarray) -> np.ndarray:
-    """Centres of ``cells`` (int, shape (k, 3)) in metres, shape (k, 3)."""
-    return (np.asarray(cells, dtype=float) + 0.5) * grid.resolution
-
-
 def reachable(blocked: np.ndarray, start: tuple[int, int, int]) -> np.ndarray:
     """Free cells connected to ``start``, as a bool array of the grid's shape.
 

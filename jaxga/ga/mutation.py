@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import jax
-import jax.numpy as jnp
 
 
 def swap_mutation(key: jax.Array, tour: jax.Array) -> jax.Array:
