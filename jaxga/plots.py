@@ -196,15 +196,15 @@ def sensitivity(sweep, name: str, path: str | Path) -> Path:
 
 
 def variant_convergence(comparison, path: str | Path) -> Path:
-    """Best penalised cost per generation of each variant: median over seeds and min-max band."""
+    """Best penalised cost per generation of each variant: mean over seeds and min-max band."""
     fig = Figure(figsize=(8, 4.8))
     ax = fig.add_subplot()
     for k, (name, result) in enumerate(comparison.results.items()):
         best = result.best_history.reshape(-1, result.best_history.shape[-1])
         gens = np.arange(best.shape[1])
         colour = COLOURS[k % len(COLOURS)]
-        ax.plot(gens, np.median(best, axis=0), color=colour, lw=2,
-                label=f"{name} (median of {len(best)} runs)")
+        ax.plot(gens, best.mean(axis=0), color=colour, lw=2,
+                label=f"{name} (mean of {len(best)} runs)")
         ax.fill_between(gens, best.min(axis=0), best.max(axis=0), color=colour, alpha=0.15)
     ax.set(yscale="log", xlabel="generation", ylabel="best penalised cost (yuan, log)",
            title="convergence of the GA variants (band: min to max over seeds)")
