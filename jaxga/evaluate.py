@@ -35,7 +35,7 @@ from .astar import flight_map as scenario_flight_map
 from .errors import RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
-from .plan import Plan, Route, Violation, Visit
+from .plan import Plan, Route, Violation, Visit, strip_depot
 
 # Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
 TIME_EPS = 1e-9
@@ -248,14 +248,8 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
     index_of = {int(pid): k + 1 for k, pid in enumerate(scenario.ids)}
     indices = []
     for r, route in enumerate(routes):
-        nodes = list(route)
-        if nodes and nodes[0] == 0:
-            nodes = nodes[1:]
-        if nodes and nodes[-1] == 0:
-            nodes = nodes[:-1]
+        nodes = strip_depot(route, r + 1)
         for pid in nodes:
-            if pid == 0:
-                raise RouteError(f"routes: route {r + 1} passes the depot in its middle")
             if pid not in index_of:
                 raise RouteError(
                     f"routes: route {r + 1} names point {pid!r}, which the scenario "

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import chex
 import numpy as np
 
-from .errors import ParameterError
+from .errors import JaxgaError, ParameterError
 
 
 @chex.dataclass(frozen=True)
@@ -179,8 +179,6 @@ def variant_ga_params(variant: str = "hybrid") -> GAParams:
     pm2 0.1 (fixed 0.9 / 0.1 for ``sga``), NNC weights (0.6, 0.3, 0.1), NNC seeding for
     ``hybrid`` only. The variant is data, not a compile-time choice: all three share one
     compiled program."""
-    from .errors import JaxgaError
-
     if variant not in VARIANTS:
         raise JaxgaError(f"variant: must be one of {', '.join(VARIANTS)} (got {variant!r})")
     f = lambda x: np.asarray(x, dtype=np.float32)  # noqa: E731
@@ -218,8 +216,6 @@ class Config:
     nnc_share: float = 0.1
 
     def __post_init__(self):
-        from .errors import JaxgaError
-
         checks = [
             ("population", self.population, isinstance(self.population, int) and self.population >= 2,
              "a whole number >= 2"),

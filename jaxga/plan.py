@@ -167,6 +167,22 @@ class Plan:
         }
 
 
+def strip_depot(nodes, route: int) -> list[int]:
+    """A route's point ids without the depot (0) at its ends.
+
+    Raises:
+        RouteError: the depot stands inside the route (``route`` is its 1-based number).
+    """
+    nodes = list(nodes)
+    if nodes and nodes[0] == 0:
+        nodes = nodes[1:]
+    if nodes and nodes[-1] == 0:
+        nodes = nodes[:-1]
+    if 0 in nodes:
+        raise RouteError(f"routes: route {route} passes the depot in its middle")
+    return nodes
+
+
 def parse_routes(text: str) -> list[list[int]]:
     """Routes from the command-line form ``"0-2-16-0;0-14-5-0"`` (depot ends optional).
 
@@ -185,11 +201,5 @@ def parse_routes(text: str) -> list[list[int]]:
             nodes = [int(x) for x in part.split("-")]
         except ValueError:
             raise RouteError(f"routes: route {k + 1} {part!r} is not a list of ids like 0-2-16-0") from None
-        if nodes and nodes[0] == 0:
-            nodes = nodes[1:]
-        if nodes and nodes[-1] == 0:
-            nodes = nodes[:-1]
-        if 0 in nodes:
-            raise RouteError(f"routes: route {k + 1} {part!r} passes the depot in its middle")
-        routes.append(nodes)
+        routes.append(strip_depot(nodes, k + 1))
     return routes

@@ -22,6 +22,22 @@ from .stats import summarise
 MODES = ("one-at-a-time", "grid")
 
 
+def swept_values(values: Mapping[str, Sequence[float]]) -> dict[str, list[float]]:
+    """The values of a sweep as plain lists of floats, checked: known names, at least one
+    parameter, at least one value each."""
+    if not values:
+        raise ParameterError("sweep: no parameter to vary")
+    clean: dict[str, list[float]] = {}
+    for name, vals in values.items():
+        if name not in OVERRIDE_NAMES:
+            raise ParameterError(f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)})")
+        vals = [float(v) for v in np.atleast_1d(np.asarray(vals, dtype=float))]
+        if not vals:
+            raise ParameterError(f"parameter {name!r}: no value to try")
+        clean[name] = vals
+    return clean
+
+
 def sweep_settings(values: Mapping[str, Sequence[float]], mode: str = "one-at-a-time",
                    base: Mapping[str, float] | None = None) -> list[dict[str, float]]:
     """The settings of a sweep, each a mapping of overrides.
@@ -40,16 +56,7 @@ def sweep_settings(values: Mapping[str, Sequence[float]], mode: str = "one-at-a-
     """
     if mode not in MODES:
         raise ParameterError(f"mode: must be one of {', '.join(MODES)} (got {mode!r})")
-    if not values:
-        raise ParameterError("sweep: no parameter to vary")
-    clean: dict[str, list[float]] = {}
-    for name, vals in values.items():
-        if name not in OVERRIDE_NAMES:
-            raise ParameterError(f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)})")
-        vals = list(np.atleast_1d(np.asarray(vals, dtype=float)))
-        if not vals:
-            raise ParameterError(f"parameter {name!r}: no value to try")
-        clean[name] = [float(v) for v in vals]
+    clean = swept_values(values)
     base = dict(base or {})
     if mode == "one-at-a-time":
         settings = [{name: v} for name, vals in clean.items() for v in vals]
@@ -153,6 +160,4 @@ def sweep(scenario, values: Mapping[str, Sequence[float]], *, seeds: int | Seque
     settings = sweep_settings(values, mode, base)
     varied = [{k: v for k, v in s.items() if k in values} for s in settings]
     result = solve(scenario, seeds=seeds, params=settings, **solve_options)
-    clean = {k: [float(v) for v in np.atleast_1d(np.asarray(vals, dtype=float))]
-             for k, vals in values.items()}
-    return Sweep(result=result, values=clean, mode=mode, varied=varied)
+    return Sweep(result=result, values=swept_values(values), mode=mode, varied=varied)
