@@ -25,11 +25,11 @@ def main() -> None:
     fm = jaxga.flight_map(scenario)
     rows = {}
     for variant in ("hybrid", "aga", "sga"):
-        batch = jaxga.solve(scenario, variant=variant, seeds=args.seeds, flight_map=fm)
+        batch = jaxga.solve(scenario, variant=variant, seeds=args.seeds, flight_map=fm, descend=False)
         batch_wall = batch.run_s
-        alone = jaxga.solve(scenario, variant=variant, seeds=[0], flight_map=fm)
+        alone = jaxga.solve(scenario, variant=variant, seeds=[0], flight_map=fm, descend=False)
         again = time.perf_counter()
-        jaxga.solve(scenario, variant=variant, seeds=[0], flight_map=fm)
+        jaxga.solve(scenario, variant=variant, seeds=[0], flight_map=fm, descend=False)
         alone_total = time.perf_counter() - again
         best = batch.plan()
         rows[variant] = {

@@ -16,6 +16,7 @@ from pathlib import Path
 from . import __version__, paper, plots
 from ._devices import enable_compilation_cache
 from .astar import flight_map
+from .diagnose import check_scenario, fleet_lower_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
@@ -116,6 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="stop after the chunk of generations in which this much GA time passed")
     group.add_argument("--patience", type=int, metavar="G",
                        help="stop once no run's best improved for G generations")
+    group.add_argument("--no-descend", dest="descend", action="store_false",
+                       help="run the paper's GA alone, without the fleet-descent stages "
+                            "(by default, a run whose best plan uses K UAVs is run again with "
+                            "the fleet capped at K-1, kept if feasible and cheaper)")
     group.add_argument("--out", metavar="DIR", help="write results and charts into DIR")
     group.add_argument("--quiet", action="store_true", help="no progress line")
     variant = _Parser(add_help=False)
@@ -228,15 +233,29 @@ def _paper(args) -> int:
 def _info(args) -> int:
     scenario = load_scenario(args.scenario)
     fm = flight_map(scenario, use_cache=not args.no_cache)
+    params = params_from_scenario(scenario)
+    findings = check_scenario(scenario, flight_map=fm)
+    bound = fleet_lower_bound(params, fm.distances)
     if args.json:
         doc = {**scenario.to_document(), "ids": scenario.node_ids.tolist(),
-               "distances": fm.distances.tolist()}
+               "distances": fm.distances.tolist(), "fleet_lower_bound": bound,
+               "findings": [{"point": f.point, "reason": f.reason} for f in findings]}
         print(json.dumps(doc))
     else:
         print(scenario_summary(scenario))
         print()
         print(distance_table(scenario.node_ids, fm.distances))
+        print(f"\nfeasibility checks: any plan needs at least {bound} UAV(s) "
+              f"({int(params.fleet)} available); "
+              + ("no point is impossible to serve" if not findings else
+                 f"{len(findings)} finding(s):\n" + "\n".join(f"  {f}" for f in findings)))
     return 0
+
+
+def _warn_findings(scenario, overrides: dict, fm) -> None:
+    """Print, before a GA run, what no plan can satisfy (the run goes on; it ends infeasible)."""
+    for finding in check_scenario(scenario, overrides, flight_map=fm):
+        print(f"warning: {finding}", file=sys.stderr)
 
 
 def _evaluate(args) -> int:
@@ -261,7 +280,7 @@ def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
     return dict(
         seeds=seeds, seed_start=args.seed_start, population=args.population,
         generations=args.generations, split=args.split, policy=args.policy,
-        time_limit=args.time_limit, patience=args.patience,
+        time_limit=args.time_limit, patience=args.patience, descend=args.descend,
         flight_map=flight_map(scenario, use_cache=not args.no_cache),
         progress=ProgressLine(seeds * runs_per_seed, f"{args.command} {scenario.name}") if show else None,
     )
@@ -270,19 +289,21 @@ def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
 def _solve(args) -> int:
     scenario = load_scenario(args.scenario)
     overrides = dict(_parse_set(s) for s in args.set)
-    result = solve(scenario, variant=args.variant, params=overrides,
-                   **_solve_options(args, scenario))
+    options = _solve_options(args, scenario)
+    _warn_findings(scenario, overrides, options["flight_map"])
+    result = solve(scenario, variant=args.variant, params=overrides, **options)
     best = result.plan()
     if args.out:
         _write_solve_outputs(result, best, Path(args.out))
+    infeasible = (f"no feasible plan found: the best plan has {len(best.violations)} "
+                  "violation(s): " + "; ".join(v.describe() for v in best.violations))
     if not best.feasible:
-        print(f"warning: no feasible plan found: the best plan has {len(best.violations)} "
-              "violation(s): " + "; ".join(v.describe() for v in best.violations), file=sys.stderr)
+        print(f"warning: {infeasible}", file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_json()))
     else:
         if not best.feasible:
-            print(f"warning: no feasible plan found ({len(best.violations)} violation(s))")
+            print(infeasible)
         print(runs_table(result))
         print()
         print(plan_report(best))
@@ -311,9 +332,12 @@ def _sweep(args) -> int:
     scenario = load_scenario(args.scenario)
     values = dict(_parse_param(p) for p in args.param)
     base = dict(_parse_set(s) for s in args.set)
-    settings = len(sweep_settings(values, args.mode, base))
-    study = sweep(scenario, values, mode=args.mode, base=base, variant=args.variant,
-                  **_solve_options(args, scenario, settings))
+    settings = sweep_settings(values, args.mode, base)
+    options = _solve_options(args, scenario, len(settings))
+    for setting in settings:
+        for finding in check_scenario(scenario, setting, flight_map=options["flight_map"]):
+            print(f"warning: setting {setting}: {finding}", file=sys.stderr)
+    study = sweep(scenario, values, mode=args.mode, base=base, variant=args.variant, **options)
     if args.out:
         out = Path(args.out)
         write_json(out / "sweep.json", study.to_json())
@@ -342,7 +366,9 @@ def _sweep(args) -> int:
 def _compare(args) -> int:
     scenario = load_scenario(args.scenario)
     overrides = dict(_parse_set(s) for s in args.set)
-    comparison = compare(scenario, params=overrides, **_solve_options(args, scenario))
+    options = _solve_options(args, scenario)
+    _warn_findings(scenario, overrides, options["flight_map"])
+    comparison = compare(scenario, params=overrides, **options)
     if args.out:
         out = Path(args.out)
         write_json(out / "compare.json", comparison.to_json())

@@ -61,7 +61,7 @@ def reproduce(*, scenarios=SCENARIOS, seeds: int = 10, population: int = 300,
         scenario = load_scenario(name)
         fm = flight_map(scenario)
         options = dict(seeds=seeds, population=population, generations=generations,
-                       flight_map=fm)
+                       flight_map=fm, descend=False)  # the paper's GA, as it is
         tables = {
             "compare": compare(scenario, **options,
                                progress=progress(f"Table 5, {name}") if progress else None),

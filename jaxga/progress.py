@@ -25,14 +25,21 @@ class ProgressLine:
         self.label = label
         self.stream = stream or sys.stderr
         self.started = time.perf_counter()
+        self.stage = 1
+        self.last = 0
 
     def __call__(self, done: int, total: int) -> None:
+        if done < self.last:  # the next GA stage of a fleet descent began
+            self.stage += 1
+            self.started = time.perf_counter()
+        self.last = done
         elapsed = time.perf_counter() - self.started
         eta = elapsed / done * (total - done) if done else float("nan")
         width = 24
         filled = int(width * done / max(total, 1))
         bar = "#" * filled + "." * (width - filled)
-        text = (f"\r{self.label} [{bar}] generation {done}/{total}, {self.runs} run(s), "
+        stage = f" (descent stage {self.stage})" if self.stage > 1 else ""
+        text = (f"\r{self.label}{stage} [{bar}] generation {done}/{total}, {self.runs} run(s), "
                 f"{elapsed:.1f} s elapsed, ETA {eta:.1f} s ")
         self.stream.write(text)
         if done >= total:

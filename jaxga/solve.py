@@ -24,6 +24,7 @@ from .ga.decode import routes_of
 from .ga.engine import advance, best_so_far, init
 from .ga.instance import make_instance
 from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
+from .diagnose import fleet_lower_bound
 from .plan import Plan
 from .scenario import Scenario, load_scenario
 
@@ -137,8 +138,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
           time_limit: float | None = None, patience: int | None = None,
-          chunk: int = DEFAULT_CHUNK, progress: Callable[[int, int], None] | None = None
-          ) -> "Result":
+          descend: bool = True, chunk: int = DEFAULT_CHUNK,
+          progress: Callable[[int, int], None] | None = None) -> "Result":
     """Run the GA for every (parameter setting, seed) in one batched call.
 
     Args:
@@ -157,10 +158,19 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             it decides the variant's behaviour and ``variant`` only labels the result).
         flight_map: precomputed distances (default: computed or read from the cache).
         time_limit: stop after the chunk during which this many seconds of GA have passed.
-        patience: stop once no run's best has improved for this many generations.
+        patience: stop a stage once no run's best has improved for this many generations.
+        descend: fleet descent: after the GA, run it again on every run whose best plan is
+            feasible with K UAVs, with the fleet capped at K - 1 (a fresh population, the
+            run's key folded with the stage number), and keep the new plan when it is feasible
+            and cheaper; repeat while some run improves and K - 1 is not below
+            :func:`~jaxga.diagnose.fleet_lower_bound`. The fixed cost per UAV dominates the
+            objective, and the GA rarely crosses the infeasible tours between K and K - 1
+            routes by itself (under ``flexible`` on factory20 it finds 2-UAV plans this way).
+            Off: the paper's GA alone. Every stage is one batched call of the same program.
         chunk: generations per compiled call; checks, progress and stops happen between
             chunks. It changes no result.
-        progress: called as ``progress(generations_done, generations)`` after each chunk.
+        progress: called as ``progress(generations_done, generations)`` after each chunk
+            (of each stage).
 
     Returns:
         A :class:`Result` whose arrays have shape ``settings_shape + (number of seeds,)``.
@@ -188,64 +198,170 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                     max_routes=int(max(float(p.fleet) for p in run_params)), nnc_share=nnc_share)
 
     per_run = [p for p in run_params for _ in seed_values]
-    runs = len(per_run)
-    padded, across, replicated = _layout(runs)
-    # Pad the batch to a multiple of the device count with copies of the last run.
-    padding = [per_run[-1]] * (padded - runs)
-    batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32), *per_run, *padding)
     run_seeds = np.tile(seed_values, len(run_params))
-    keys = jax.vmap(run_key)(jnp.asarray(np.concatenate([run_seeds, run_seeds[-1:].repeat(padded - runs)])))
-    ga = jax.tree.map(jnp.asarray, ga_params if ga_params is not None else ga_defaults)
-    distances = jnp.asarray(fm.distances, jnp.float32)
-    if across is not None:
-        keys, batched = jax.device_put((keys, batched), across)
-        distances, ga = jax.device_put((distances, ga), replicated)
-    length = min(chunk, max(generations, 1))
-
-    compile_s = run_s = 0.0
-    clock = time.perf_counter()
-    start = _program(_start_batch, {"config": config}, (keys, distances, batched, ga))
-    compile_s += time.perf_counter() - clock
-    clock = time.perf_counter()
-    state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(
-        start(keys, distances, batched, ga))
-    run_s += time.perf_counter() - clock
-    best_parts, mean_parts = [np.asarray(best0)[:runs, None]], [np.asarray(mean0)[:runs, None]]
-
-    done = 0
-    while done < generations:
-        counter = jnp.asarray(done, jnp.int32)
-        if replicated is not None:
-            counter = jax.device_put(counter, replicated)
-        args = (state, counter, distances, batched, ga)
-        clock = time.perf_counter()
-        program = _program(_advance_batch, {"config": config, "length": length}, args)
-        compile_s += time.perf_counter() - clock
-        clock = time.perf_counter()
-        state, out = jax.block_until_ready(program(*args))
-        run_s += time.perf_counter() - clock
-        steps = min(length, generations - done)
-        done += steps
-        best_parts.append(np.asarray(out.best)[:runs, :steps])
-        mean_parts.append(np.asarray(out.mean)[:runs, :steps])
-        tour, starts, cost = out.tour, out.starts, out.cost
-        if progress is not None:
-            progress(done, generations)
-        if time_limit is not None and run_s >= time_limit:
+    ga = ga_params if ga_params is not None else ga_defaults
+    batch = _Batch.build(fm, config, ga, len(per_run), chunk)
+    keys = jax.vmap(run_key)(jnp.asarray(run_seeds))
+    stage = batch.run(keys, per_run, time_limit, patience, progress)
+    plans = _score(scenario, fm, config, stage.tour, stage.starts, per_run)
+    stages = [stage]
+    # A run descends while each of its descent stages found a better plan; its stages
+    # depend on nothing but its own seed and parameters, whatever the batch.
+    descending = np.full(len(per_run), descend)
+    while descending.any():
+        remaining = None if time_limit is None else time_limit - sum(s.run_s for s in stages)
+        if remaining is not None and remaining <= 0:
             break
-        if patience is not None and _stalled(np.concatenate(best_parts, axis=1), patience):
+        caps = [cap if go else None
+                for cap, go in zip(_descent_caps(plans, per_run, fm.distances), descending)]
+        tried = np.array([cap is not None for cap in caps])
+        if not tried.any():
             break
+        capped = [p if cap is None else with_overrides(p, {"fleet": cap})
+                  for p, cap in zip(per_run, caps)]
+        stage_keys = jax.vmap(jax.random.fold_in, in_axes=(0, None))(keys, len(stages))
+        trial = batch.run(stage_keys, capped, remaining, patience, progress)
+        trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
+        descending = np.array([go and new.feasible and new.cost < old.cost
+                               for go, new, old in zip(tried, trial_plans, plans)])
+        plans = [new if go else old for go, new, old in zip(descending, trial_plans, plans)]
+        stage = stage.adopt(trial, descending, tried)
+        stages.append(stage)
 
     batch_shape = shape + (len(seed_values),)
     arrays = {
-        "tour": np.asarray(tour)[:runs], "starts": np.asarray(starts)[:runs],
-        "cost": np.asarray(cost)[:runs],
-        "best_history": np.concatenate(best_parts, axis=1),
-        "mean_history": np.concatenate(mean_parts, axis=1),
+        "tour": stage.tour, "starts": stage.starts, "cost": stage.cost,
+        "best_history": np.minimum.accumulate(
+            np.concatenate([s.best_history for s in stages], axis=1), axis=1),
+        "mean_history": np.concatenate([s.mean_history for s in stages], axis=1),
     }
     arrays = {k: v.reshape(batch_shape + v.shape[1:]) for k, v in arrays.items()}
-    return Result.build(scenario, fm, config, variant, seed_values, shape, settings, per_run,
-                        arrays, compile_s=compile_s, run_s=run_s)
+    return Result(scenario=scenario, flight_map=fm, config=config, variant=variant,
+                  seeds=seed_values, settings_shape=shape, settings=settings, params=per_run,
+                  tours=arrays["tour"], starts=arrays["starts"], fitness=arrays["cost"],
+                  best_history=arrays["best_history"], mean_history=arrays["mean_history"],
+                  plans=plans, stages=len(stages),
+                  generations_done=sum(s.generations_done for s in stages),
+                  compile_s=batch.compile_s, run_s=sum(s.run_s for s in stages))
+
+
+def _score(scenario, fm: FlightMap, config: Config, tours, starts, per_run) -> list[Plan]:
+    """Each run's best tour scored by the float64 oracle under the run's own parameters."""
+    return [evaluate_indices(fm.distances, p, routes_of(t, s), policy=config.policy,
+                             ids=scenario.node_ids)
+            for t, s, p in zip(tours, starts, per_run)]
+
+
+def _descent_caps(plans: list[Plan], per_run: list[Params], distances) -> list[float | None]:
+    """The fleet cap of each run's next descent stage: one UAV fewer than its best feasible
+    plan uses, unless that is below the fleet lower bound (None: the run does not descend)."""
+    caps = []
+    for plan, p in zip(plans, per_run):
+        target = plan.uavs - 1
+        caps.append(float(target) if plan.feasible and target >= fleet_lower_bound(p, distances) else None)
+    return caps
+
+
+@dataclasses.dataclass(frozen=True)
+class _Stage:
+    """One GA run of every run of a batch (NumPy arrays, leading axis: runs)."""
+
+    tour: np.ndarray          # (R, n)
+    starts: np.ndarray        # (R, n)
+    cost: np.ndarray          # (R,) penalised cost the GA saw
+    best_history: np.ndarray  # (R, G + 1)
+    mean_history: np.ndarray  # (R, G + 1)
+    generations_done: int
+    run_s: float
+
+    def adopt(self, trial: "_Stage", better: np.ndarray, tried: np.ndarray) -> "_Stage":
+        """The stage after ``trial``: this stage's best plans, replaced by the trial's where
+        ``better``; the trial's history for the runs that ``tried`` it, this stage's final
+        values held for the others (they took no part)."""
+        def pick(mask, a, b):
+            return np.where(mask.reshape(-1, *[1] * (a.ndim - 1)), a, b)
+
+        return dataclasses.replace(
+            trial, tour=pick(better, trial.tour, self.tour),
+            starts=pick(better, trial.starts, self.starts), cost=pick(better, trial.cost, self.cost),
+            best_history=pick(tried, trial.best_history, self.best_history[:, -1:]),
+            mean_history=pick(tried, trial.mean_history, self.mean_history[:, -1:]))
+
+
+@dataclasses.dataclass
+class _Batch:
+    """The compiled programs and device layout of a batch of ``runs`` runs."""
+
+    distances: jax.Array
+    ga: GAParams
+    config: Config
+    runs: int
+    padded: int
+    across: Any
+    replicated: Any
+    chunk: int
+    compile_s: float = 0.0
+
+    @classmethod
+    def build(cls, fm: FlightMap, config: Config, ga: GAParams, runs: int, chunk: int) -> "_Batch":
+        padded, across, replicated = _layout(runs)
+        distances = jnp.asarray(fm.distances, jnp.float32)
+        ga = jax.tree.map(jnp.asarray, ga)
+        if across is not None:
+            distances, ga = jax.device_put((distances, ga), replicated)
+        return cls(distances, ga, config, runs, padded, across, replicated,
+                   min(chunk, max(config.generations, 1)))
+
+    def _program(self, function, static: dict, args):
+        clock = time.perf_counter()
+        program = _program(function, static, args)
+        self.compile_s += time.perf_counter() - clock
+        return program
+
+    def run(self, keys, per_run: list[Params], time_limit: float | None,
+            patience: int | None, progress) -> _Stage:
+        """The GA of every run (keys (R,), one Params each), in chunks of generations."""
+        runs, generations = self.runs, self.config.generations
+        # Pad the batch to a multiple of the device count with copies of the last run.
+        extra = self.padded - runs
+        batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32),
+                               *per_run, *[per_run[-1]] * extra)
+        keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
+        if self.across is not None:
+            keys, batched = jax.device_put((keys, batched), self.across)
+        args = (keys, self.distances, batched, self.ga)
+        start = self._program(_start_batch, {"config": self.config}, args)
+        clock = time.perf_counter()
+        state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
+        run_s = time.perf_counter() - clock
+        best_parts, mean_parts = [np.asarray(best0)[:runs, None]], [np.asarray(mean0)[:runs, None]]
+        done = 0
+        while done < generations:
+            counter = jnp.asarray(done, jnp.int32)
+            if self.replicated is not None:
+                counter = jax.device_put(counter, self.replicated)
+            args = (state, counter, self.distances, batched, self.ga)
+            program = self._program(_advance_batch, {"config": self.config, "length": self.chunk},
+                                    args)
+            clock = time.perf_counter()
+            state, out = jax.block_until_ready(program(*args))
+            run_s += time.perf_counter() - clock
+            steps = min(self.chunk, generations - done)
+            done += steps
+            best_parts.append(np.asarray(out.best)[:runs, :steps])
+            mean_parts.append(np.asarray(out.mean)[:runs, :steps])
+            tour, starts, cost = out.tour, out.starts, out.cost
+            if progress is not None:
+                progress(done, generations)
+            if time_limit is not None and run_s >= time_limit:
+                break
+            if patience is not None and _stalled(np.concatenate(best_parts, axis=1), patience):
+                break
+        return _Stage(tour=np.asarray(tour)[:runs], starts=np.asarray(starts)[:runs],
+                      cost=np.asarray(cost)[:runs],
+                      best_history=np.concatenate(best_parts, axis=1),
+                      mean_history=np.concatenate(mean_parts, axis=1),
+                      generations_done=done, run_s=run_s)
 
 
 def _stalled(best_history: np.ndarray, patience: int) -> bool:
@@ -270,8 +386,13 @@ class Result:
         tours: (..., n) best tour of each run (points 0..n-1).
         starts: (..., n) bool route starts of that tour.
         fitness: (...) penalised cost the GA saw (float32).
-        best_history, mean_history: (..., G + 1) best and mean penalised cost per generation.
+        best_history, mean_history: (..., stages * (G + 1)) best penalised cost so far and
+            mean penalised cost per generation, the GA stages one after another (each starts
+            at its generation 0; a run that sat a descent stage out holds its values).
         plans: the best plan of each run as scored by the float64 oracle, flat in C order.
+        stages: GA stages run: 1, plus the fleet-descent stages (see :func:`solve`).
+        generations_done: generations run over all stages (fewer than configured when a
+            time limit or patience stopped a stage).
         compile_s: seconds of tracing and compilation (0 when the program was cached).
         run_s: wall seconds of the compiled GA call.
     """
@@ -290,33 +411,15 @@ class Result:
     best_history: np.ndarray
     mean_history: np.ndarray
     plans: list[Plan]
+    stages: int
+    generations_done: int
     compile_s: float
     run_s: float
-
-    @classmethod
-    def build(cls, scenario, fm, config, variant, seeds, settings_shape, settings, params, arrays,
-              *, compile_s, run_s):
-        """Score each run's best tour with the oracle and assemble the result."""
-        tours = arrays["tour"].reshape(-1, scenario.n)
-        starts = arrays["starts"].reshape(-1, scenario.n)
-        plans = [evaluate_indices(fm.distances, p, routes_of(t, s), policy=config.policy,
-                                  ids=scenario.node_ids)
-                 for t, s, p in zip(tours, starts, params)]
-        return cls(scenario=scenario, flight_map=fm, config=config, variant=variant, seeds=seeds,
-                   settings_shape=settings_shape, settings=settings, params=params, tours=arrays["tour"], starts=arrays["starts"],
-                   fitness=arrays["cost"], best_history=arrays["best_history"],
-                   mean_history=arrays["mean_history"], plans=plans, compile_s=compile_s,
-                   run_s=run_s)
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
         """``settings_shape + (number of seeds,)``."""
         return self.fitness.shape
-
-    @property
-    def generations_done(self) -> int:
-        """Generations run (fewer than configured when a time limit or patience stopped it)."""
-        return self.best_history.shape[-1] - 1
 
     def _grid(self, values) -> np.ndarray:
         return np.asarray(values).reshape(self.batch_shape)
@@ -401,7 +504,8 @@ class Result:
             "runs": self.runs(),
             "timing": {"compile_s": self.compile_s, "run_s": self.run_s},
             "generations_done": self.generations_done,
-            "config": {"variant": self.variant, **dataclasses.asdict(self.config)},
+            "config": {"variant": self.variant, "stages": self.stages,
+                       **dataclasses.asdict(self.config)},
             "scenario": {"name": self.scenario.name, "fingerprint": self.scenario.fingerprint()},
         }
 

@@ -124,10 +124,12 @@ def test_solve_json_and_outputs(capsys, tmp_path):
 
 
 def test_solve_table_and_infeasible_exit(capsys):
-    """With one UAV for 20 points no plan is feasible: the table's first line warns, exit 3."""
+    """With one UAV for 20 points no plan is feasible: the first line says so with the
+    violations, exit 3."""
     code, stdout, err = run(capsys, "solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL,
                             "--set", "fleet=1")
     assert code == 3
-    assert stdout.splitlines()[0].startswith("warning: no feasible plan")
+    assert stdout.splitlines()[0].startswith("no feasible plan found: the best plan has ")
+    assert "after its tolerance window" in stdout.splitlines()[0]
     assert err.startswith("warning:") and "after its tolerance window" in err
     assert "compile" in stdout and "converged at" in stdout

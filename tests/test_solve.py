@@ -10,7 +10,7 @@ from jaxga.errors import JaxgaError, ParameterError
 from jaxga.evaluate import penalised_cost
 from jaxga.solve import lowering_count, solve
 
-SMALL = dict(population=30, generations=8)
+SMALL = dict(population=30, generations=8, descend=False)  # the paper's GA: one stage
 
 
 @pytest.fixture(scope="module")
@@ -133,10 +133,12 @@ def test_stopping_rules(open20):
     progress is reported after each chunk."""
     seen = []
     quick = solve(open20, seeds=[5], population=30, generations=40, chunk=4, time_limit=1e-9,
+                  descend=False,
                   progress=lambda done, total: seen.append((done, total)))
     assert quick.generations_done == 4 and seen == [(4, 40)]
     assert quick.best_history.shape == (1, 5)
-    patient = solve(open20, seeds=[5], population=30, generations=400, chunk=4, patience=8)
+    patient = solve(open20, seeds=[5], population=30, generations=400, chunk=4, patience=8,
+                    descend=False)
     assert patient.generations_done < 400
     best = patient.best_history[0]
     assert best[-1] == best[-9]
@@ -161,3 +163,38 @@ def test_variants_share_one_program(open20):
     assert lowering_count() == before
     assert runs["aga"].variant == "aga"
     assert not np.array_equal(runs["aga"].mean_history, runs["sga"].mean_history)
+
+
+DESCENT_SEEDS = [6, 3, 1]
+
+
+@pytest.fixture(scope="module")
+def descended(open20):
+    return solve(open20, seeds=DESCENT_SEEDS, population=30, generations=8)
+
+
+def test_fleet_descent_keeps_only_better_plans(descended, open20):
+    """The descent's first stage is the paper's GA; later stages only ever replace a plan by a
+    feasible cheaper one with fewer UAVs, and here they do for some run."""
+    batch = solve(open20, seeds=DESCENT_SEEDS, **SMALL)
+    stage = SMALL["generations"] + 1
+    np.testing.assert_array_equal(descended.best_history[:, :stage], batch.best_history)
+    assert descended.stages >= 2
+    assert descended.best_history.shape == (3, descended.stages * stage)
+    assert (descended.cost <= batch.cost).all() and (descended.cost < batch.cost).any()
+    changed = descended.cost < batch.cost
+    assert descended.feasible[changed].all()
+    assert (descended.uavs[changed] < batch.uavs[changed]).all()
+    assert (np.diff(descended.best_history, axis=-1) <= 0).all()
+    assert descended.to_json()["config"]["stages"] == descended.stages
+
+
+def test_fleet_descent_does_not_depend_on_the_batch(descended, open20):
+    """A run's descent stages depend on its own seed only: alone, it ends with the same plan,
+    and its history is the batch's up to where the batch ran stages it sat out."""
+    alone = solve(open20, seeds=[1], population=30, generations=8)
+    np.testing.assert_array_equal(alone.tours[0], descended.tours[2])
+    own = alone.best_history.shape[1]
+    np.testing.assert_array_equal(alone.best_history[0], descended.best_history[2, :own])
+    assert own < descended.best_history.shape[1]
+    assert (descended.best_history[2, own:] == alone.best_history[0, -1]).all()

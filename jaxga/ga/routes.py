@@ -231,17 +231,29 @@ def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
                        flagged=zero)
 
 
+def _prefix_minima(value, first) -> StartScan:
+    """Prefix minima of ``value`` (C,), each with the ``first`` entry of the earliest candidate
+    attaining it. A sequential scan: on XLA's CPU backend it is about three times faster than
+    ``cummin`` plus an arg-min gather, whose log-depth scans allocate at every level."""
+    def step(carry, candidate):
+        least, its_first = carry
+        v, f = candidate
+        lower = v < least
+        carry = (jnp.where(lower, v, least), jnp.where(lower, f, its_first))
+        return carry, carry
+
+    _, (best, firsts) = jax.lax.scan(step, (jnp.asarray(jnp.inf, value.dtype), first[0]),
+                                     (value, first))
+    return StartScan(best=best, first=firsts)
+
+
 def accumulate(scan, point: PointAtCandidates):
     """Add a point (evaluated by :func:`at_candidates`) to a route's scan (None: ``wait``)."""
     if scan is None:
         return None
     if isinstance(scan, StartScan):
         value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
-        best = jax.lax.cummin(value)
-        # The earliest candidate attaining each prefix minimum: where the minimum last fell.
-        before = jnp.concatenate([jnp.full((1,), jnp.inf, value.dtype), best[:-1]])
-        argmin = jax.lax.cummax(jnp.where(value < before, jnp.arange(value.shape[0]), 0))
-        return StartScan(best=best, first=scan.first[argmin])
+        return _prefix_minima(value, scan.first)
     return TakeoffScan(excess=scan.excess + point.excess, penalty=scan.penalty + point.penalty,
                        count=scan.count + point.count, flagged=scan.flagged + point.flagged)
 

@@ -1,0 +1,127 @@
+"""What no plan can satisfy, found before any GA run: points no UAV can serve, and a lower
+bound on the number of UAVs any feasible plan needs.
+
+The checks hold under every timing policy: a point served by a UAV of its own starts at the
+earliest when the UAV, taking off at 0, arrives (every policy may start it then or later, and
+may wait on the ground for free), and hovers only for its inspection.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .params import Params
+
+# Slack of the checks, as the evaluator's: seconds against window bounds, battery fraction.
+TIME_TOL = 1e-6
+BATTERY_TOL = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class Finding:
+    """One thing no plan can satisfy. ``point`` is the point's id (None: the whole fleet)."""
+
+    point: int | None
+    reason: str
+
+    def __str__(self) -> str:
+        where = "fleet" if self.point is None else f"point {self.point}"
+        return f"{where}: {self.reason}"
+
+
+def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
+    """Fewest UAVs any feasible plan can use: the larger of two bounds.
+
+    - Batteries: each UAV's holds ``flight / alpha + hover / delta <= 1``; summed over the
+      fleet, the inspections hover ``sum(A_i)`` seconds and every point is flown into at least
+      along its shortest leg in.
+    - Windows: two points conflict when one UAV can serve neither after the other (starting
+      the first as early as it may, the second's tolerance window has closed on arrival);
+      points that conflict pairwise need a UAV each, so a clique of conflicts (found
+      greedily) bounds the fleet.
+
+    Args:
+        params: one run's parameters.
+        distances: (n + 1, n + 1) metres, the depot first.
+    """
+    d = np.array(distances, dtype=np.float64)
+    np.fill_diagonal(d, np.inf)
+    entry = d[:, 1:].min(axis=0)                          # (n,) shortest leg into each point
+    flight = entry.sum() / float(params.speed)
+    load = flight / float(params.cruise_limit) + np.sum(params.service) / float(params.hover_limit)
+    return max(1, math.ceil(load - BATTERY_TOL), len(_conflict_clique(params, distances)))
+
+
+def _conflict_clique(params: Params, distances: np.ndarray) -> list[int]:
+    """Point indices (0..n-1) that conflict pairwise in time (see :func:`fleet_lower_bound`)."""
+    d = np.asarray(distances, dtype=np.float64)
+    speed = float(params.speed)
+    earliest = np.maximum(d[0, 1:] / speed, np.asarray(params.tolerance_start, np.float64))
+    done = earliest + np.asarray(params.service, np.float64)
+    reach = done[:, None] + d[1:, 1:] / speed           # (n, n) arrival at j after i
+    after = reach <= np.asarray(params.tolerance_end, np.float64)[None, :] + TIME_TOL
+    conflict = ~(after | after.T)
+    np.fill_diagonal(conflict, False)
+    clique: list[int] = []
+    for k in np.argsort(-conflict.sum(axis=1), kind="stable"):
+        if all(conflict[k, c] for c in clique):
+            clique.append(int(k))
+    return clique
+
+
+def point_findings(params: Params, distances: np.ndarray, ids) -> list[Finding]:
+    """The points that even a UAV of their own cannot serve, each with the reason.
+
+    Args:
+        params: one run's parameters. distances: (n + 1, n + 1) metres, the depot first.
+        ids: the points' ids, in order.
+    """
+    d = np.asarray(distances, dtype=np.float64)
+    p = {k: np.asarray(v, dtype=np.float64) for k, v in dataclasses.asdict(params).items()}
+    arrival = d[0, 1:] / p["speed"]
+    battery = ((d[0, 1:] + d[1:, 0]) / p["speed"] / p["cruise_limit"]
+               + p["service"] / p["hover_limit"])
+    findings = []
+    for k, point in enumerate(ids):
+        if arrival[k] > p["tolerance_end"][k] + TIME_TOL:
+            findings.append(Finding(int(point), (
+                f"its tolerance window closes at {p['tolerance_end'][k]:g} s, before the "
+                f"earliest arrival at {arrival[k]:.1f} s ({d[0, k + 1]:.1f} m from the depot)")))
+        if battery[k] > 1 + BATTERY_TOL:
+            findings.append(Finding(int(point), (
+                f"the round trip to it alone uses {100 * battery[k]:.0f} % of a battery "
+                f"({d[0, k + 1] + d[k + 1, 0]:.1f} m of flight, {p['service'][k]:g} s of "
+                "inspection)")))
+    return findings
+
+
+def diagnose(params: Params, distances: np.ndarray, ids) -> list[Finding]:
+    """Every finding: the points no UAV can serve, and a fleet below the lower bound."""
+    findings = point_findings(params, distances, ids)
+    needed, fleet = fleet_lower_bound(params, distances), int(params.fleet)
+    if needed > fleet:
+        findings.append(Finding(None, (
+            f"{fleet} UAV(s) available, but any plan needs at least {needed} (total inspection "
+            "and shortest flights exceed the fleet's batteries)")))
+    return findings
+
+
+def check_scenario(scenario, overrides=None, flight_map=None) -> list[Finding]:
+    """:func:`diagnose` for a scenario, with parameter overrides (SPEC 9 names) applied.
+
+    Examples:
+        >>> from jaxga import load_scenario
+        >>> check_scenario(load_scenario("factory20-open"))
+        []
+        >>> print(check_scenario(load_scenario("factory20-open"), {"speed": 0.01})[0])
+        point 1: its tolerance window closes at 888 s, before the earliest arrival at 10523.8 s (105.2 m from the depot)
+    """
+    from .astar import flight_map as scenario_flight_map
+    from .params import params_from_scenario, with_overrides
+
+    fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
+    params = with_overrides(params_from_scenario(scenario), overrides or {})
+    return diagnose(params, fm.distances, scenario.node_ids[1:])

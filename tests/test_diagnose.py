@@ -1,0 +1,105 @@
+"""Infeasibility diagnostics: impossible points named with their reason, the fleet lower bound
+valid for every feasible plan, and the CLI reporting both before a run."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import jaxga
+from jaxga.cli import main
+from jaxga.diagnose import check_scenario, diagnose, fleet_lower_bound
+from jaxga.evaluate import evaluate_indices
+from jaxga.scenario import scenario_from_document
+
+from tests.conftest import random_problem
+
+
+def _tiny(document):
+    return scenario_from_document(document, source="tiny")
+
+
+def test_a_point_whose_tolerance_closes_before_any_arrival_is_named(tiny_document):
+    """Point 3 lies 14+ m from the depot at 1 m/s; a window closing at 5 s cannot be met."""
+    tiny_document["points"][2].update(window=[2, 4], tolerance=[1, 5])
+    findings = check_scenario(_tiny(tiny_document))
+    assert [f.point for f in findings] == [3]
+    assert "tolerance window closes at 5 s, before the earliest arrival" in str(findings[0])
+    assert str(findings[0]).startswith("point 3:")
+
+
+def test_a_point_beyond_the_battery_is_named(tiny_document):
+    """A 10 s flight battery cannot carry a UAV to point 3 and back."""
+    tiny_document["fleet"]["cruise_limit"] = 10.0
+    findings = check_scenario(_tiny(tiny_document))
+    points = [f for f in findings if f.point is not None]
+    assert {f.point for f in points} == {1, 2, 3}
+    assert all("of a battery" in f.reason for f in points)
+
+
+def test_a_fleet_too_small_is_reported(tiny_document):
+    """Three points with the same one-second window far apart need three UAVs."""
+    for point in tiny_document["points"]:
+        point.update(window=[50, 51], tolerance=[50, 51], service=5.0)
+    scenario = _tiny(tiny_document)
+    fm = jaxga.flight_map(scenario)
+    assert fleet_lower_bound(jaxga.params_from_scenario(scenario), fm.distances) == 3
+    findings = check_scenario(scenario, flight_map=fm)
+    assert findings[-1].point is None and "any plan needs at least 3" in str(findings[-1])
+
+
+def test_no_finding_on_the_shipped_scenarios():
+    """The shipped scenarios can be served, by 1 UAV at the least by these bounds."""
+    for name in ("factory20", "factory20-open"):
+        assert check_scenario(jaxga.load_scenario(name)) == []
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_fleet_bound_holds_for_every_feasible_plan(seed):
+    """On random small instances, no oracle-feasible partition of any tour uses fewer UAVs
+    than the bound, and an empty finding list goes with some feasible plan being possible."""
+    rng = np.random.default_rng(seed)
+    distances, params, ids = random_problem(rng, 5, slack=0.3, battery=400.0, fleet=5)
+    bound = fleet_lower_bound(params, distances)
+    fewest = None
+    for tour in itertools.permutations(range(1, 6)):
+        for cuts in itertools.product([False, True], repeat=4):
+            routes, current = [], [tour[0]]
+            for point, cut in zip(tour[1:], cuts):
+                if cut:
+                    routes.append(current)
+                    current = []
+                current.append(point)
+            routes.append(current)
+            if len(routes) >= (fewest or 6):
+                continue
+            if evaluate_indices(distances, params, routes, policy="flexible", ids=ids).feasible:
+                fewest = len(routes)
+    if fewest is not None:
+        assert bound <= fewest
+    if any(f.point is not None for f in diagnose(params, distances, ids[1:])):
+        assert fewest is None
+
+
+def test_cli_reports_findings_then_an_infeasible_run(capsys):
+    """At 0.05 m/s most points cannot be reached in time: info stays quiet about overrides,
+    solve warns by point before the run, says in its first line that no plan is feasible,
+    with the violations, and exits non-zero."""
+    code = main(["solve", "factory20-open", "--set", "speed=0.05", "--population", "20",
+                 "--generations", "2", "--no-descend", "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 3
+    assert err.splitlines()[0].startswith("warning: point 1: its tolerance window closes at 888 s")
+    first = out.splitlines()[0]
+    assert first.startswith("no feasible plan found: the best plan has ")
+    assert "after its tolerance window" in first
+
+
+def test_cli_info_lists_the_checks(capsys):
+    """info ends with the fleet bound and the findings (none on the shipped map)."""
+    assert main(["info", "factory20-open"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[-1] == ("feasibility checks: any plan needs at least 1 UAV(s) "
+                                    "(5 available); no point is impossible to serve")
