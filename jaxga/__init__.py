@@ -5,6 +5,8 @@ The pipeline: a :class:`Scenario` (TOML, validated on load) -> 3D grid A* distan
 (:func:`evaluate`), the oracle of every faster path -> the batched JAX GA (:func:`solve`).
 """
 
+__version__ = "0.1.0"  # first: modules below record it in their outputs
+
 import logging
 
 from ._devices import request_host_devices
@@ -34,7 +36,6 @@ from .sweep import Sweep as Sweep
 from .sweep import sweep as sweep
 from .versions import show_versions as show_versions
 
-__version__ = "0.1.0"
 
 __all__ = [
     "Comparison",

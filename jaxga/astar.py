@@ -19,13 +19,13 @@ import itertools
 import json
 import logging
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ScenarioError
 from .grid import Box, Grid, cell_of, occupancy
+from .output import write_npz
 
 logger = logging.getLogger(__name__)
 
@@ -265,20 +265,10 @@ def flight_map(scenario, *, use_cache: bool = True) -> FlightMap:
 
 
 def _save_atomically(path: Path, result: FlightMap) -> None:
-    """Write the cache file through a temporary file and a rename, so that a reader never sees
-    a half-written file; a cache that cannot be written is only logged."""
+    """Write the cache file atomically; a cache that cannot be written is only logged."""
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
-        with os.fdopen(fd, "wb") as f:
-            np.savez(
-                f,
-                distances=result.distances,
-                cells=result.cells,
-                resolution=np.float64(result.resolution),
-                path_cells=result.path_cells,
-                path_offsets=result.path_offsets,
-            )
-        os.replace(tmp, path)
+        write_npz(path, dict(distances=result.distances, cells=result.cells,
+                             resolution=np.float64(result.resolution),
+                             path_cells=result.path_cells, path_offsets=result.path_offsets))
     except OSError as exc:
         logger.warning("could not write cache file %s: %s", path, exc)

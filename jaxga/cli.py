@@ -32,6 +32,7 @@ from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
 
+CHECKPOINT = "checkpoint.npz"
 EXIT_ERROR = 2
 EXIT_INFEASIBLE = 3
 
@@ -121,7 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run the paper's GA alone, without the fleet-descent stages "
                             "(by default, a run whose best plan uses K UAVs is run again with "
                             "the fleet capped at K-1, kept if feasible and cheaper)")
-    group.add_argument("--out", metavar="DIR", help="write results and charts into DIR")
+    group.add_argument("--out", metavar="DIR",
+                       help="write results and charts into DIR; while running, DIR/"
+                            f"{CHECKPOINT} holds all work done so far (rewritten after every "
+                            "chunk of 10 generations, removed once the results are written)")
+    group.add_argument("--resume", action="store_true",
+                       help="go on from the checkpoint an interrupted run with the same "
+                            "arguments left in --out DIR; nothing finished is computed again")
     group.add_argument("--quiet", action="store_true", help="no progress line")
     variant = _Parser(add_help=False)
     variant.add_argument("--variant", choices=("hybrid", "aga", "sga"), default="hybrid",
@@ -273,11 +280,35 @@ def _seeds(args) -> int:
     return args.seeds if args.seeds is not None else args.default_seeds
 
 
+def _checkpoint(args) -> Path | None:
+    """The checkpoint file of this command in --out, checked against --resume."""
+    if args.resume and not args.out:
+        raise ParameterError("--resume: needs --out DIR, the folder of the interrupted run")
+    if not args.out:
+        return None
+    path = Path(args.out) / CHECKPOINT
+    stems = list(path.parent.glob(f"{path.stem}*{path.suffix}"))
+    if stems and not args.resume:
+        raise ParameterError(
+            f"--out {args.out}: it holds {stems[0].name}, the checkpoint of an unfinished run; "
+            "add --resume to go on from it, or delete it to start afresh")
+    return path
+
+
+def _drop_checkpoints(args) -> None:
+    """Remove the checkpoints in --out once the results are written there."""
+    if args.out:
+        path = Path(args.out) / CHECKPOINT
+        for stale in path.parent.glob(f"{path.stem}*{path.suffix}"):
+            stale.unlink()
+
+
 def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
     """The keyword arguments of solve() that the GA options give."""
     seeds = _seeds(args)
     show = progress_wanted(args.quiet)
     return dict(
+        checkpoint=_checkpoint(args), resume=args.resume,
         seeds=seeds, seed_start=args.seed_start, population=args.population,
         generations=args.generations, split=args.split, policy=args.policy,
         time_limit=args.time_limit, patience=args.patience, descend=args.descend,
@@ -295,6 +326,7 @@ def _solve(args) -> int:
     best = result.plan()
     if args.out:
         _write_solve_outputs(result, best, Path(args.out))
+        _drop_checkpoints(args)
     infeasible = (f"no feasible plan found: the best plan has {len(best.violations)} "
                   "violation(s): " + "; ".join(v.describe() for v in best.violations))
     if not best.feasible:
@@ -345,6 +377,7 @@ def _sweep(args) -> int:
         write_csv(out / "summary.csv", study.summary_rows())
         for name in values:
             plots.sensitivity(study, name, out / f"sensitivity-{name}.png")
+        _drop_checkpoints(args)
     infeasible = [s for s in study.settings() if s["summary"]["feasible_share"] == 0]
     for s in infeasible:
         print(f"warning: no feasible plan for setting {s['params']}", file=sys.stderr)
@@ -373,6 +406,7 @@ def _compare(args) -> int:
         out = Path(args.out)
         write_json(out / "compare.json", comparison.to_json())
         plots.variant_convergence(comparison, out / "convergence.png")
+        _drop_checkpoints(args)
     rows = comparison.rows()
     infeasible = [r["variant"] for r in rows if r["violations"]]
     for name in infeasible:
@@ -428,7 +462,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
+        kept = (f"; the work done so far is kept in {args.out}: run the same command with "
+                "--resume to go on") if getattr(args, "out", None) and hasattr(args, "resume") else ""
+        print(f"\nerror: interrupted{kept}", file=sys.stderr)
         return 130
 
 

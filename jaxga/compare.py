@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -57,13 +58,22 @@ class Comparison:
 
 
 def compare(scenario, *, variants: Sequence[str] = VARIANTS, seeds: int | Sequence[int] = 10,
-            **solve_options) -> Comparison:
+            checkpoint: str | Path | None = None, **solve_options) -> Comparison:
     """Solve ``scenario`` with each variant on the same seeds (one batched call per variant).
+
+    ``checkpoint``: a ``.npz`` path; each variant checkpoints to it with ``-VARIANT`` added to
+    the file name (see :func:`~jaxga.solve.solve`).
 
     Examples:
         >>> c = compare("factory20-open", seeds=4, population=20, generations=4)
         >>> [row["variant"] for row in c.rows()]
         ['hybrid', 'aga', 'sga']
     """
-    return Comparison({v: solve(scenario, variant=v, seeds=seeds, **solve_options)
+    def own(variant):
+        if checkpoint is None:
+            return None
+        path = Path(checkpoint)
+        return path.with_name(f"{path.stem}-{variant}{path.suffix}")
+
+    return Comparison({v: solve(scenario, variant=v, seeds=seeds, checkpoint=own(v), **solve_options)
                        for v in variants})

@@ -11,19 +11,23 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import __version__
 from .astar import FlightMap, flight_map as scenario_flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate_indices
 from .ga.decode import routes_of
-from .ga.engine import advance, best_so_far, init
+from .ga.engine import GAState, advance, best_so_far, init
 from .ga.instance import make_instance
 from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
+from . import checkpoint as checkpoint_io
+from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound
 from .plan import Plan
 from .scenario import Scenario, load_scenario
@@ -139,7 +143,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
           time_limit: float | None = None, patience: int | None = None,
           descend: bool = True, chunk: int = DEFAULT_CHUNK,
-          progress: Callable[[int, int], None] | None = None) -> "Result":
+          progress: Callable[[int, int], None] | None = None,
+          checkpoint: str | Path | None = None, resume: bool = False) -> "Result":
     """Run the GA for every (parameter setting, seed) in one batched call.
 
     Args:
@@ -171,6 +176,11 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             chunks. It changes no result.
         progress: called as ``progress(generations_done, generations)`` after each chunk
             (of each stage).
+        checkpoint: a ``.npz`` file rewritten after every chunk with all this call needs to
+            go on after an interruption (see :mod:`jaxga.checkpoint`).
+        resume: go on from ``checkpoint`` when it exists (it must come from the same
+            scenario, parameters, seeds and GA options): nothing finished is computed again
+            and the results equal an uninterrupted run's.
 
     Returns:
         A :class:`Result` whose arrays have shape ``settings_shape + (number of seeds,)``.
@@ -202,32 +212,54 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     ga = ga_params if ga_params is not None else ga_defaults
     batch = _Batch.build(fm, config, ga, len(per_run), chunk)
     keys = jax.vmap(run_key)(jnp.asarray(run_seeds))
-    stage = batch.run(keys, per_run, time_limit, patience, progress)
-    plans = _score(scenario, fm, config, stage.tour, stage.starts, per_run)
-    stages = [stage]
+    request = fingerprint({
+        "jaxga": __version__, "scenario": scenario.fingerprint(), "variant": variant,
+        "seeds": seed_values, "settings": settings, "config": dataclasses.asdict(config),
+        "ga": jax.tree.map(np.asarray, dataclasses.asdict(ga)), "descend": descend,
+        "patience": patience})
+    saved = checkpoint_io.load(checkpoint, request) if checkpoint and resume else None
+    stages = [_Stage(**s) for s in saved.stages] if saved else []
     # A run descends while each of its descent stages found a better plan; its stages
     # depend on nothing but its own seed and parameters, whatever the batch.
-    descending = np.full(len(per_run), descend)
-    while descending.any():
-        remaining = None if time_limit is None else time_limit - sum(s.run_s for s in stages)
-        if remaining is not None and remaining <= 0:
-            break
-        caps = [cap if go else None
-                for cap, go in zip(_descent_caps(plans, per_run, fm.distances), descending)]
-        tried = np.array([cap is not None for cap in caps])
-        if not tried.any():
-            break
-        capped = [p if cap is None else with_overrides(p, {"fleet": cap})
-                  for p, cap in zip(per_run, caps)]
-        stage_keys = jax.vmap(jax.random.fold_in, in_axes=(0, None))(keys, len(stages))
-        trial = batch.run(stage_keys, capped, remaining, patience, progress)
-        trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
-        descending = np.array([go and new.feasible and new.cost < old.cost
-                               for go, new, old in zip(tried, trial_plans, plans)])
-        plans = [new if go else old for go, new, old in zip(descending, trial_plans, plans)]
-        stage = stage.adopt(trial, descending, tried)
-        stages.append(stage)
+    descending = saved.descending if saved and stages else np.full(len(per_run), descend)
+    current = saved.current if saved else None
+    plans = _score(scenario, fm, config, stages[-1].tour, stages[-1].starts, per_run) if stages else []
 
+    def save(snapshot):
+        if checkpoint:
+            checkpoint_io.save(checkpoint, checkpoint_io.Checkpoint(
+                request, [dataclasses.asdict(s) for s in stages], descending, snapshot))
+
+    while True:
+        remaining = None if time_limit is None else time_limit - sum(s.run_s for s in stages)
+        if stages and (not descending.any() or (remaining is not None and remaining <= 0)):
+            break
+        if stages:
+            caps = [cap if go else None
+                    for cap, go in zip(_descent_caps(plans, per_run, fm.distances), descending)]
+            tried = np.array([cap is not None for cap in caps])
+            if not tried.any():
+                break
+            stage_params = [p if cap is None else with_overrides(p, {"fleet": cap})
+                            for p, cap in zip(per_run, caps)]
+            stage_keys = jax.vmap(jax.random.fold_in, in_axes=(0, None))(keys, len(stages))
+        else:
+            stage_params, stage_keys = per_run, keys
+        trial = batch.run(stage_keys, stage_params, remaining, patience, progress,
+                          resume=current, snapshot=save)
+        current = None
+        trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
+        if stages:
+            descending = np.array([go and new.feasible and new.cost < old.cost
+                                   for go, new, old in zip(tried, trial_plans, plans)])
+            plans = [new if go else old for go, new, old in zip(descending, trial_plans, plans)]
+            trial = stages[-1].adopt(trial, descending, tried)
+        else:
+            plans = trial_plans
+        stages.append(trial)
+        save(None)
+
+    stage = stages[-1]
     batch_shape = shape + (len(seed_values),)
     arrays = {
         "tour": stage.tour, "starts": stage.starts, "cost": stage.cost,
@@ -319,8 +351,13 @@ class _Batch:
         return program
 
     def run(self, keys, per_run: list[Params], time_limit: float | None,
-            patience: int | None, progress) -> _Stage:
-        """The GA of every run (keys (R,), one Params each), in chunks of generations."""
+            patience: int | None, progress, *, resume: dict | None = None,
+            snapshot: Callable[[dict], None] | None = None) -> _Stage:
+        """The GA of every run (keys (R,), one Params each), in chunks of generations.
+
+        ``resume``: a snapshot to go on from; ``snapshot`` is called with one after every
+        chunk (see :class:`jaxga.checkpoint.Checkpoint`'s ``current``).
+        """
         runs, generations = self.runs, self.config.generations
         # Pad the batch to a multiple of the device count with copies of the last run.
         extra = self.padded - runs
@@ -329,14 +366,26 @@ class _Batch:
         keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
         if self.across is not None:
             keys, batched = jax.device_put((keys, batched), self.across)
-        args = (keys, self.distances, batched, self.ga)
-        start = self._program(_start_batch, {"config": self.config}, args)
-        clock = time.perf_counter()
-        state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
-        run_s = time.perf_counter() - clock
-        best_parts, mean_parts = [np.asarray(best0)[:runs, None]], [np.asarray(mean0)[:runs, None]]
-        done = 0
-        while done < generations:
+        if resume is None:
+            args = (keys, self.distances, batched, self.ga)
+            start = self._program(_start_batch, {"config": self.config}, args)
+            clock = time.perf_counter()
+            state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
+            run_s = time.perf_counter() - clock
+            best = np.asarray(best0)[:runs, None]
+            mean = np.asarray(mean0)[:runs, None]
+            tour, starts, cost = (np.asarray(x)[:runs] for x in (tour, starts, cost))
+            done, stopped = 0, False
+        else:
+            state = GAState(population=jnp.asarray(resume["population"]),
+                            cost=jnp.asarray(resume["population_cost"]),
+                            key=jax.random.wrap_key_data(jnp.asarray(resume["key_data"])))
+            if self.across is not None:
+                state = jax.device_put(state, self.across)
+            best, mean = resume["best"], resume["mean"]
+            tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
+            done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
+        while done < generations and not stopped:
             counter = jnp.asarray(done, jnp.int32)
             if self.replicated is not None:
                 counter = jax.device_put(counter, self.replicated)
@@ -348,19 +397,20 @@ class _Batch:
             run_s += time.perf_counter() - clock
             steps = min(self.chunk, generations - done)
             done += steps
-            best_parts.append(np.asarray(out.best)[:runs, :steps])
-            mean_parts.append(np.asarray(out.mean)[:runs, :steps])
-            tour, starts, cost = out.tour, out.starts, out.cost
+            best = np.concatenate([best, np.asarray(out.best)[:runs, :steps]], axis=1)
+            mean = np.concatenate([mean, np.asarray(out.mean)[:runs, :steps]], axis=1)
+            tour, starts, cost = (np.asarray(x)[:runs] for x in (out.tour, out.starts, out.cost))
+            stopped = ((time_limit is not None and run_s >= time_limit)
+                       or (patience is not None and _stalled(best, patience)))
+            if snapshot is not None:
+                snapshot({"population": np.asarray(state.population),
+                          "population_cost": np.asarray(state.cost),
+                          "key_data": np.asarray(jax.random.key_data(state.key)),
+                          "best": best, "mean": mean, "tour": tour, "starts": starts,
+                          "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
                 progress(done, generations)
-            if time_limit is not None and run_s >= time_limit:
-                break
-            if patience is not None and _stalled(np.concatenate(best_parts, axis=1), patience):
-                break
-        return _Stage(tour=np.asarray(tour)[:runs], starts=np.asarray(starts)[:runs],
-                      cost=np.asarray(cost)[:runs],
-                      best_history=np.concatenate(best_parts, axis=1),
-                      mean_history=np.concatenate(mean_parts, axis=1),
+        return _Stage(tour=tour, starts=starts, cost=cost, best_history=best, mean_history=mean,
                       generations_done=done, run_s=run_s)
 
 
