@@ -27,7 +27,7 @@ from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
 from .scenario import POLICIES, load_scenario, shipped_scenarios
-from .solve import solve
+from .solve import repeat, solve
 from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
@@ -69,13 +69,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"jaxga {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    common = _Parser(add_help=False)
-    common.add_argument("scenario", metavar="SCENARIO",
-                        help=f"a scenario TOML file, or a shipped name ({scenarios})")
-    common.add_argument("--json", action="store_true",
+    scenario_help = f"a scenario TOML file, or a shipped name ({scenarios})"
+    outputs = _Parser(add_help=False)
+    outputs.add_argument("--json", action="store_true",
                         help="print one JSON document on stdout instead of tables")
-    common.add_argument("--no-cache", action="store_true",
-                        help="recompute the A* distances instead of reading the on-disk cache")
+    outputs.add_argument("--no-cache", action="store_true",
+                         help="recompute the A* distances instead of reading the on-disk cache")
+    common = _Parser(add_help=False, parents=[outputs])
+    common.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
 
     info = sub.add_parser(
         "info", parents=[common], help="show a scenario and its A* distance matrix",
@@ -135,14 +136,20 @@ def build_parser() -> argparse.ArgumentParser:
                          help=f"GA variant (default hybrid). {VARIANT_HELP}")
 
     so = sub.add_parser(
-        "solve", parents=[common, variant, ga], help="plan routes with the hybrid genetic algorithm",
+        "solve", parents=[outputs, variant, ga], help="plan routes with the hybrid genetic algorithm",
         description="Run the GA for one or more seeds in one batched, jit-compiled call and "
                     "print the best plan: routes, per-UAV distance, times and battery, the "
                     "cost split, violations, the generation of convergence, and compile and "
                     "run time. With --out, also write the plan (JSON), every run (CSV, JSON), "
                     "a route map, a convergence chart and a schedule chart (PNG).",
-        epilog="Example: jaxga solve factory20 --seeds 10 --out results/factory20",
+        epilog="Example: jaxga solve factory20 --seeds 10 --out results/factory20; then "
+               "jaxga solve --from results/factory20/plan.json repeats that run exactly.",
     )
+    so.add_argument("scenario", metavar="SCENARIO", nargs="?", help=scenario_help)
+    so.add_argument("--from", dest="repeat", metavar="FILE",
+                    help="repeat the run recorded in FILE (a plan.json or solve.json written by "
+                         "solve --out or --json): same scenario, parameters, seeds and GA "
+                         "options; give no SCENARIO nor GA options with it")
     so.set_defaults(run=_solve, default_seeds=1)
 
     sw = sub.add_parser(
@@ -317,12 +324,47 @@ def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
     )
 
 
+GA_DESTS = ("seeds", "seed_start", "generations", "population", "split", "policy", "set",
+            "time_limit", "patience", "descend", "variant")
+
+
+def _recorded_request(args) -> dict:
+    """The request recorded in --from FILE, refusing arguments that would contradict it."""
+    if args.scenario is not None:
+        raise ParameterError(f"--from: repeats the recorded run; drop SCENARIO ({args.scenario!r})")
+    defaults = build_parser().parse_args(["solve", "x"])
+    changed = [d for d in GA_DESTS if getattr(args, d) != getattr(defaults, d)]
+    if changed:
+        names = ", ".join("--" + d.replace("_", "-") for d in changed)
+        raise ParameterError(f"--from: repeats the recorded run; drop {names}")
+    try:
+        document = json.loads(Path(args.repeat).read_text())
+    except OSError as exc:
+        raise ParameterError(f"--from {args.repeat}: cannot be read: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise ParameterError(f"--from {args.repeat}: not JSON ({exc})") from None
+    if not isinstance(document, dict) or "request" not in document:
+        raise ParameterError(f"--from {args.repeat}: no 'request' record in it (write one with "
+                             "jaxga solve --out or --json)")
+    return document["request"]
+
+
 def _solve(args) -> int:
-    scenario = load_scenario(args.scenario)
-    overrides = dict(_parse_set(s) for s in args.set)
-    options = _solve_options(args, scenario)
-    _warn_findings(scenario, overrides, options["flight_map"])
-    result = solve(scenario, variant=args.variant, params=overrides, **options)
+    if args.repeat:
+        request = _recorded_request(args)
+        scenario = load_scenario(request.get("scenario", {}).get("source", "?"))
+        args.seeds = len(request.get("seeds", [])) or None
+        options = {k: v for k, v in _solve_options(args, scenario).items()
+                   if k in ("checkpoint", "resume", "flight_map", "progress")}
+        result = repeat(request, **options)
+    else:
+        if args.scenario is None:
+            raise ParameterError("solve: give a SCENARIO (a TOML file or a shipped name) or --from FILE")
+        scenario = load_scenario(args.scenario)
+        overrides = dict(_parse_set(s) for s in args.set)
+        options = _solve_options(args, scenario)
+        _warn_findings(scenario, overrides, options["flight_map"])
+        result = solve(scenario, variant=args.variant, params=overrides, **options)
     best = result.plan()
     if args.out:
         _write_solve_outputs(result, best, Path(args.out))
@@ -341,7 +383,9 @@ def _solve(args) -> int:
         print(plan_report(best))
         flat = result.best_run()
         print(f"\nbest run: seed {result.runs()[flat]['seed']}, converged at generation "
-              f"{int(result.converged_at.reshape(-1)[flat])} of {result.generations_done}; "
+              f"{int(result.converged_at.reshape(-1)[flat])} of {result.generations_done}"
+              + (f" over {result.stages} GA stages (fleet descent)" if result.stages > 1 else "")
+              + "; "
               f"compile {result.compile_s:.1f} s, run {result.run_s:.2f} s "
               f"({len(result.plans)} run(s) in one batched call)")
         if args.out:
@@ -423,7 +467,7 @@ def _compare(args) -> int:
 
 
 def _write_solve_outputs(result, best: Plan, out: Path) -> None:
-    write_json(out / "plan.json", best.to_dict())
+    write_json(out / "plan.json", {**best.to_dict(), "request": result.request})
     write_json(out / "solve.json", result.to_json())
     write_csv(out / "runs.csv", result.runs())
     plots.route_map(best, result.scenario, out / "route-map.png")

@@ -30,7 +30,7 @@ from . import checkpoint as checkpoint_io
 from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound
 from .plan import Plan
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, load_scenario, shipped_scenarios
 
 BASE_SEED = 0
 DEFAULT_CHUNK = 10
@@ -212,12 +212,20 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     ga = ga_params if ga_params is not None else ga_defaults
     batch = _Batch.build(fm, config, ga, len(per_run), chunk)
     keys = jax.vmap(run_key)(jnp.asarray(run_seeds))
-    request = fingerprint({
-        "jaxga": __version__, "scenario": scenario.fingerprint(), "variant": variant,
-        "seeds": seed_values, "settings": settings, "config": dataclasses.asdict(config),
-        "ga": jax.tree.map(np.asarray, dataclasses.asdict(ga)), "descend": descend,
-        "patience": patience})
-    saved = checkpoint_io.load(checkpoint, request) if checkpoint and resume else None
+    request = {
+        "jaxga": __version__,
+        "scenario": {"source": _scenario_source(scenario), "fingerprint": scenario.fingerprint()},
+        "variant": variant, "seeds": seed_values.tolist(),
+        "params": settings[0] if isinstance(params, Mapping) and not shape else
+                  None if params is None else settings,
+        "population": population, "generations": generations, "split": split,
+        "policy": config.policy, "tournament": tournament, "generation_gap": generation_gap,
+        "nnc_share": nnc_share, "ga_params": {k: np.asarray(v).tolist()
+                                              for k, v in dataclasses.asdict(ga).items()},
+        "descend": descend, "patience": patience, "time_limit": time_limit,
+    }
+    identity = fingerprint({k: v for k, v in request.items() if k != "time_limit"})
+    saved = checkpoint_io.load(checkpoint, identity) if checkpoint and resume else None
     stages = [_Stage(**s) for s in saved.stages] if saved else []
     # A run descends while each of its descent stages found a better plan; its stages
     # depend on nothing but its own seed and parameters, whatever the batch.
@@ -228,7 +236,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     def save(snapshot):
         if checkpoint:
             checkpoint_io.save(checkpoint, checkpoint_io.Checkpoint(
-                request, [dataclasses.asdict(s) for s in stages], descending, snapshot))
+                identity, [dataclasses.asdict(s) for s in stages], descending, snapshot))
 
     while True:
         remaining = None if time_limit is None else time_limit - sum(s.run_s for s in stages)
@@ -272,9 +280,39 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                   seeds=seed_values, settings_shape=shape, settings=settings, params=per_run,
                   tours=arrays["tour"], starts=arrays["starts"], fitness=arrays["cost"],
                   best_history=arrays["best_history"], mean_history=arrays["mean_history"],
-                  plans=plans, stages=len(stages),
-                  generations_done=sum(s.generations_done for s in stages),
+                  plans=plans, stages=len(stages), request=request,
                   compile_s=batch.compile_s, run_s=sum(s.run_s for s in stages))
+
+
+def _scenario_source(scenario: Scenario) -> str:
+    """How to load ``scenario`` again: its shipped name, or its file's absolute path."""
+    if scenario.source in shipped_scenarios():
+        return scenario.source
+    return str(Path(scenario.source).resolve())
+
+
+def repeat(request: Mapping[str, Any], **options) -> "Result":
+    """Run again the :func:`solve` call that ``request`` (a result's ``request``, as in its
+    JSON documents) records; with the same library version, the results are identical
+    (unless a time limit stopped the original run). ``options`` are passed on (progress,
+    checkpoint, flight_map...).
+
+    Raises:
+        JaxgaError: the record is incomplete, or the scenario changed since the run.
+    """
+    try:
+        source, recorded = request["scenario"]["source"], request["scenario"]["fingerprint"]
+        arguments = {k: request[k] for k in (
+            "variant", "seeds", "params", "population", "generations", "split", "policy",
+            "tournament", "generation_gap", "nnc_share", "descend", "patience", "time_limit")}
+        ga_params = GAParams(**{k: np.asarray(v) for k, v in request["ga_params"].items()})
+    except (KeyError, TypeError) as exc:
+        raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
+    scenario = load_scenario(source)
+    if scenario.fingerprint() != recorded:
+        raise JaxgaError(f"request: the scenario {source} changed since the run (fingerprint "
+                         f"{scenario.fingerprint()}, recorded {recorded})")
+    return solve(scenario, ga_params=ga_params, **arguments, **options)
 
 
 def _score(scenario, fm: FlightMap, config: Config, tours, starts, per_run) -> list[Plan]:
@@ -441,8 +479,8 @@ class Result:
             at its generation 0; a run that sat a descent stage out holds its values).
         plans: the best plan of each run as scored by the float64 oracle, flat in C order.
         stages: GA stages run: 1, plus the fleet-descent stages (see :func:`solve`).
-        generations_done: generations run over all stages (fewer than configured when a
-            time limit or patience stopped a stage).
+        request: the arguments of the call, as JSON-able data, with the library version and
+            the scenario's source and fingerprint: :func:`repeat` runs it again.
         compile_s: seconds of tracing and compilation (0 when the program was cached).
         run_s: wall seconds of the compiled GA call.
     """
@@ -462,9 +500,15 @@ class Result:
     mean_history: np.ndarray
     plans: list[Plan]
     stages: int
-    generations_done: int
+    request: dict[str, Any]
     compile_s: float
     run_s: float
+
+    @property
+    def generations_done(self) -> int:
+        """Generations run, over all stages, each stage's initial population counting as one
+        (fewer than configured when a time limit or patience stopped a stage)."""
+        return self.best_history.shape[-1] - 1
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -556,6 +600,7 @@ class Result:
             "generations_done": self.generations_done,
             "config": {"variant": self.variant, "stages": self.stages,
                        **dataclasses.asdict(self.config)},
+            "request": self.request,
             "scenario": {"name": self.scenario.name, "fingerprint": self.scenario.fingerprint()},
         }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.resources
 import json
 import subprocess
 import sys
@@ -133,3 +134,28 @@ def test_solve_table_and_infeasible_exit(capsys):
     assert "after its tolerance window" in stdout.splitlines()[0]
     assert err.startswith("warning:") and "after its tolerance window" in err
     assert "compile" in stdout and "converged at" in stdout
+
+
+def test_solve_from_a_plan_repeats_the_run(capsys, tmp_path):
+    """plan.json records the request; solve --from it gives the same runs and best plan, and
+    refuses arguments that would contradict the record or a scenario changed since."""
+    source = tmp_path / "mine.toml"
+    source.write_text(importlib.resources.files("jaxga.scenarios")
+                      .joinpath("factory20-open.toml").read_text())
+    out = tmp_path / "run"
+    code, _, _ = run(capsys, "solve", str(source), "--seeds", "2", *SOLVE_SMALL,
+                     "--set", "speed=1.2", "--out", str(out), "--quiet")
+    assert code == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["request"]["jaxga"] == __version__ and plan["request"]["seeds"] == [0, 1]
+    assert plan["request"]["params"] == {"speed": 1.2}
+    assert len(plan["request"]["scenario"]["fingerprint"]) == 64
+    code, again, _ = run(capsys, "solve", "--from", str(out / "plan.json"), "--json")
+    first = json.loads((out / "solve.json").read_text())
+    assert code == 0 and json.loads(again)["runs"] == first["runs"]
+    assert json.loads(again)["best"] == first["best"]
+    code, _, err = run(capsys, "solve", "--from", str(out / "plan.json"), "--seeds", "3")
+    assert code == 2 and "drop --seeds" in err
+    source.write_text(source.read_text().replace("speed = 0.8", "speed = 0.9"))
+    code, _, err = run(capsys, "solve", "--from", str(out / "plan.json"))
+    assert code == 2 and "changed since the run" in err
