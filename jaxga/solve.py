@@ -29,6 +29,7 @@ from .params import Config, GAParams, Params, params_from_scenario, variant_ga_p
 from . import checkpoint as checkpoint_io
 from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound
+from .memory import check_fits, program_bytes
 from .plan import Plan
 from .scenario import Scenario, load_scenario, shipped_scenarios
 
@@ -63,14 +64,16 @@ def _advance_batch(state, done, distances, params, ga, config: Config, length: i
 
 
 def _program(function, static: dict, args):
-    """``function`` compiled for these static arguments and argument shapes, on first use."""
+    """``function`` compiled for these static arguments and argument shapes, on first use;
+    with the bytes it needs on all local devices."""
     global _lowerings
     signature = (function.__name__, tuple(sorted(static.items())), jax.tree.structure(args),
                  tuple((x.shape, str(x.dtype)) for x in jax.tree.leaves(args)))
     if signature not in _compiled_programs:
         _lowerings += 1
         jitted = jax.jit(function, static_argnames=tuple(static))
-        _compiled_programs[signature] = jitted.lower(*args, **static).compile()
+        compiled = jitted.lower(*args, **static).compile()
+        _compiled_programs[signature] = compiled, program_bytes(compiled, jax.local_device_count())
     return _compiled_programs[signature]
 
 
@@ -280,7 +283,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                   seeds=seed_values, settings_shape=shape, settings=settings, params=per_run,
                   tours=arrays["tour"], starts=arrays["starts"], fitness=arrays["cost"],
                   best_history=arrays["best_history"], mean_history=arrays["mean_history"],
-                  plans=plans, stages=len(stages), request=request,
+                  plans=plans, stages=len(stages), request=request, memory_bytes=batch.memory_bytes,
                   compile_s=batch.compile_s, run_s=sum(s.run_s for s in stages))
 
 
@@ -371,6 +374,7 @@ class _Batch:
     replicated: Any
     chunk: int
     compile_s: float = 0.0
+    memory_bytes: int = 0
 
     @classmethod
     def build(cls, fm: FlightMap, config: Config, ga: GAParams, runs: int, chunk: int) -> "_Batch":
@@ -383,9 +387,12 @@ class _Batch:
                    min(chunk, max(config.generations, 1)))
 
     def _program(self, function, static: dict, args):
+        """The compiled program, refused when the machine lacks the memory it needs."""
         clock = time.perf_counter()
-        program = _program(function, static, args)
+        program, needed = _program(function, static, args)
         self.compile_s += time.perf_counter() - clock
+        self.memory_bytes = max(self.memory_bytes, needed)
+        check_fits(needed, self.runs, self.config.population)
         return program
 
     def run(self, keys, per_run: list[Params], time_limit: float | None,
@@ -481,6 +488,8 @@ class Result:
         stages: GA stages run: 1, plus the fleet-descent stages (see :func:`solve`).
         request: the arguments of the call, as JSON-able data, with the library version and
             the scenario's source and fingerprint: :func:`repeat` runs it again.
+        memory_bytes: memory the batch's largest compiled program needs on all devices, as
+            XLA reports it (a batch that would not fit is refused before it runs).
         compile_s: seconds of tracing and compilation (0 when the program was cached).
         run_s: wall seconds of the compiled GA call.
     """
@@ -501,6 +510,7 @@ class Result:
     plans: list[Plan]
     stages: int
     request: dict[str, Any]
+    memory_bytes: int
     compile_s: float
     run_s: float
 
@@ -597,6 +607,7 @@ class Result:
             "best": self.plan().to_dict(),
             "runs": self.runs(),
             "timing": {"compile_s": self.compile_s, "run_s": self.run_s},
+            "memory_bytes": self.memory_bytes,
             "generations_done": self.generations_done,
             "config": {"variant": self.variant, "stages": self.stages,
                        **dataclasses.asdict(self.config)},
@@ -614,5 +625,6 @@ class Result:
             f"{len(cost)} run(s), {int(feasible.sum())} feasible; cost best {cost.min():.2f}, "
             f"median {np.median(cost):.2f}, worst {cost.max():.2f} yuan; {counts}; converged at "
             f"generation {int(np.median(self.converged_at))} (median); compile "
-            f"{self.compile_s:.1f} s, run {self.run_s:.2f} s"
+            f"{self.compile_s:.1f} s, run {self.run_s:.2f} s, memory "
+            f"{self.memory_bytes / 2**20:.0f} MiB"
         )

@@ -198,3 +198,15 @@ def test_fleet_descent_does_not_depend_on_the_batch(descended, open20):
     np.testing.assert_array_equal(alone.best_history[0], descended.best_history[2, :own])
     assert own < descended.best_history.shape[1]
     assert (descended.best_history[2, own:] == alone.best_history[0, -1]).all()
+
+
+def test_a_batch_that_would_not_fit_is_refused(open20, monkeypatch):
+    """The compiled batch's memory, as XLA reports it, is recorded; with too little memory
+    available the call is refused before running, naming the batch and the figures."""
+    small = solve(open20, seeds=4, **SMALL)
+    assert 0 < small.memory_bytes < 2**30
+    assert small.to_json()["memory_bytes"] == small.memory_bytes
+    monkeypatch.setattr("jaxga.memory.available_bytes", lambda: small.memory_bytes // 2)
+    with pytest.raises(ParameterError, match=r"batch: 4 run\(s\) of population 30 need about .* "
+                                             r"GiB is available; run at most 1 per call"):
+        solve(open20, seeds=4, **SMALL)
