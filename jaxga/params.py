@@ -126,6 +126,13 @@ def with_overrides(params: Params, overrides: Mapping[str, float]) -> Params:
     return params.replace(**changes)
 
 
+# Largest parameter value accepted: the GA computes in float32 (about 3.4e38 at most), and a
+# penalised cost multiplies values such as costs, seconds and counts together.
+MAGNITUDE_LIMIT = 1e15
+# Largest violation weight (yuan) a run may have, keeping penalised costs finite in float32.
+WEIGHT_LIMIT = 1e30
+
+
 def check_value(name: str, value: object, minimum: float, strict: bool) -> float:
     """``value`` as a float, or a :class:`ParameterError` naming ``name`` and the value."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
@@ -136,6 +143,9 @@ def check_value(name: str, value: object, minimum: float, strict: bool) -> float
     if value < minimum or (strict and value == minimum):
         bound = "above" if strict else "at least"
         raise ParameterError(f"parameter {name!r}: must be {bound} {minimum:g} (got {value!r})")
+    if abs(value) > MAGNITUDE_LIMIT:
+        raise ParameterError(f"parameter {name!r}: {value!r} is beyond the float32 engine's safe "
+                             f"range (at most {MAGNITUDE_LIMIT:g} in size)")
     return value
 
 

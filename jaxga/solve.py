@@ -25,7 +25,11 @@ from .evaluate import evaluate_indices
 from .ga.decode import routes_of
 from .ga.engine import GAState, advance, best_so_far, init
 from .ga.instance import make_instance
-from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
+from .params import (
+    WEIGHT_LIMIT, Config, GAParams, Params, params_from_scenario, variant_ga_params,
+    with_overrides,
+)
+from .penalty import violation_weight
 from . import checkpoint as checkpoint_io
 from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound
@@ -210,6 +214,13 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                     generation_gap=generation_gap, tournament=tournament, split=split, policy=policy or scenario.policy,
                     max_routes=int(max(float(p.fleet) for p in run_params)), nnc_share=nnc_share)
 
+    for setting, p in zip(settings, run_params):
+        weight = violation_weight(np, fm.distances, p)
+        if not weight <= WEIGHT_LIMIT:
+            raise ParameterError(
+                f"parameters {setting or '(the scenario)'}: penalties of infeasible plans would "
+                f"reach {weight:.3g} yuan per violation, beyond the float32 engine's range "
+                f"(at most {WEIGHT_LIMIT:g}); use smaller costs or penalties, or a higher speed")
     per_run = [p for p in run_params for _ in seed_values]
     run_seeds = np.tile(seed_values, len(run_params))
     ga = ga_params if ga_params is not None else ga_defaults
@@ -271,6 +282,12 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         save(None)
 
     stage = stages[-1]
+    broken = ~np.isfinite(np.concatenate([s.best_history for s in stages], axis=1)).all(axis=1)
+    if broken.any():
+        raise ParameterError(
+            f"parameters {settings[int(np.argmax(broken)) // len(seed_values)] or '(the scenario)'}"
+            ": the float32 engine overflowed (costs beyond 3.4e38 yuan); use smaller costs or "
+            "penalties, or a higher speed")
     batch_shape = shape + (len(seed_values),)
     arrays = {
         "tour": stage.tour, "starts": stage.starts, "cost": stage.cost,

@@ -210,3 +210,26 @@ def test_a_batch_that_would_not_fit_is_refused(open20, monkeypatch):
     with pytest.raises(ParameterError, match=r"batch: 4 run\(s\) of population 30 need about .* "
                                              r"GiB is available; run at most 1 per call"):
         solve(open20, seeds=4, **SMALL)
+
+
+@pytest.mark.parametrize("setting", [
+    {"speed": 1e-3}, {"speed": 1e4}, {"late_per_s": 1e12}, {"fixed": 1e12}, {"fixed": 0.0},
+    {"service": 1e-6}, {"penalty_scale": 1e-9}, {"cruise_limit": 1e-3},
+    {"cruise_limit": 1e9, "hover_limit": 1e9}])
+def test_extreme_parameters_stay_finite_and_agree_with_the_oracle(open20, setting):
+    """Huge or tiny values give finite outputs (JSON without NaN or inf) whose fitness is the
+    oracle's penalised cost to float32 precision."""
+    import json
+
+    r = solve(open20, seeds=1, population=20, generations=3, params=setting, descend=False)
+    plan = r.plans[0]
+    assert penalised_cost(plan, r.flight_map.distances, r.params[0]) == pytest.approx(
+        float(r.fitness.reshape(-1)[0]), rel=1e-5)
+    assert np.isfinite(r.best_history).all() and np.isfinite(r.mean_history).all()
+    json.dumps(r.to_json(), allow_nan=False)
+
+
+def test_values_beyond_float32_are_refused(open20):
+    """A parameter beyond the engine's range is refused, named, before anything runs."""
+    with pytest.raises(ParameterError, match="late_per_s.*float32"):
+        solve(open20, seeds=1, params={"late_per_s": 1e40}, **SMALL)
