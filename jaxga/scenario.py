@@ -14,6 +14,8 @@ import hashlib
 import importlib.resources
 import json
 import math
+import re
+import reprlib
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,11 @@ from .grid import Box, Cylinder, Grid, Obstacle, cell_of, occupancy, reachable
 POLICIES = ("wait", "no_wait", "flexible")
 OBSTACLE_KINDS = ("building", "no_fly")
 CONNECTIVITIES = (26, 6)
+# Bounds that keep every later stage in range.
+MAX_CELLS = 2**24  # the occupancy grid and the A* tables grow with it (factory20: 500 000 cells)
+MAX_LENGTH = 1e9  # metres, for coordinates and radii: in cells (/ MIN_RESOLUTION) still finite
+MIN_RESOLUTION = 1e-6
+MAX_ID = 2**31 - 1  # ids are read as floats (exact below 2**53) into int64 arrays
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,22 +171,36 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         (20, 5, 'wait')
     """
     path = Path(name_or_path)
-    if not path.is_file():
+    if not _is_file(path):
         shipped = importlib.resources.files("jaxga.scenarios").joinpath(f"{name_or_path}.toml")
-        if shipped.is_file():
-            text, source = shipped.read_text(encoding="utf-8"), str(name_or_path)
+        if _is_file(shipped):
+            path, source = shipped, str(name_or_path)
         else:
             raise ScenarioError(
                 f"scenario {str(name_or_path)!r}: no such file, and no shipped scenario of that "
                 f"name (shipped: {', '.join(shipped_scenarios())})"
             )
     else:
-        text, source = path.read_text(encoding="utf-8"), str(path)
+        source = str(path)
     try:
-        document = tomllib.loads(text)
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{source}: not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: not valid TOML: arrays or tables nested too deeply") from None
     return scenario_from_document(document, source=source)
+
+
+def _is_file(path) -> bool:
+    """Whether ``path`` is a file; False also for a name the OS refuses to look up (too long)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
 
 
 def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>") -> Scenario:
@@ -196,7 +217,10 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     g = v.table(top["grid"], "grid", required=("shape", "resolution"),
                 optional=("obstacles", "connectivity"))
     shape = v.vector(g["shape"], "grid.shape", 3, integer=True, minimum=1)
-    resolution = v.number(g["resolution"], "grid.resolution", positive=True)
+    if math.prod(int(s) for s in shape) > MAX_CELLS:
+        raise v.fail("grid.shape", f"at most {MAX_CELLS} cells in all", g["shape"])
+    resolution = v.number(g["resolution"], "grid.resolution", minimum=MIN_RESOLUTION,
+                          maximum=MAX_LENGTH)
     connectivity = v.choice(g.get("connectivity", 26), "grid.connectivity", CONNECTIVITIES)
     obstacles = tuple(
         v.obstacle(ob, f"grid.obstacles[{k}]")
@@ -205,7 +229,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     grid = Grid(tuple(int(s) for s in shape), resolution, obstacles, connectivity)
 
     d = v.table(top["depot"], "depot", required=("position",))
-    depot = np.asarray(v.vector(d["position"], "depot.position", 3), dtype=float)
+    depot = np.asarray(v.coordinates(d["position"], "depot.position", 3), dtype=float)
 
     f = v.table(top["fleet"], "fleet", required=("size", "speed", "cruise_limit", "hover_limit"))
     fleet = Fleet(
@@ -231,7 +255,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
         field = f"points[{k}]"
         p = v.table(p, field, required=("id", "position", "window", "service"),
                     optional=("tolerance",))
-        pid = int(v.number(p["id"], f"{field}.id", integer=True, minimum=1))
+        pid = int(v.number(p["id"], f"{field}.id", integer=True, minimum=1, maximum=MAX_ID))
         if pid in seen:
             raise ScenarioError(
                 f"{source}: {field}.id: duplicate id {pid} (also points[{seen[pid]}])"
@@ -252,7 +276,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
                 f"{source}: {field}.tolerance: end {E:g} is before the window's end {e:g}"
             )
         ids.append(pid)
-        positions.append(v.vector(p["position"], f"{field}.position", 3))
+        positions.append(v.coordinates(p["position"], f"{field}.position", 3))
         windows.append(window)
         tolerances.append(tolerance)
         service.append(v.number(p["service"], f"{field}.service", minimum=0.0))
@@ -312,7 +336,8 @@ class _Validator:
 
     def fail(self, field: str, message: str, value: Any) -> ScenarioError:
         where = f"{field}: " if field else ""
-        return ScenarioError(f"{self.source}: {where}{message} (got {value!r})")
+        # reprlib: a value nested too deeply for repr(), or a huge one, still gives one short line
+        return ScenarioError(f"{self.source}: {where}{message} (got {reprlib.repr(value)})")
 
     def table(self, value: Any, field: str, required: tuple[str, ...] = (),
               optional: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -323,7 +348,7 @@ class _Validator:
             if key not in required and key not in optional:
                 allowed = ", ".join(required + optional)
                 raise ScenarioError(
-                    f"{self.source}: {prefix}{key}: unknown key (allowed here: {allowed})"
+                    f"{self.source}: {prefix}{_key(key)}: unknown key (allowed here: {allowed})"
                 )
         for key in required:
             if key not in value:
@@ -347,39 +372,50 @@ class _Validator:
         return value
 
     def number(self, value: Any, field: str, *, integer: bool = False, minimum: float | None = None,
-               positive: bool = False) -> float:
+               maximum: float | None = None, positive: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(field, "expected a number", value)
-        if not math.isfinite(value):
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond the float range
+            raise self.fail(field, "expected a finite number", value) from None
+        if not math.isfinite(number):
             raise self.fail(field, "expected a finite number", value)
         if integer and value != int(value):
             raise self.fail(field, "expected an integer", value)
-        if positive and value <= 0:
+        if positive and number <= 0:
             raise self.fail(field, "must be positive", value)
-        if minimum is not None and value < minimum:
+        if minimum is not None and number < minimum:
             raise self.fail(field, f"must be at least {minimum:g}", value)
-        return float(value)
+        if maximum is not None and number > maximum:
+            raise self.fail(field, f"must be at most {maximum:g}", value)
+        return number
 
     def vector(self, value: Any, field: str, length: int, **checks: Any) -> list[float]:
         if not isinstance(value, list) or len(value) != length:
             raise self.fail(field, f"expected an array of {length} numbers", value)
         return [self.number(x, f"{field}[{k}]", **checks) for k, x in enumerate(value)]
 
+    def coordinates(self, value: Any, field: str, length: int) -> list[float]:
+        """A position or an obstacle corner, metres, each coordinate within MAX_LENGTH."""
+        return self.vector(value, field, length, minimum=-MAX_LENGTH, maximum=MAX_LENGTH)
+
     def obstacle(self, value: Any, field: str) -> Obstacle:
         if isinstance(value, dict) and "center" in value:
             ob = self.table(value, field, required=("center", "radius", "z"), optional=("kind",))
-            z = self.vector(ob["z"], f"{field}.z", 2)
+            z = self.coordinates(ob["z"], f"{field}.z", 2)
             if z[0] >= z[1]:
                 raise self.fail(f"{field}.z", "bottom must be below top", ob["z"])
             return Cylinder(
-                center=tuple(self.vector(ob["center"], f"{field}.center", 2)),
-                radius=self.number(ob["radius"], f"{field}.radius", positive=True),
+                center=tuple(self.coordinates(ob["center"], f"{field}.center", 2)),
+                radius=self.number(ob["radius"], f"{field}.radius", positive=True,
+                                   maximum=MAX_LENGTH),
                 z=tuple(z),
                 kind=self.choice(ob.get("kind", "building"), f"{field}.kind", OBSTACLE_KINDS),
             )
         ob = self.table(value, field, required=("min", "max"), optional=("kind",))
-        lo = self.vector(ob["min"], f"{field}.min", 3)
-        hi = self.vector(ob["max"], f"{field}.max", 3)
+        lo = self.coordinates(ob["min"], f"{field}.min", 3)
+        hi = self.coordinates(ob["max"], f"{field}.max", 3)
         for axis, (a, b) in enumerate(zip(lo, hi)):
             if a >= b:
                 raise self.fail(f"{field}", f"min[{axis}] must be below max[{axis}]", [a, b])
@@ -388,3 +424,8 @@ class _Validator:
             max=tuple(hi),
             kind=self.choice(ob.get("kind", "building"), f"{field}.kind", OBSTACLE_KINDS),
         )
+
+
+def _key(key: Any) -> str:
+    """A table key as a message shows it: bare as in TOML, else quoted (so it stays one line)."""
+    return key if isinstance(key, str) and re.fullmatch(r"[A-Za-z0-9_-]+", key) else repr(key)
