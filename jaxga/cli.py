@@ -27,7 +27,7 @@ from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
 from .scenario import POLICIES, load_scenario, shipped_scenarios
-from .solve import repeat, solve
+from .solve import check_arguments, repeat, solve
 from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
@@ -310,6 +310,16 @@ def _drop_checkpoints(args) -> None:
             stale.unlink()
 
 
+def _check(args, scenario, params, base=None) -> None:
+    """Check the GA options and parameters before anything is printed or run."""
+    if base is not None:
+        with_overrides(params_from_scenario(scenario), base)
+    check_arguments(scenario, variant=getattr(args, "variant", "hybrid"), seeds=_seeds(args),
+                    seed_start=args.seed_start, params=params, population=args.population,
+                    generations=args.generations, split=args.split, policy=args.policy,
+                    time_limit=args.time_limit, patience=args.patience)
+
+
 def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
     """The keyword arguments of solve() that the GA options give."""
     seeds = _seeds(args)
@@ -362,6 +372,7 @@ def _solve(args) -> int:
             raise ParameterError("solve: give a SCENARIO (a TOML file or a shipped name) or --from FILE")
         scenario = load_scenario(args.scenario)
         overrides = dict(_parse_set(s) for s in args.set)
+        _check(args, scenario, overrides)
         options = _solve_options(args, scenario)
         _warn_findings(scenario, overrides, options["flight_map"])
         result = solve(scenario, variant=args.variant, params=overrides, **options)
@@ -409,6 +420,7 @@ def _sweep(args) -> int:
     values = dict(_parse_param(p) for p in args.param)
     base = dict(_parse_set(s) for s in args.set)
     settings = sweep_settings(values, args.mode, base)
+    _check(args, scenario, settings, base)
     options = _solve_options(args, scenario, len(settings))
     for setting in settings:
         for finding in check_scenario(scenario, setting, flight_map=options["flight_map"]):
@@ -443,6 +455,7 @@ def _sweep(args) -> int:
 def _compare(args) -> int:
     scenario = load_scenario(args.scenario)
     overrides = dict(_parse_set(s) for s in args.set)
+    _check(args, scenario, overrides)
     options = _solve_options(args, scenario)
     _warn_findings(scenario, overrides, options["flight_map"])
     comparison = compare(scenario, params=overrides, **options)

@@ -63,7 +63,8 @@ def occupancy(grid: Grid) -> np.ndarray:
     for ob in grid.obstacles:
         if isinstance(ob, Box):
             lo = [max(0, int(np.floor(a / r))) for a in ob.min]
-            hi = [min(n, int(np.ceil(b / r))) for b, n in zip(ob.max, grid.shape)]
+            # Clamped at 0 too: a negative slice end would count from the far side.
+            hi = [min(n, max(0, int(np.ceil(b / r)))) for b, n in zip(ob.max, grid.shape)]
             blocked[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] = True
         else:
             cx, cy = ob.center
@@ -73,7 +74,7 @@ def occupancy(grid: Grid) -> np.ndarray:
             gap_y = np.maximum.reduce([y0 - cy, np.zeros_like(y0), cy - (y0 + r)])
             disk = gap_x[:, None] ** 2 + gap_y[None, :] ** 2 < ob.radius**2
             z_lo = max(0, int(np.floor(ob.z[0] / r)))
-            z_hi = min(grid.shape[2], int(np.ceil(ob.z[1] / r)))
+            z_hi = min(grid.shape[2], max(0, int(np.ceil(ob.z[1] / r))))
             blocked[:, :, z_lo:z_hi] |= disk[:, :, None]
     return blocked
 

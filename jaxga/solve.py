@@ -38,6 +38,7 @@ from .plan import Plan
 from .scenario import Scenario, load_scenario, shipped_scenarios
 
 BASE_SEED = 0
+MAX_SEED = 2**32 - 1
 DEFAULT_CHUNK = 10
 _compiled_programs: dict[Any, Any] = {}
 _lowerings = 0
@@ -130,17 +131,52 @@ def _seed_list(seeds: int | Sequence[int], seed_start: int) -> np.ndarray:
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
         if seeds < 1:
             raise JaxgaError(f"seeds: must be at least 1 (got {seeds!r})")
-        return np.arange(seed_start, seed_start + int(seeds))
-    values = np.asarray(list(seeds))
-    if values.ndim != 1 or len(values) == 0 or not np.issubdtype(values.dtype, np.integer):
-        raise JaxgaError(f"seeds: expected a count or a list of whole numbers (got {seeds!r})")
-    return values.astype(int)
+        values = np.arange(seed_start, seed_start + int(seeds))
+    else:
+        values = np.asarray(list(seeds))
+        if values.ndim != 1 or len(values) == 0 or not np.issubdtype(values.dtype, np.integer):
+            raise JaxgaError(f"seeds: expected a count or a list of whole numbers (got {seeds!r})")
+    values = values.astype(np.int64)
+    outside = values[(values < 0) | (values > MAX_SEED)]
+    if outside.size:
+        raise JaxgaError(f"seeds: must lie in 0 .. {MAX_SEED} (the PRNG folds in 32 bits; "
+                         f"got {int(outside[0])})")
+    return values
 
 
 def _positive_or_none(name: str, value: float | None) -> float | None:
     if value is not None and not (isinstance(value, (int, float)) and value > 0):
         raise JaxgaError(f"{name}: must be a positive number (got {value!r})")
     return value
+
+
+def check_arguments(scenario: Scenario, *, variant: str = "hybrid",
+                    seeds: int | Sequence[int] = 1, seed_start: int = 0, params: Settings = None,
+                    population: int = 300, generations: int = 200, split: str = "optimal",
+                    policy: str | None = None, tournament: int = 2, generation_gap: float = 0.9,
+                    nnc_share: float = 0.1, time_limit: float | None = None,
+                    patience: int | None = None, chunk: int = DEFAULT_CHUNK):
+    """Check :func:`solve`'s arguments (cheaply: nothing is compiled or run) and return
+    (seeds (S,), settings shape, settings, parameters per setting, Config).
+
+    Raises:
+        JaxgaError: naming the first bad argument and its value.
+    """
+    _positive_or_none("time_limit", time_limit)
+    _positive_or_none("patience", patience)
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise JaxgaError(f"chunk: must be a whole number >= 1 (got {chunk!r})")
+    seed_values = _seed_list(seeds, seed_start)
+    shape, settings = settings_list(params)
+    base = params_from_scenario(scenario)
+    run_params = [with_overrides(base, s) for s in settings]
+    variant_ga_params(variant)
+    # More routes than points never help: the fleet's static bound stops at n.
+    max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
+    config = Config(population=population, generations=generations,
+                    generation_gap=generation_gap, tournament=tournament, split=split,
+                    policy=policy or scenario.policy, max_routes=max_routes, nnc_share=nnc_share)
+    return seed_values, shape, settings, run_params, config
 
 
 def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
@@ -200,19 +236,13 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
-    time_limit = _positive_or_none("time_limit", time_limit)
-    patience = _positive_or_none("patience", patience)
-    if not isinstance(chunk, int) or chunk < 1:
-        raise JaxgaError(f"chunk: must be a whole number >= 1 (got {chunk!r})")
+    seed_values, shape, settings, run_params, config = check_arguments(
+        scenario, variant=variant, seeds=seeds, seed_start=seed_start, params=params,
+        population=population, generations=generations, split=split, policy=policy,
+        tournament=tournament, generation_gap=generation_gap, nnc_share=nnc_share,
+        time_limit=time_limit, patience=patience, chunk=chunk)
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
-    seed_values = _seed_list(seeds, seed_start)
-    shape, settings = settings_list(params)
-    base = params_from_scenario(scenario)
-    run_params = [with_overrides(base, s) for s in settings]
     ga_defaults = variant_ga_params(variant)
-    config = Config(population=population, generations=generations,
-                    generation_gap=generation_gap, tournament=tournament, split=split, policy=policy or scenario.policy,
-                    max_routes=int(max(float(p.fleet) for p in run_params)), nnc_share=nnc_share)
 
     for setting, p in zip(settings, run_params):
         weight = violation_weight(np, fm.distances, p)
@@ -225,7 +255,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     run_seeds = np.tile(seed_values, len(run_params))
     ga = ga_params if ga_params is not None else ga_defaults
     batch = _Batch.build(fm, config, ga, len(per_run), chunk)
-    keys = jax.vmap(run_key)(jnp.asarray(run_seeds))
+    keys = jax.vmap(run_key)(jnp.asarray(run_seeds.astype(np.uint32)))
     request = {
         "jaxga": __version__,
         "scenario": {"source": _scenario_source(scenario), "fingerprint": scenario.fingerprint()},

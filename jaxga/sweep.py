@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .params import OVERRIDE_NAMES
+from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
+from .scenario import load_scenario
 from .solve import Result, solve
 from .stats import summarise
 
@@ -157,6 +158,10 @@ def sweep(scenario, values: Mapping[str, Sequence[float]], *, seeds: int | Seque
         >>> [row["params"] for row in s.settings()]
         [{'speed': 0.8}, {'speed': 3.0}]
     """
+    if isinstance(scenario, str):
+        scenario = load_scenario(scenario)
+    # Every base value is checked, also those that a setting's own value replaces.
+    with_overrides(params_from_scenario(scenario), base or {})
     settings = sweep_settings(values, mode, base)
     varied = [{k: v for k, v in s.items() if k in values} for s in settings]
     result = solve(scenario, seeds=seeds, params=settings, **solve_options)
