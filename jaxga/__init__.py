@@ -17,6 +17,7 @@ from ._devices import enable_compilation_cache as enable_compilation_cache
 from .astar import FlightMap as FlightMap
 from .compare import Comparison as Comparison
 from .compare import compare as compare
+from .diagnose import check_scenario as check_scenario
 from .astar import flight_map as flight_map
 from .errors import JaxgaError as JaxgaError
 from .errors import ParameterError as ParameterError
@@ -31,6 +32,7 @@ from .scenario import Scenario as Scenario
 from .scenario import load_scenario as load_scenario
 from .scenario import shipped_scenarios as shipped_scenarios
 from .solve import Result as Result
+from .solve import repeat as repeat
 from .solve import solve as solve
 from .sweep import Sweep as Sweep
 from .sweep import sweep as sweep
@@ -49,12 +51,14 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "Sweep",
+    "check_scenario",
     "compare",
     "enable_compilation_cache",
     "evaluate",
     "flight_map",
     "load_scenario",
     "params_from_scenario",
+    "repeat",
     "shipped_scenarios",
     "show_versions",
     "solve",
