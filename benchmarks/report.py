@@ -67,7 +67,203 @@ def throughput_section(doc: dict) -> list[str]:
     return lines
 
 
-SECTIONS = {"variants": variants_section, "throughput": throughput_section}
+def _load(doc: dict) -> str:
+    """The machine's load average when the script finished (it is shared)."""
+    return "load average at the end (1/5/15 min): " + "/".join(
+        f"{x:.1f}" for x in doc["load_average"])
+
+
+def peers_section(doc: dict) -> list[str]:
+    """The paper study batched, one run at a time, in NumPy and in DEAP: speed and quality."""
+    a = doc["approaches"]
+    labels = {"batched": "jaxga, one batched sweep call",
+              "one_by_one": "jaxga, one solve call per run",
+              "numpy": "plain NumPy (`numpy_ga.py`)", "deap": "DEAP (`deap_ga.py`)"}
+    runs = doc["runs"]
+    versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
+    lines = [
+        f"## The paper study four ways on {doc['scenario']} ({len(doc['settings'])} settings x "
+        f"{doc['seeds']} seeds, {doc['population']} x {doc['generations']})",
+        "",
+        f"`benchmarks/peers.py`, {doc['date']}: {_machine(doc['machine'])}; {_load(doc)}; "
+        f"{versions}. "
+        f"Policy `{doc['policy']}`, variant `{doc['variant']}`, {doc['split']} split, jaxga's "
+        f"fleet descent {'on' if doc['descend'] else 'off'}; the same GA (NNC share, "
+        "tournament 2, OX, swap, GGAP 0.9, adaptive rates of formula 15, Prins' split with "
+        "jaxga's penalised cost) four ways, all in one process. jaxga ran on "
+        f"{doc['jaxga_devices']} XLA host device(s); NumPy and DEAP on one core. A run decodes "
+        f"{doc['evaluations_per_run']:,} tours in jaxga and NumPy; DEAP decodes only the children "
+        "that crossover or mutation changed (its count is the one shown).",
+        "",
+        "| approach | runs timed | wall per run (s) | evaluations/s | 160 runs (s) | "
+        "wall per run / batched's | compile (s) |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    unit = a["batched"]["per_run_s"]
+    for name, label in labels.items():
+        r = a[name]
+        study = f"{r['study_s']:.0f}" + (" (extrapolated)" if r["extrapolated"] else "")
+        compile_s = f"{r['compile_s']:.1f}" if "compile_s" in r else "-"
+        lines.append(f"| {label} | {r['timed_runs']} of {runs} | {r['per_run_s']:.2f} | "
+                     f"{r['evaluations_per_s']:,.0f} | {study} | {r['per_run_s'] / unit:.1f} | "
+                     f"{compile_s} |")
+    lines += [
+        "",
+        "Runs timed: the first ones of the study taken seed-major (seed 0 of every setting in "
+        "the sweep's order, then seed 1, ...); wall per run is their mean, and the study's time "
+        "is 160 times it where fewer than 160 ran. The batched row's wall excludes compilation; "
+        "one solve call's includes its host work (chunked calls, scoring the best plan).",
+        "",
+        "| approach | runs | mean cost | jaxga batched, same runs | cheaper / tie / dearer "
+        "than jaxga's run | feasible | UAVs (runs) | jaxga's UAVs (runs) |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+    ]
+    for name, label in labels.items():
+        q = a[name]["quality"]
+        own, ref, vs = q["own"], q["jaxga_same_slots"], q["vs_jaxga"]
+        versus = "-" if name == "batched" else f"{vs['cheaper']} / {vs['tie']} / {vs['dearer']}"
+        lines.append(f"| {label} | {len(a[name]['cost'])} | {own['mean_cost']:.2f} | "
+                     f"{ref['mean_cost']:.2f} | {versus} | {own['feasible']} | "
+                     f"{_counts(own['uavs'])} | {_counts(ref['uavs'])} |")
+    c = doc["split_check"]
+    lines += [
+        "",
+        "Costs: the mean over the runs of the oracle's objective C of each run's best plan, "
+        "yuan, next to jaxga batched's runs of the same settings and seeds (ties within 0.01 "
+        "yuan). The peers seed their own generators, so a run compares with jaxga's as a "
+        "sample of the same distribution, not run for run. The NumPy split was checked "
+        f"(asserted) on {c['tours']} tours, "
+        "the 160 best tours of the batched run and 20 random tours per setting: largest "
+        f"relative difference {c['max_rel_diff_oracle']:.1e} from jaxga's float64 oracle and "
+        f"{c['max_rel_diff_jaxga_fitness']:.1e} from the GA's own float32 fitness. One solve "
+        f"call per run reproduced the batched run's best tour in "
+        f"{a['one_by_one']['same_best_tour_as_batched']} of {a['one_by_one']['timed_runs']} runs.",
+    ]
+    return lines
+
+
+POLICIES = ("wait", "flexible")
+PLANNERS = {  # key: (label, the model it optimises)
+    "jaxga": ("jaxga", "policy `wait`, optimal split, the paper's GA alone; best of the seeds"),
+    "jaxga_descent": ("jaxga + descent", "the same with jaxga's fleet descent"),
+    "jaxga_flexible": ("jaxga flexible", "policy `flexible`, greedy split, fleet descent; "
+                       "best of the seeds"),
+    "ortools_fuzzy": ("OR-Tools fuzzy", "soft windows: theta1 before s_i, theta2 after e_i, "
+                      "hard [S_i, E_i]"),
+    "ortools_wait": ("OR-Tools wait", "hard start >= s_i, theta2 after e_i, hard E_i"),
+    "pyvrp": ("PyVRP", "hard agreed windows [s_i, e_i]"),
+}
+
+
+def _scored(plan: dict | None) -> str:
+    """``cost (UAVs)`` of a scored plan, marked when infeasible; ``-`` for no plan."""
+    if plan is None:
+        return "-"
+    return f"{plan['cost']:.2f} ({plan['uavs']})" + ("" if plan["feasible"] else " infeasible")
+
+
+def _setting(setting: dict) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in setting.items()) or "own parameters"
+
+
+def solvers_section(doc: dict) -> list[str]:
+    """Plans of OR-Tools and PyVRP next to jaxga's, all scored by jaxga's oracle."""
+    versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
+    u = doc["units"]
+    lines = [
+        "## Against routing solvers: OR-Tools and PyVRP",
+        "",
+        f"`benchmarks/solvers.py`, {doc['date']}: {_machine(doc['machine'])}; {_load(doc)}; "
+        f"{versions}. "
+        f"Each solver gets jaxga's A* distance matrix and {doc['time_limit_s']:g} s per solve; "
+        f"jaxga's plan is the best of {doc['seeds']} seeds ({doc['population']} x "
+        f"{doc['generations']}). Every plan is scored by jaxga's reference evaluator under "
+        "policy `wait` and under `flexible` (cost in yuan, UAVs in brackets). Times are "
+        f"integers of {1 / u['time_per_s']:g} s with travel rounded up; OR-Tools costs are "
+        f"integers of {1 / u['ortools_cost_per_yuan']:g} yuan, PyVRP's of "
+        f"{1 / u['pyvrp_cost_per_yuan']:g} yuan per {1 / u['pyvrp_distance_per_m']:g} m. "
+        "Battery: OR-Tools adds `span + flight (delta/alpha - 1) <= delta` per vehicle (exact "
+        "for the schedule it picks); PyVRP limits the route duration to min(alpha, delta) "
+        "(sufficient, all it can express). jaxga's wall time is its batch's GA run time "
+        "shared out per setting (10 runs each; a stage is one GA run of every run, the fleet "
+        "descent adding stages); a solver's is its solve call.",
+        "",
+        "| planner | optimises |",
+        "| --- | --- |",
+    ]
+    lines += [f"| {label} | {model} |" for label, model in PLANNERS.values()]
+    for s in doc["scenarios"]:
+        lines += ["", f"### {s['scenario']} at its own parameters", "",
+                  "| planner | wall (s) | distance (m) | wait: cost (UAVs) | flexible: cost (UAVs) "
+                  "| largest battery share, wait / flexible |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: |"]
+        for key, plan in s["plans"].items():
+            wait, flexible = plan["wait"], plan["flexible"]
+            wall = f"{plan['wall_s']:.2f}" + (f" ({plan['stages']} stages)"
+                                              if plan.get("stages", 1) > 1 else "")
+            lines.append(
+                f"| {PLANNERS[key][0]} | {wall} | {wait['distance']:.1f} | "
+                f"{_scored(wait)} | {_scored(flexible)} | {wait['battery']:.2f} / "
+                f"{flexible['battery']:.2f} |" if wait else
+                f"| {PLANNERS[key][0]} | {wall} | - | - | - | - |")
+        for policy in POLICIES:
+            key, best = min(((k, p) for k, p in s["plans"].items()
+                             if p[policy] and p[policy]["feasible"]),
+                            key=lambda kp: kp[1][policy]["cost"])
+            lines += ["", f"Cheapest feasible plan under `{policy}` ({PLANNERS[key][0]}, "
+                      f"{best[policy]['cost']:.2f} yuan): " + "; ".join(best["routes"]) + "."]
+    peers = [k for k in PLANNERS if k in doc["settings"][0]["plans"] and k != "jaxga"]
+    lines += ["", f"### The {len(doc['settings'])} settings of the paper study on "
+              f"{doc['sweep_scenario']}", "",
+              "| setting | jaxga: wait | flexible | "
+              + " | ".join(f"{PLANNERS[k][0]}: wait | flexible" for k in peers) + " |",
+              "| --- | " + " | ".join("---: | ---:" for _ in range(len(peers) + 1)) + " |"]
+    for s in doc["settings"]:
+        cells = [f"{_scored(s['plans'][k]['wait'])} | {_scored(s['plans'][k]['flexible'])}"
+                 for k in ["jaxga", *peers]]
+        lines.append(f"| {_setting(s['setting'])} | " + " | ".join(cells) + " |")
+    lines += ["", "Summary over the settings: how often each solver's plan is feasible, and "
+              "its cost against jaxga's plan scored under the same policy (ties within 0.01 "
+              "yuan; the mean difference over the settings where both are feasible).", "",
+              "| planner | scored under | feasible | cheaper than jaxga | tie | dearer | "
+              "mean cost - jaxga's |",
+              "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+    for key in ["jaxga", *peers]:
+        for policy in ("wait", "flexible"):
+            lines.append(_summary_row(doc["settings"], key, policy))
+    return lines
+
+
+def _summary_row(settings: list[dict], key: str, policy: str) -> str:
+    """One planner under one policy over the settings, against jaxga's plans."""
+    feasible = cheaper = tie = dearer = 0
+    gaps = []
+    for s in settings:
+        mine, ref = s["plans"][key][policy], s["plans"]["jaxga"][policy]
+        if mine is None or not mine["feasible"]:
+            continue
+        feasible += 1
+        if not ref["feasible"]:
+            cheaper += 1
+            continue
+        gap = mine["cost"] - ref["cost"]
+        gaps.append(gap)
+        cheaper, tie, dearer = (cheaper + (gap < -0.01), tie + (abs(gap) <= 0.01),
+                                dearer + (gap > 0.01))
+    mean = f"{sum(gaps) / len(gaps):+.2f}" if gaps else "-"
+    if key == "jaxga":
+        return f"| jaxga | `{policy}` | {feasible} of {len(settings)} | - | - | - | - |"
+    return (f"| {PLANNERS[key][0]} | `{policy}` | {feasible} of {len(settings)} | {cheaper} | "
+            f"{tie} | {dearer} | {mean} |")
+
+
+def _counts(uavs: dict) -> str:
+    """``3: 8, 4: 2`` from a mapping of UAV count to runs."""
+    return ", ".join(f"{k}: {v}" for k, v in uavs.items())
+
+
+SECTIONS = {"variants": variants_section, "throughput": throughput_section,
+            "peers": peers_section, "solvers": solvers_section}
 
 
 def main() -> None:

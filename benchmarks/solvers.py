@@ -1,0 +1,306 @@
+"""Solution quality against real routing solvers: OR-Tools and PyVRP next to jaxga.
+
+Instances: factory20-open and factory20 at their own parameters, and every setting of the
+paper study (``jaxga.paper.PAPER_SWEEPS``, 16 settings, one at a time) on factory20-open. All
+planners get jaxga's A* distance matrix (``jaxga.flight_map``). Planners:
+
+- ``jaxga``: the best of 10 seeds of the paper's GA (policy ``wait``, population 300 x 200,
+  optimal split, fleet descent off, as in the paper study); the 16 settings as one batched
+  call, factory20 as another;
+- ``jaxga + descent`` (the two scenarios): the same with jaxga's fleet descent (the GA again
+  with one UAV fewer while that pays);
+- ``jaxga flexible`` (the two scenarios): the same with descent under policy ``flexible``,
+  greedy split (the optimal split under ``flexible`` is about 12 x slower, see BENCHMARKS.md);
+- ``OR-Tools fuzzy``: the routing library with the fuzzy-window model: a time dimension whose
+  cumul is the start of inspection, transit = flight + inspection at the origin, slack =
+  in-air waiting; hard range [S_i, E_i]; soft lower bound s_i at theta1 per second and soft
+  upper bound e_i at theta2 per second; fixed cost C_e per UAV, C_d per metre on arcs, T
+  vehicles. The battery, ``flight/alpha + hover/delta <= 1`` with hover = airborne time -
+  flight, is one linear constraint per vehicle added to the CP solver: ``span + flight
+  (delta/alpha - 1) <= delta``, span = return - take-off of the time dimension (no slack at
+  the take-off) and flight the end cumul of a second dimension of flight seconds; it holds
+  for the schedule OR-Tools picks;
+- ``OR-Tools wait`` (the two scenarios): the same model with a hard lower bound s_i instead
+  of the soft one (no early start: the ``wait`` policy's feasible set);
+- ``PyVRP``: agreed windows [s_i, e_i] as hard time windows, service times, fixed cost, C_d per
+  unit of distance, T vehicles; the battery as a route-duration limit (``shift_duration``) of
+  min(alpha, delta) seconds, which suffices (battery <= duration / min(alpha, delta)) and is
+  all PyVRP can express: it has no hover/flight split.
+
+Times are integers of 0.01 s (travel times rounded up, so a peer's schedule is never faster
+than the real one); OR-Tools costs are integers of 1e-6 yuan, PyVRP's of 1e-5 yuan with
+distances in centimetres. Every plan, jaxga's included, is scored by jaxga's reference
+evaluator under policy ``wait`` and under ``flexible``. A solver's wall time is its solve
+call; jaxga's is the GA run time of its call, shared out per setting.
+Run: ``python benchmarks/solvers.py [--time-limit SECONDS]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+from importlib.metadata import version
+
+import jaxga  # first: it sets up the host devices before JAX starts
+import numpy as np
+import pyvrp
+from jaxga.paper import PAPER_SWEEPS
+from jaxga.params import params_from_scenario, with_overrides
+from jaxga.sweep import sweep_settings
+from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+from pyvrp.stop import MaxRuntime
+
+from common import write_result
+
+SWEEP_SCENARIO = "factory20-open"
+SCENARIO_SOLVERS = ("ortools_fuzzy", "ortools_wait", "pyvrp")
+SWEEP_SOLVERS = ("ortools_fuzzy", "pyvrp")
+SEEDS, POPULATION, GENERATIONS = 10, 300, 200
+TIME_UNITS = 100              # time units per second, both solvers
+ORTOOLS_COST_UNITS = 10**6    # OR-Tools cost units per yuan
+PYVRP_DISTANCE_UNITS = 100    # PyVRP distance units per metre
+PYVRP_COST_UNITS = 10**5      # PyVRP cost units per yuan
+BATTERY_UNITS = 1000          # fixed-point scale of the battery constraint's coefficient
+POLICIES = ("wait", "flexible")
+
+
+def _seconds(x) -> int:
+    """Seconds as integer time units, rounded to nearest (window bounds, service)."""
+    return int(round(float(x) * TIME_UNITS))
+
+
+def _horizon(distances: np.ndarray, p) -> int:
+    """Time units past which no plan needs to run: the latest tolerance end plus the longest
+    inspection and two of the longest legs."""
+    return int(math.ceil((float(p.tolerance_end.max()) + float(p.service.max())
+                          + 2 * distances.max() / float(p.speed)) * TIME_UNITS))
+
+
+def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool
+                 ) -> tuple[list[list[int]] | None, float, float | None]:
+    """Solve one instance with OR-Tools routing (the model of the module docstring).
+
+    Args:
+        distances: (n + 1, n + 1) metres, node 0 the depot.
+        p: a :class:`jaxga.Params`.
+        time_limit: seconds of search (guided local search after path-cheapest-arc).
+        fuzzy: soft lower bound s_i at theta1 (else a hard lower bound s_i).
+
+    Returns:
+        (routes as node indices 1..n or None when no solution was found, wall seconds of the
+        solve, OR-Tools' objective in yuan).
+    """
+    n, fleet = len(p.service), int(p.fleet)
+    service = np.concatenate([[0.0], np.asarray(p.service, float)])
+    travel = distances / float(p.speed)
+    transit = np.ceil((travel + service[:, None]) * TIME_UNITS).astype(int)
+    flight = np.ceil(travel * TIME_UNITS).astype(int)
+    arc = np.rint(float(p.flight_per_m) * distances * ORTOOLS_COST_UNITS).astype(int)
+    manager = pywrapcp.RoutingIndexManager(n + 1, fleet, 0)
+    routing = pywrapcp.RoutingModel(manager)
+    node = manager.IndexToNode
+
+    def callback(matrix):
+        return routing.RegisterTransitCallback(lambda i, j: int(matrix[node(i), node(j)]))
+
+    routing.SetArcCostEvaluatorOfAllVehicles(callback(arc))
+    routing.SetFixedCostOfAllVehicles(int(round(float(p.fixed) * ORTOOLS_COST_UNITS)))
+    horizon = _horizon(distances, p)
+    routing.AddDimension(callback(transit), horizon, horizon, False, "time")
+    routing.AddDimension(callback(flight), 0, horizon, True, "flight")
+    clock, flown = routing.GetDimensionOrDie("time"), routing.GetDimensionOrDie("flight")
+    per_unit = ORTOOLS_COST_UNITS / TIME_UNITS
+    for i in range(n):
+        index = manager.NodeToIndex(i + 1)
+        earliest = p.window_start[i] if not fuzzy else p.tolerance_start[i]
+        clock.CumulVar(index).SetRange(_seconds(earliest), _seconds(p.tolerance_end[i]))
+        if fuzzy:
+            clock.SetCumulVarSoftLowerBound(index, _seconds(p.window_start[i]),
+                                            int(round(float(p.early_per_s) * per_unit)))
+        clock.SetCumulVarSoftUpperBound(index, _seconds(p.window_end[i]),
+                                        int(round(float(p.late_per_s) * per_unit)))
+    alpha, delta = float(p.cruise_limit), float(p.hover_limit)
+    weight = int(math.ceil(BATTERY_UNITS * (delta / alpha - 1.0)))
+    for v in range(fleet):
+        start, end = routing.Start(v), routing.End(v)
+        clock.SlackVar(start).SetValue(0)
+        span = clock.CumulVar(end) - clock.CumulVar(start)
+        routing.solver().Add(BATTERY_UNITS * span + weight * flown.CumulVar(end)
+                             <= int(BATTERY_UNITS * delta * TIME_UNITS))
+        routing.AddVariableMaximizedByFinalizer(clock.CumulVar(start))
+        routing.AddVariableMinimizedByFinalizer(clock.CumulVar(end))
+    search = pywrapcp.DefaultRoutingSearchParameters()
+    search.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    search.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
+    search.time_limit.FromMilliseconds(int(time_limit * 1000))
+    started = time.perf_counter()
+    solution = routing.SolveWithParameters(search)
+    wall = time.perf_counter() - started
+    if solution is None:
+        return None, wall, None
+    routes = []
+    for v in range(fleet):
+        index, route = solution.Value(routing.NextVar(routing.Start(v))), []
+        while not routing.IsEnd(index):
+            route.append(node(index))
+            index = solution.Value(routing.NextVar(index))
+        routes.append(route)
+    return [r for r in routes if r], wall, solution.ObjectiveValue() / ORTOOLS_COST_UNITS
+
+
+def pyvrp_plan(distances: np.ndarray, p, positions: np.ndarray, time_limit: float
+               ) -> tuple[list[list[int]] | None, float, float | None]:
+    """Solve one instance with PyVRP (the model of the module docstring).
+
+    Args:
+        distances: (n + 1, n + 1) metres, node 0 the depot.
+        p: a :class:`jaxga.Params`.
+        positions: (n + 1, 3) metres; x and y name PyVRP's locations.
+        time_limit: seconds of search (seed 0).
+
+    Returns:
+        (routes as node indices 1..n or None when no feasible solution was found, wall seconds
+        of the solve, PyVRP's cost in yuan).
+    """
+    n, speed = len(p.service), float(p.speed)
+    model = pyvrp.Model()
+    where = [model.add_location(x=float(x), y=float(y)) for x, y, _ in positions]
+    model.add_depot(where[0], tw_early=0, tw_late=_horizon(distances, p))
+    for i in range(n):
+        model.add_client(where[i + 1], service_duration=_seconds(p.service[i]),
+                         tw_early=_seconds(p.window_start[i]), tw_late=_seconds(p.window_end[i]))
+    model.add_vehicle_type(
+        num_available=int(p.fleet), fixed_cost=int(round(float(p.fixed) * PYVRP_COST_UNITS)),
+        unit_distance_cost=int(round(float(p.flight_per_m) * PYVRP_COST_UNITS
+                                     / PYVRP_DISTANCE_UNITS)),
+        shift_duration=int(min(float(p.cruise_limit), float(p.hover_limit)) * TIME_UNITS))
+    for a in range(n + 1):
+        for b in range(n + 1):
+            if a != b:
+                model.add_edge(where[a], where[b],
+                               distance=int(round(distances[a, b] * PYVRP_DISTANCE_UNITS)),
+                               duration=int(math.ceil(distances[a, b] / speed * TIME_UNITS)))
+    started = time.perf_counter()
+    result = model.solve(stop=MaxRuntime(time_limit), seed=0, display=False)
+    wall = time.perf_counter() - started
+    if not result.is_feasible():
+        return None, wall, None
+    routes = [[a.idx + 1 for a in route if a.is_client()] for route in result.best.routes()]
+    return routes, wall, result.cost() / PYVRP_COST_UNITS
+
+
+def scored(scenario, fm, params, routes: list[list[int]] | None) -> dict:
+    """A plan (routes of node indices 1..n) scored by jaxga's oracle under each policy: cost,
+    UAVs, distance, feasible, violations and the largest battery fraction; None entries when
+    there is no plan."""
+    if routes is None:
+        return {policy: None for policy in POLICIES}
+    ids = [[int(scenario.node_ids[i]) for i in route] for route in routes]
+    out = {"routes": ["-".join(map(str, [0, *r, 0])) for r in ids]}
+    for policy in POLICIES:
+        plan = jaxga.evaluate(scenario, ids, params=params, policy=policy, flight_map=fm,
+                              with_paths=False)
+        out[policy] = {"cost": plan.cost, "uavs": plan.uavs, "distance": plan.distance,
+                       "feasible": plan.feasible, "violations": len(plan.violations),
+                       "battery": max(r.battery for r in plan.routes)}
+    return out
+
+
+def best_routes(result, first: int, count: int) -> list[list[int]]:
+    """Routes (node indices 1..n) of the best of runs ``first .. first + count - 1`` of a
+    Result (flat order): feasible first, then fewest violations, then lowest cost."""
+    plans = result.plans[first:first + count]
+    best = min(range(count), key=lambda i: (not plans[i].feasible, len(plans[i].violations),
+                                            plans[i].cost))
+    index_of = {int(pid): k for k, pid in enumerate(result.scenario.node_ids)}
+    return [[index_of[pid] for pid in route.points[1:-1]] for route in plans[best].routes]
+
+
+def instance_key(scenario, params) -> tuple:
+    """What identifies an instance: the scenario and every parameter value."""
+    return (scenario.name, tuple(np.asarray(v).tobytes() for v in params.values()))
+
+
+def solved(name: str, scenario, fm, params, time_limit: float):
+    """(routes, wall seconds, objective in yuan) of solver ``name`` on one instance."""
+    if name == "pyvrp":
+        return pyvrp_plan(fm.distances, params, scenario.node_positions, time_limit)
+    return ortools_plan(fm.distances, params, time_limit, fuzzy=name == "ortools_fuzzy")
+
+
+def peers(scenario, fm, params, time_limit: float, cache: dict, names: tuple[str, ...]) -> dict:
+    """The plans of the solvers ``names`` on one instance, scored; each solved once per
+    distinct instance (``cache`` maps :func:`instance_key` and the name to the record)."""
+    records = {}
+    for name in names:
+        key = (instance_key(scenario, params), name)
+        if key not in cache:
+            routes, wall, objective = solved(name, scenario, fm, params, time_limit)
+            cache[key] = {"wall_s": wall, "objective": objective,
+                          **scored(scenario, fm, params, routes)}
+            print(f"{scenario.name}: {name} {wall:.1f} s, objective {objective}", flush=True)
+        records[name] = cache[key]
+    return records
+
+
+def jaxga_records(scenario, fm, settings, policy: str, split: str, descend: bool
+                  ) -> list[dict]:
+    """Per setting: jaxga's best of 10 seeds (all settings in one batched call), scored, with
+    the call's GA run time shared out per setting."""
+    result = jaxga.solve(scenario, seeds=SEEDS, params=settings, population=POPULATION,
+                         generations=GENERATIONS, policy=policy, split=split, descend=descend,
+                         flight_map=fm)
+    base = params_from_scenario(scenario)
+    return [{"wall_s": result.run_s / len(settings), "compile_s": result.compile_s,
+             "stages": result.stages,
+             **scored(scenario, fm, with_overrides(base, s),
+                      best_routes(result, k * SEEDS, SEEDS))}
+            for k, s in enumerate(settings)]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--time-limit", type=float, default=10.0,
+                        help="seconds per solve of each peer solver")
+    args = parser.parse_args()
+    study = sweep_settings({name: spec[1] for name, spec in PAPER_SWEEPS.items()})
+    cache: dict = {}
+    scenarios, sweep = [], []
+    for name, settings in ((SWEEP_SCENARIO, study), ("factory20", [{}])):
+        scenario = jaxga.load_scenario(name)
+        fm = jaxga.flight_map(scenario)
+        base = params_from_scenario(scenario)
+        params = [with_overrides(base, s) for s in settings]
+        alone = jaxga_records(scenario, fm, settings, "wait", "optimal", descend=False)
+        own = next(k for k, p in enumerate(params)
+                   if instance_key(scenario, p) == instance_key(scenario, base))
+        plans = {"jaxga": alone[own],
+                 "jaxga_descent": jaxga_records(scenario, fm, [{}], "wait", "optimal",
+                                                descend=True)[0],
+                 "jaxga_flexible": jaxga_records(scenario, fm, [{}], "flexible", "greedy",
+                                                 descend=True)[0]}
+        print(f"{name}: jaxga done", flush=True)
+        scenarios.append({"scenario": name, "plans": {
+            **plans, **peers(scenario, fm, base, args.time_limit, cache, SCENARIO_SOLVERS)}})
+        if name == SWEEP_SCENARIO:
+            sweep = [{"setting": s, "plans": {
+                "jaxga": a, **peers(scenario, fm, p, args.time_limit, cache, SWEEP_SOLVERS)}}
+                for s, a, p in zip(settings, alone, params)]
+    path = write_result("solvers", {
+        "time_limit_s": args.time_limit, "seeds": SEEDS, "population": POPULATION,
+        "generations": GENERATIONS, "sweep_scenario": SWEEP_SCENARIO,
+        "units": {"time_per_s": TIME_UNITS, "ortools_cost_per_yuan": ORTOOLS_COST_UNITS,
+                  "pyvrp_distance_per_m": PYVRP_DISTANCE_UNITS,
+                  "pyvrp_cost_per_yuan": PYVRP_COST_UNITS},
+        "load_average": os.getloadavg(),
+        "peer_versions": {"ortools": version("ortools"), "pyvrp": version("pyvrp")},
+        "scenarios": scenarios, "settings": sweep,
+    })
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
