@@ -55,6 +55,22 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
     return max(1, math.ceil(load - BATTERY_TOL), len(_conflict_clique(params, distances)))
 
 
+def route_points_bound(params: Params, distances: np.ndarray) -> int:
+    """Most points one battery-feasible route can hold: m points hover at least their m
+    shortest inspections and fly at least their m shortest legs in.
+
+    Args:
+        params: one run's parameters. distances: (n + 1, n + 1) metres, the depot first.
+    """
+    d = np.array(distances, dtype=np.float64)
+    np.fill_diagonal(d, np.inf)
+    entry = np.sort(d[:, 1:].min(axis=0)) / float(params.speed)
+    service = np.sort(np.asarray(params.service, np.float64))
+    load = (np.cumsum(entry) / float(params.cruise_limit)
+            + np.cumsum(service) / float(params.hover_limit))
+    return max(1, int(np.searchsorted(load, 1 + BATTERY_TOL, side="right")))
+
+
 def _conflict_clique(params: Params, distances: np.ndarray) -> list[int]:
     """Point indices (0..n-1) that conflict pairwise in time (see :func:`fleet_lower_bound`)."""
     d = np.asarray(distances, dtype=np.float64)

@@ -214,6 +214,8 @@ class Config:
         max_routes: static upper bound on the fleet size of every run of a batch.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding (``hybrid``).
+        max_route_points: static bound on the points per route in the optimal split (None:
+            none); :func:`jaxga.solve` sets it from the batteries when they bind.
     """
 
     population: int = 300
@@ -224,6 +226,7 @@ class Config:
     policy: str = "wait"
     max_routes: int = 5
     nnc_share: float = 0.1
+    max_route_points: int | None = None
 
     def __post_init__(self):
         checks = [
@@ -240,6 +243,9 @@ class Config:
             ("max_routes", self.max_routes, isinstance(self.max_routes, int) and self.max_routes >= 1,
              "a whole number >= 1"),
             ("nnc_share", self.nnc_share, 0 <= self.nnc_share <= 1, "in [0, 1]"),
+            ("max_route_points", self.max_route_points, self.max_route_points is None or (
+                isinstance(self.max_route_points, int) and self.max_route_points >= 1),
+             "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:
             if not ok:

@@ -32,7 +32,7 @@ from .params import (
 from .penalty import violation_weight
 from . import checkpoint as checkpoint_io
 from .checkpoint import fingerprint
-from .diagnose import fleet_lower_bound
+from .diagnose import fleet_lower_bound, route_points_bound
 from .memory import check_fits, program_bytes
 from .plan import Plan
 from .scenario import Scenario, load_scenario, shipped_scenarios
@@ -243,6 +243,9 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         time_limit=time_limit, patience=patience, chunk=chunk)
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
     ga_defaults = variant_ga_params(variant)
+    longest = max(route_points_bound(p, fm.distances) for p in run_params)
+    if longest < scenario.n:
+        config = dataclasses.replace(config, max_route_points=longest)
 
     for setting, p in zip(settings, run_params):
         weight = violation_weight(np, fm.distances, p)

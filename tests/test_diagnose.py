@@ -10,7 +10,7 @@ import pytest
 
 import jaxga
 from jaxga.cli import main
-from jaxga.diagnose import check_scenario, diagnose, fleet_lower_bound
+from jaxga.diagnose import check_scenario, diagnose, fleet_lower_bound, route_points_bound
 from jaxga.evaluate import evaluate_indices
 from jaxga.scenario import scenario_from_document
 
@@ -103,3 +103,25 @@ def test_cli_info_lists_the_checks(capsys):
     out = capsys.readouterr().out
     assert out.splitlines()[-1] == ("feasibility checks: any plan needs at least 1 UAV(s) "
                                     "(5 available); no point is impossible to serve")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_no_feasible_route_holds_more_points_than_the_bound(seed):
+    """Random single routes on instances with small batteries: every one that breaks no
+    constraint of its own (windows open all day, so the battery decides) has at most the
+    bound's points."""
+    rng = np.random.default_rng(seed)
+    distances, params, ids = random_problem(rng, 12, battery=300.0, fleet=12)
+    open_all_day = np.full(12, 1e6)
+    params = params.replace(window_start=np.zeros(12), tolerance_start=np.zeros(12),
+                            window_end=open_all_day, tolerance_end=open_all_day)
+    bound = route_points_bound(params, distances)
+    assert 1 <= bound < 12
+    longest = 0
+    for _ in range(300):
+        size = int(rng.integers(1, 13))
+        route = list(rng.permutation(12)[:size] + 1)
+        plan = evaluate_indices(distances, params, [route], policy="flexible", ids=ids)
+        if all(v.kind == "unvisited" for v in plan.violations):  # the route itself is fine
+            longest = max(longest, size)
+    assert 0 < longest <= bound

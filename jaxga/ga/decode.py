@@ -47,40 +47,60 @@ def _where(mask, a, b):
 
 
 def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
-                  with_routes: bool = True) -> Decoded:
+                  with_routes: bool = True, max_points: int | None = None) -> Decoded:
     """Prins' split with at most ``max_routes`` routes (exact; see the module docstring).
+
+    ``max_points`` bounds the points per route (default: n, no bound): only the last
+    ``max_points`` positions can start the route that ends at a position, so the work per
+    tour is O(n max_points) instead of O(n^2). With a bound no battery-feasible route can
+    exceed (:func:`jaxga.diagnose.route_points_bound`), the split stays exact over every
+    partition whose routes the battery allows.
 
     ``with_routes=False`` skips the bookkeeping of the route starts (the GA's fitness needs
     the cost only); ``starts`` is then all False.
     """
     n = tour.shape[0]
+    width = n if max_points is None else min(max_points, n)
     stops = stops_along(tour, inst)
     offsets = no_wait_offsets(stops)
     cands = candidates(stops, offsets, policy)
-    starts = jnp.arange(n)
-    routes = jax.vmap(lambda _: empty_route())(starts)
+    slots = jnp.arange(width)
+    # Slot j % width holds the route that starts at position j; origin: that start (-1: none).
+    routes = jax.vmap(lambda _: empty_route())(slots)
     scans = None if cands is None else jax.vmap(
-        lambda q: open_scan(cands, stops.takeoff[q] - offsets[q], policy))(starts)
+        lambda _: open_scan(cands, jnp.inf, policy))(slots)
+    origin = jnp.full(width, -1, jnp.int32)
     # best[k, q]: least cost of covering the first q points with exactly k routes.
     best = jnp.full((max_routes + 1, n + 1), jnp.inf, jnp.float32).at[0, 0].set(0.0)
     pred = jnp.zeros((max_routes + 1, n + 1), jnp.int32)
 
     def step(carry, j):
-        routes, scans, best, pred = carry
+        routes, scans, origin, best, pred = carry
+        fresh = slots == j % width
+        origin = jnp.where(fresh, j, origin)
+        routes = _where(fresh, jax.vmap(lambda _: empty_route())(slots), routes)
         stop = _take(stops, j)
-        active = starts <= j
+        active = origin >= 0
         routes = _where(active, jax.vmap(lambda r: extend(r, stop, inst))(routes), routes)
         if scans is not None:
+            opened = open_scan(cands, stops.takeoff[j] - offsets[j], policy)
+            scans = _where(fresh[:, None], jax.vmap(lambda _: opened)(slots), scans)
             point = at_candidates(cands, stop, offsets[j], j, inst)
             scans = _where(active[:, None], jax.vmap(lambda s: accumulate(s, point))(scans), scans)
         cost = jax.vmap(lambda r, s: route_cost(r, s, cands, inst, policy))(routes, scans)
-        through = best[:-1, :n] + jnp.where(active, cost, jnp.inf)[None, :]
-        best = best.at[1:, j + 1].set(through.min(axis=1))
+        before = best[:-1, jnp.maximum(origin, 0)]
+        through = before + jnp.where(active, cost, jnp.inf)[None, :]
+        least = through.min(axis=1)
+        best = best.at[1:, j + 1].set(least)
         if with_routes:
-            pred = pred.at[1:, j + 1].set(through.argmin(axis=1).astype(jnp.int32))
-        return (routes, scans, best, pred), None
+            # Ties go to the earliest start, whatever slot it sits in.
+            tied = jnp.where(active[None, :] & (through <= least[:, None]), origin[None, :], n)
+            first = tied.min(axis=1)
+            pred = pred.at[1:, j + 1].set(jnp.where(first < n, first, 0).astype(jnp.int32))
+        return (routes, scans, origin, best, pred), None
 
-    (_, _, best, pred), _ = jax.lax.scan(step, (routes, scans, best, pred), starts)
+    (_, _, _, best, pred), _ = jax.lax.scan(step, (routes, scans, origin, best, pred),
+                                            jnp.arange(n))
     totals = best[1:, n] + fleet_penalty(jnp.arange(1, max_routes + 1), inst)
     used = jnp.argmin(totals)
     if not with_routes:
@@ -132,10 +152,11 @@ def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
 
 
 def decode(tour, inst: Instance, *, split: str, policy: str, max_routes: int,
-           with_routes: bool = True) -> Decoded:
+           with_routes: bool = True, max_points: int | None = None) -> Decoded:
     """Split ``tour`` (n,) by ``split`` under ``policy``; see the module docstring."""
     if split == "optimal":
-        return split_optimal(tour, inst, policy, max_routes, with_routes=with_routes)
+        return split_optimal(tour, inst, policy, max_routes, with_routes=with_routes,
+                             max_points=max_points)
     if split == "greedy":
         return split_greedy(tour, inst, policy)
     raise ValueError(f"split: must be one of {SPLITS} (got {split!r})")

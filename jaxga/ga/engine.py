@@ -51,7 +51,8 @@ class Chunk(NamedTuple):
 def _fitness(tours, inst: Instance, config: Config):
     """Penalised costs (N,) of tours (N, n)."""
     return jax.vmap(lambda t: decode(t, inst, split=config.split, policy=config.policy,
-                                     max_routes=config.max_routes, with_routes=False).cost)(tours)
+                                     max_routes=config.max_routes, with_routes=False,
+                                     max_points=config.max_route_points).cost)(tours)
 
 
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAState:
@@ -108,7 +109,7 @@ def best_so_far(state: GAState, inst: Instance, config: Config):
     winner = jnp.argmin(state.cost)
     tour = state.population[winner]
     decoded = decode(tour, inst, split=config.split, policy=config.policy,
-                     max_routes=config.max_routes)
+                     max_routes=config.max_routes, max_points=config.max_route_points)
     return tour, decoded.starts, state.cost[winner]
 
 

@@ -21,19 +21,22 @@ COMBINATIONS = [(split, policy) for split in ("optimal", "greedy") for policy in
 
 
 @functools.cache
-def _decoder(split, policy, max_routes):
+def _decoder(split, policy, max_routes, max_points=None):
     """A jitted batch decoder; the instance is an argument, so new values do not recompile."""
     return jax.jit(jax.vmap(lambda t, inst: decode(t, inst, split=split, policy=policy,
-                                                   max_routes=max_routes), in_axes=(0, None)))
+                                                   max_routes=max_routes, max_points=max_points),
+                            in_axes=(0, None)))
 
 
-def _decode_all(tours, distances, params, split, policy, max_routes):
-    out = _decoder(split, policy, max_routes)(jnp.asarray(tours), make_instance(distances, params))
+def _decode_all(tours, distances, params, split, policy, max_routes, max_points=None):
+    out = _decoder(split, policy, max_routes, max_points)(jnp.asarray(tours),
+                                                          make_instance(distances, params))
     return np.asarray(out.cost), np.asarray(out.starts)
 
 
-def _check_against_oracle(tours, distances, params, ids, split, policy, max_routes):
-    costs, starts = _decode_all(tours, distances, params, split, policy, max_routes)
+def _check_against_oracle(tours, distances, params, ids, split, policy, max_routes,
+                          max_points=None):
+    costs, starts = _decode_all(tours, distances, params, split, policy, max_routes, max_points)
     feasible = 0
     for tour, start, cost in zip(tours, starts, costs):
         assert start[0], "the first position always starts a route"
@@ -45,6 +48,7 @@ def _check_against_oracle(tours, distances, params, ids, split, policy, max_rout
         feasible += plan.feasible
         if split == "optimal":
             assert plan.uavs <= max_routes
+            assert max(len(r) for r in routes_of(tour, start)) <= (max_points or len(tour))
     return feasible
 
 
@@ -77,6 +81,8 @@ def test_decoder_equals_oracle_on_random_instances(split, policy):
             battery=float(rng.choice([300.0, 3000.0])))
         tours = np.stack([rng.permutation(n) for _ in range(64)])
         _check_against_oracle(tours, distances, params, ids, split, policy, 4)
+        if split == "optimal":
+            _check_against_oracle(tours, distances, params, ids, split, policy, 8, max_points=5)
 
 
 def _compositions(n, max_parts):
@@ -86,21 +92,24 @@ def _compositions(n, max_parts):
 
 
 @pytest.mark.parametrize("policy", POLICIES)
-def test_optimal_split_is_brute_force_minimum(policy):
+@pytest.mark.parametrize("max_points", [None, 3])
+def test_optimal_split_is_brute_force_minimum(policy, max_points):
     """For small tours, Prins' split equals the minimum over every partition into <= max_routes
-    routes (fleet excess penalised as the oracle does)."""
+    routes (fleet excess penalised as the oracle does), of at most ``max_points`` points each
+    when the split is bounded."""
     rng = np.random.default_rng(3)
     for n in (4, 8, 6, 8, 6, 4):
         distances, params, ids = random_problem(rng, n, slack=float(rng.choice([0.3, 2.0])),
                                                 fleet=int(rng.integers(1, 4)))
         tours = np.stack([rng.permutation(n) for _ in range(4)])
-        costs, _ = _decode_all(tours, distances, params, "optimal", policy, 4)
+        costs, _ = _decode_all(tours, distances, params, "optimal", policy, 4, max_points)
         for tour, cost in zip(tours, costs):
             best = min(
                 penalised_cost(evaluate_indices(
                     distances, params, [list(tour[a:b] + 1) for a, b in zip(cut[:-1], cut[1:])],
                     policy=policy, ids=ids), distances, params)
-                for cut in _compositions(n, 4))
+                for cut in _compositions(n, 4)
+                if max(np.diff(cut)) <= (max_points or n))
             assert cost == pytest.approx(best, rel=3e-5, abs=1e-3)
 
 
