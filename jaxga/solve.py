@@ -244,16 +244,10 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
     ga_defaults = variant_ga_params(variant)
     longest = max(route_points_bound(p, fm.distances) for p in run_params)
-    if longest < scenario.n:
+    if longest < scenario.n and longest * config.max_routes >= scenario.n:
         config = dataclasses.replace(config, max_route_points=longest)
 
-    for setting, p in zip(settings, run_params):
-        weight = violation_weight(np, fm.distances, p)
-        if not weight <= WEIGHT_LIMIT:
-            raise ParameterError(
-                f"parameters {setting or '(the scenario)'}: penalties of infeasible plans would "
-                f"reach {weight:.3g} yuan per violation, beyond the float32 engine's range "
-                f"(at most {WEIGHT_LIMIT:g}); use smaller costs or penalties, or a higher speed")
+    _check_float32_range(settings, run_params, fm.distances)
     per_run = [p for p in run_params for _ in seed_values]
     run_seeds = np.tile(seed_values, len(run_params))
     ga = ga_params if ga_params is not None else ga_defaults
@@ -270,7 +264,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         "nnc_share": nnc_share, "ga_params": {k: np.asarray(v).tolist()
                                               for k, v in dataclasses.asdict(ga).items()},
         "descend": descend, "patience": patience, "time_limit": time_limit,
-    }
+    }  # what repeat() needs to run the call again
     identity = fingerprint({k: v for k, v in request.items() if k != "time_limit"})
     saved = checkpoint_io.load(checkpoint, identity) if checkpoint and resume else None
     stages = [_Stage(**s) for s in saved.stages] if saved else []
@@ -335,6 +329,17 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                   best_history=arrays["best_history"], mean_history=arrays["mean_history"],
                   plans=plans, stages=len(stages), request=request, memory_bytes=batch.memory_bytes,
                   compile_s=batch.compile_s, run_s=sum(s.run_s for s in stages))
+
+
+def _check_float32_range(settings, run_params: list[Params], distances) -> None:
+    """Refuse a setting whose infeasibility weight would overflow the float32 engine."""
+    for setting, p in zip(settings, run_params):
+        weight = violation_weight(np, distances, p)
+        if not weight <= WEIGHT_LIMIT:
+            raise ParameterError(
+                f"parameters {setting or '(the scenario)'}: penalties of infeasible plans would "
+                f"reach {weight:.3g} yuan per violation, beyond the float32 engine's range "
+                f"(at most {WEIGHT_LIMIT:g}); use smaller costs or penalties, or a higher speed")
 
 
 def _scenario_source(scenario: Scenario) -> str:

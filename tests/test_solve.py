@@ -165,19 +165,20 @@ def test_variants_share_one_program(open20):
     assert not np.array_equal(runs["aga"].mean_history, runs["sga"].mean_history)
 
 
-DESCENT_SEEDS = [6, 3, 1]
+DESCENT_SEEDS = [0, 5, 1]
+DESCENT = dict(population=60, generations=20)
 
 
 @pytest.fixture(scope="module")
 def descended(open20):
-    return solve(open20, seeds=DESCENT_SEEDS, population=30, generations=8)
+    return solve(open20, seeds=DESCENT_SEEDS, **DESCENT)
 
 
 def test_fleet_descent_keeps_only_better_plans(descended, open20):
     """The descent's first stage is the paper's GA; later stages only ever replace a plan by a
     feasible cheaper one with fewer UAVs, and here they do for some run."""
-    batch = solve(open20, seeds=DESCENT_SEEDS, **SMALL)
-    stage = SMALL["generations"] + 1
+    batch = solve(open20, seeds=DESCENT_SEEDS, descend=False, **DESCENT)
+    stage = DESCENT["generations"] + 1
     np.testing.assert_array_equal(descended.best_history[:, :stage], batch.best_history)
     assert descended.stages >= 2
     assert descended.best_history.shape == (3, descended.stages * stage)
@@ -192,7 +193,7 @@ def test_fleet_descent_keeps_only_better_plans(descended, open20):
 def test_fleet_descent_does_not_depend_on_the_batch(descended, open20):
     """A run's descent stages depend on its own seed only: alone, it ends with the same plan,
     and its history is the batch's up to where the batch ran stages it sat out."""
-    alone = solve(open20, seeds=[1], population=30, generations=8)
+    alone = solve(open20, seeds=[1], **DESCENT)
     np.testing.assert_array_equal(alone.tours[0], descended.tours[2])
     own = alone.best_history.shape[1]
     np.testing.assert_array_equal(alone.best_history[0], descended.best_history[2, :own])

@@ -4,9 +4,11 @@
   routes. One scan runs over the tour's end position ``j``: every route start ``i <= j``
   appends point ``j`` at once (the same point for all, so no per-start gathers), which gives
   the cost of every segment ``i..j`` as one route, and the layers of the shortest path
-  advance in the same step. Layers run up to the static ``max_routes``; partitions with more
-  routes than the run's fleet size T pay the fleet penalty, so the split is exact for every
-  T <= max_routes.
+  advance in the same step. Layers run up to the static ``max_routes``; only partitions into
+  at most the run's fleet size T routes are candidates (SPEC 4: "under the fleet limit"), so
+  the split is exact for every T <= max_routes and never exceeds the fleet. Optionally only
+  the last ``max_points`` starts are kept (routes of bounded length, O(n max_points)); should
+  no partition into T routes of that length exist, more routes pay the fleet penalty.
 - ``greedy``: append points to the current route while it stays feasible, else open a new
   route; routes beyond T are a fleet violation.
 
@@ -101,7 +103,13 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
 
     (_, _, _, best, pred), _ = jax.lax.scan(step, (routes, scans, origin, best, pred),
                                             jnp.arange(n))
-    totals = best[1:, n] + fleet_penalty(jnp.arange(1, max_routes + 1), inst)
+    # Under the fleet limit: partitions into more routes than the run's T are candidates only
+    # when no partition into T or fewer exists (routes of at most max_points points), and then
+    # they pay the fleet penalty.
+    layers = jnp.arange(1, max_routes + 1)
+    within = jnp.where(layers <= inst.params.fleet, best[1:, n], jnp.inf)
+    totals = jnp.where(jnp.isfinite(within.min()), within,
+                       best[1:, n] + fleet_penalty(layers, inst))
     used = jnp.argmin(totals)
     if not with_routes:
         return Decoded(totals[used], jnp.zeros(n, bool))

@@ -48,6 +48,8 @@ def _check_against_oracle(tours, distances, params, ids, split, policy, max_rout
         feasible += plan.feasible
         if split == "optimal":
             assert plan.uavs <= max_routes
+            if (max_points or len(tour)) * min(max_routes, int(params.fleet)) >= len(tour):
+                assert plan.uavs <= int(params.fleet)
             assert max(len(r) for r in routes_of(tour, start)) <= (max_points or len(tour))
     return feasible
 
@@ -94,8 +96,8 @@ def _compositions(n, max_parts):
 @pytest.mark.parametrize("policy", POLICIES)
 @pytest.mark.parametrize("max_points", [None, 3])
 def test_optimal_split_is_brute_force_minimum(policy, max_points):
-    """For small tours, Prins' split equals the minimum over every partition into <= max_routes
-    routes (fleet excess penalised as the oracle does), of at most ``max_points`` points each
+    """For small tours, Prins' split equals the minimum over every partition into at most
+    min(T, max_routes) routes (under the fleet limit), of at most ``max_points`` points each
     when the split is bounded."""
     rng = np.random.default_rng(3)
     for n in (4, 8, 6, 8, 6, 4):
@@ -104,12 +106,16 @@ def test_optimal_split_is_brute_force_minimum(policy, max_points):
         tours = np.stack([rng.permutation(n) for _ in range(4)])
         costs, _ = _decode_all(tours, distances, params, "optimal", policy, 4, max_points)
         for tour, cost in zip(tours, costs):
-            best = min(
-                penalised_cost(evaluate_indices(
+            def least(parts):
+                return min((penalised_cost(evaluate_indices(
                     distances, params, [list(tour[a:b] + 1) for a, b in zip(cut[:-1], cut[1:])],
                     policy=policy, ids=ids), distances, params)
-                for cut in _compositions(n, 4)
-                if max(np.diff(cut)) <= (max_points or n))
+                    for cut in _compositions(n, parts) if max(np.diff(cut)) <= (max_points or n)),
+                    default=np.inf)
+
+            best = least(min(4, int(params.fleet)))
+            if not np.isfinite(best):  # no partition within the fleet: the penalised ones
+                best = least(4)
             assert cost == pytest.approx(best, rel=3e-5, abs=1e-3)
 
 
