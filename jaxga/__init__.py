@@ -24,6 +24,7 @@ from .errors import ParameterError as ParameterError
 from .errors import RouteError as RouteError
 from .errors import ScenarioError as ScenarioError
 from .evaluate import evaluate as evaluate
+from .generate import generate as generate
 from .params import Params as Params
 from .params import params_from_scenario as params_from_scenario
 from .params import with_overrides as with_overrides
@@ -56,6 +57,7 @@ __all__ = [
     "enable_compilation_cache",
     "evaluate",
     "flight_map",
+    "generate",
     "load_scenario",
     "params_from_scenario",
     "repeat",

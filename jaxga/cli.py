@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,6 +20,7 @@ from .astar import flight_map
 from .diagnose import check_scenario, fleet_lower_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
+from .generate import format_routes, generate, write_scenario
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
 from .plan import Plan, parse_routes
 from .compare import compare
@@ -213,7 +215,42 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the report (default docs/policies.md)")
     po.add_argument("--quiet", action="store_true", help="no progress lines")
     po.set_defaults(run=_policies)
+
+    ge = sub.add_parser(
+        "generate", help="write a random factory scenario with a known feasible plan",
+        description="Write a random but realistic factory scenario: halls, stacks and no-fly "
+                    "zones on a 100 x 100 x 50 m grid, points on the ground, beside walls, on "
+                    "roofs and around stacks, 30-60 s inspections, the paper's fleet and costs. "
+                    "Its windows are built around a plan that is feasible under the policies "
+                    "wait, no_wait and flexible; the file's leading comments give it. The same "
+                    "seed gives the same file.",
+        epilog="Example: jaxga generate --points 50 --seed 3 --out plant50.toml; then "
+               'jaxga evaluate plant50.toml --routes "<the known feasible plan in its first '
+               'lines>" or jaxga solve plant50.toml.',
+    )
+    ge.add_argument("--points", type=int, required=True, metavar="N", help="inspection points")
+    ge.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    ge.add_argument("--out", required=True, metavar="FILE.toml",
+                    help="scenario file to write (atomically)")
+    ge.add_argument("--json", action="store_true",
+                    help="print what was written as one JSON document")
+    ge.set_defaults(run=_generate)
     return parser
+
+
+def _generate(args) -> int:
+    document, plan = generate(args.points, args.seed)
+    path = write_scenario(args.out, document, plan,
+                          comments=[f"jaxga generate --points {args.points} --seed {args.seed}"])
+    summary = {"path": str(path), "name": document["name"], "points": args.points,
+               "fleet": document["fleet"]["size"], "uavs": len(plan),
+               "plan": format_routes(plan)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"wrote {path}: {args.points} points, fleet {summary['fleet']}; a feasible plan "
+              f"with {len(plan)} UAVs: {summary['plan']}")
+    return 0
 
 
 def _policies(args) -> int:
@@ -518,6 +555,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except JaxgaError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
+        sys.stdout = open(os.devnull, "w")
+        return 0
     except KeyboardInterrupt:
         kept = (f"; the work done so far is kept in {args.out}: run the same command with "
                 "--resume to go on") if getattr(args, "out", None) and hasattr(args, "resume") else ""

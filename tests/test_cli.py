@@ -159,3 +159,21 @@ def test_solve_from_a_plan_repeats_the_run(capsys, tmp_path):
     source.write_text(source.read_text().replace("speed = 0.8", "speed = 0.9"))
     code, _, err = run(capsys, "solve", "--from", str(out / "plan.json"))
     assert code == 2 and "changed since the run" in err
+
+
+def test_generate_writes_a_scenario_that_solves(capsys, tmp_path):
+    """generate writes a loadable scenario whose comment gives a plan evaluate finds feasible;
+    solve finds a feasible plan on it too."""
+    path = tmp_path / "plant.toml"
+    code, out, _ = run(capsys, "generate", "--points", "8", "--seed", "1", "--out", str(path),
+                       "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["points"] == 8 and path.is_file()
+    assert f"# known feasible plan: {doc['plan']}" in path.read_text().splitlines()[:6]
+    for policy in ("wait", "no_wait", "flexible"):
+        code, out, _ = run(capsys, "evaluate", str(path), "--routes", doc["plan"],
+                           "--policy", policy, "--json")
+        assert code == 0 and json.loads(out)["feasible"]
+    code, out, _ = run(capsys, "solve", str(path), "--seeds", "2", *SOLVE_SMALL, "--json",
+                       "--quiet")
+    assert code == 0 and json.loads(out)["best"]["feasible"]
