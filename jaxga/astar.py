@@ -1,37 +1,51 @@
-"""3D grid A*: the distance matrix and the waypoint paths between depot and points (SPEC 2).
+"""Shortest flyable paths on the 3D grid: the distance matrix and the waypoint paths between
+depot and points (SPEC 2).
 
 Moves are 26-connected (steps of 1, sqrt 2 and sqrt 3 cells) with no corner cutting: a step
 is allowed only when every cell of the block its two cells span is free. A 6-connected grid
-(axis steps only) is available through ``grid.connectivity = 6``. The search is A* with the 3D
-octile heuristic, admissible and consistent for 26-connected moves (and for 6-connected ones,
-whose true distances are never shorter). Distances are measured between cell centres, in metres.
+(axis steps only) is available through ``grid.connectivity = 6``. Distances are measured between
+cell centres, in metres.
 
-This runs once per scenario on the CPU in NumPy and plain Python (``heapq``); the result is
-cached on disk, keyed by everything that changes it, so a second run loads it instantly.
+One multi-target search per source replaces a search per pair: the allowed moves form a sparse
+graph over the cells, and ``scipy.sparse.csgraph.dijkstra`` grows the shortest-path tree of
+every node but the last (node ``i``'s tree gives its paths to all ``j > i``; the matrix is
+symmetric). Each distance is then recounted from its path's steps (axis, face- and
+space-diagonal), so it is exact, symmetric and independent of the order of the steps; the 3D
+octile distance remains the closed form on an open grid. Of the equally short paths between two
+nodes, the tree keeps the first one the search settles. The searches cover only
+:func:`search_box`, the part of the grid that can matter (not the empty sky above the roofs).
+
+This runs once per scenario on the CPU (NumPy and SciPy); the result is cached on disk, keyed
+by everything that changes it, so a second run loads it instantly.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import heapq
 import itertools
 import json
 import logging
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from .errors import ScenarioError
-from .grid import Box, Grid, cell_of, occupancy
+from .grid import Box, Grid, cell_of, occupancy, reachable
 from .output import write_npz
 
 logger = logging.getLogger(__name__)
 
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
 SQRT2 = float(np.sqrt(2.0))
 SQRT3 = float(np.sqrt(3.0))
+# Sources searched per csgraph call: each holds an (N,) float64 distance and int32 predecessor
+# row, about 6 MB on the 100 x 100 x 50 factory grid.
+SOURCES_PER_CALL = 8
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -43,7 +57,8 @@ class FlightMap:
             the scenario's order. Symmetric, zero diagonal.
         cells: (n + 1, 3) int grid cells of the depot and the points.
         resolution: metres per cell.
-        path_cells: (P, 3) int turning cells of all paths ``i -> j`` with ``i < j``, concatenated.
+        path_cells: (P, 3) int16 (int32 on grids of 2**15 cells or more along an axis) turning
+            cells of all paths ``i -> j`` with ``i < j``, concatenated.
         path_offsets: (n + 1, n + 1, 2) int ``(start, length)`` of path ``i -> j`` (``i < j``)
             in ``path_cells``.
     """
@@ -107,34 +122,56 @@ def allowed_moves(blocked: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return mask
 
 
-def _astar(source: int, target: int, masks: list[int], moves: dict[int, tuple], h: list[float]
-           ) -> dict[int, int] | None:
-    """A* from flat cell ``source`` to ``target``; returns the parent links, None if unreachable.
+def move_graph(blocked: np.ndarray, offsets: np.ndarray) -> csr_matrix:
+    """The allowed moves as a sparse graph over the flat (C-order) cells of the grid.
 
-    Ties in f are broken towards the smaller heuristic (the deeper node), which keeps the
-    search on one of the many equally short paths of an open grid instead of flooding them.
+    Args:
+        blocked: bool grid of shape (nx, ny, nz).
+        offsets: (K, 3) int move offsets (:func:`move_offsets`).
+
+    Returns:
+        (N, N) CSR matrix, N = nx ny nz; entry (u, v) is the length in cells (1, sqrt 2 or
+        sqrt 3) of the allowed move from cell u to cell v. Blocked cells have no edges.
     """
-    g = {source: 0.0}
-    parent = {source: -1}
-    heap = [(h[source], h[source], source)]
-    closed = set()
-    while heap:
-        _, _, u = heapq.heappop(heap)
-        if u == target:
-            return parent
-        if u in closed:
-            continue
-        closed.add(u)
-        gu = g[u]
-        for offset, step in moves[masks[u]]:
-            v = u + offset
-            gv = gu + step
-            if gv < g.get(v, np.inf):
-                g[v] = gv
-                parent[v] = u
-                hv = h[v]
-                heapq.heappush(heap, (gv + hv, hv, v))
-    return None
+    masks = allowed_moves(blocked, offsets).ravel()
+    allowed = ((masks[:, None] >> np.arange(len(offsets), dtype=np.uint32)) & 1) == 1  # (N, K)
+    strides = np.array([blocked.shape[1] * blocked.shape[2], blocked.shape[2], 1])
+    # Row-major selection from (N, K) keeps each cell's edges together, as CSR stores them.
+    cols = (np.arange(masks.size, dtype=np.int32)[:, None]
+            + (offsets @ strides).astype(np.int32))[allowed]
+    lengths = np.sqrt(np.abs(offsets).sum(axis=1).astype(float))
+    weights = np.broadcast_to(lengths, allowed.shape)[allowed]
+    indptr = np.concatenate([[0], np.cumsum(allowed.sum(axis=1))]).astype(np.int32)
+    return csr_matrix((weights, cols, indptr), shape=(masks.size, masks.size))
+
+
+def search_box(blocked: np.ndarray, cells: np.ndarray) -> tuple[slice, slice, slice]:
+    """The part of the grid the searches need: the nodes' bounding box, widened on each axis
+    to where the grid stops changing.
+
+    Beyond that box the grid only repeats its last slab (empty sky above the roofs, open ground
+    past the last building), so clamping a path's coordinates into the box keeps every cell and
+    every block it spans free and never lengthens a step: the shortest paths inside the box are
+    shortest paths of the whole grid.
+
+    Args:
+        blocked: bool grid of shape (nx, ny, nz).
+        cells: (m, 3) int cells of the nodes.
+
+    Returns:
+        One slice per axis, x then y then z (each one found on the grid already cut to the
+        slices before it).
+    """
+    box = []
+    for axis in range(3):
+        view = blocked[tuple(box)]
+        other = tuple(a for a in range(3) if a != axis)
+        changes = np.flatnonzero(np.diff(view, axis=axis).any(axis=other))  # slab k+1 != slab k
+        lo, hi = cells[:, axis].min(), cells[:, axis].max()
+        if len(changes):
+            lo, hi = min(lo, changes[0]), max(hi, changes[-1] + 1)
+        box.append(slice(int(lo), int(hi) + 1))
+    return tuple(box)  # type: ignore[return-value]
 
 
 def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | None = None
@@ -148,71 +185,102 @@ def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | No
     m = len(positions)
     labels = labels or [f"node {k}" for k in range(m)]
     blocked = occupancy(grid)
+    cells = _node_cells(grid, blocked, positions, labels)
+    box = search_box(blocked, cells)
+    origin = np.array([axis.start for axis in box])
+    searched = blocked[box]
+    flat = np.ravel_multi_index((cells - origin).T, searched.shape)
+    graph = move_graph(searched, move_offsets(grid.connectivity))
+    cell_type = np.int16 if max(grid.shape) <= np.iinfo(np.int16).max else np.int32
+    distances = np.zeros((m, m))
+    path_offsets = np.zeros((m, m, 2), dtype=np.int64)
+    pieces: list[np.ndarray] = []
+    total = 0
+    for i, predecessors in _shortest_path_trees(graph, flat[:-1]):
+        steps, turns, lengths = _tree_paths(predecessors, flat[i], flat[i + 1:], searched.shape)
+        row = (steps[:, 0] + SQRT2 * steps[:, 1] + SQRT3 * steps[:, 2]) * grid.resolution
+        distances[i, i + 1:] = distances[i + 1:, i] = row
+        starts = total + np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        path_offsets[i, i + 1:] = np.stack([starts, lengths], axis=-1)
+        pieces.append((turns + origin).astype(cell_type))
+        total += len(turns)
+    return FlightMap(
+        distances=distances,
+        cells=cells,
+        resolution=grid.resolution,
+        path_cells=np.concatenate(pieces or [np.zeros((0, 3), dtype=cell_type)]),
+        path_offsets=path_offsets,
+    )
+
+
+def _node_cells(grid: Grid, blocked: np.ndarray, positions: np.ndarray, labels: list[str]
+                ) -> np.ndarray:
+    """The cells (m, 3) int of ``positions`` (metres, (m, 3)), checked free and connected.
+
+    Raises:
+        ScenarioError: naming the first node outside the grid or blocked, else the first node
+            that cannot be reached from node 0 (all nodes then share one connected region).
+    """
     cells = []
     for label, p in zip(labels, positions):
         cell = cell_of(grid, p)
         if cell is None or blocked[cell]:
             raise ScenarioError(f"{label}: position {list(map(float, p))} is not a free grid cell")
         cells.append(cell)
-    cells_arr = np.asarray(cells, dtype=int)
-
-    offsets = move_offsets(grid.connectivity)
-    nx, ny, nz = grid.shape
-    strides = np.array([ny * nz, nz, 1])
-    flat_offsets = (offsets @ strides).tolist()
-    steps = [(1.0, SQRT2, SQRT3)[int(np.abs(o).sum()) - 1] for o in offsets]
-    masks_arr = allowed_moves(blocked, offsets)
-    moves = {
-        mask: tuple((flat_offsets[k], steps[k]) for k in range(len(offsets)) if mask >> k & 1)
-        for mask in np.unique(masks_arr).tolist()
-    }
-    masks = masks_arr.ravel().tolist()
-    flat = (cells_arr @ strides).tolist()
-    coords = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1)
-
-    distances = np.zeros((m, m))
-    path_offsets = np.zeros((m, m, 2), dtype=np.int64)
-    pieces: list[np.ndarray] = []
-    total = 0
-    for j in range(1, m):
-        h = octile(coords - cells_arr[j]).ravel().tolist()
-        for i in range(j):
-            parent = _astar(flat[i], flat[j], masks, moves, h)
-            if parent is None:
-                raise ScenarioError(f"{labels[j]} cannot be reached from {labels[i]}")
-            chain = [flat[j]]
-            while chain[-1] != flat[i]:
-                chain.append(parent[chain[-1]])
-            path = np.stack(np.unravel_index(np.asarray(chain[::-1]), grid.shape), -1)
-            distances[i, j] = distances[j, i] = _path_length(path) * grid.resolution
-            turns = _turning_cells(path)
-            pieces.append(turns)
-            path_offsets[i, j] = (total, len(turns))
-            total += len(turns)
-    return FlightMap(
-        distances=distances,
-        cells=cells_arr,
-        resolution=grid.resolution,
-        path_cells=np.concatenate(pieces) if pieces else np.zeros((0, 3), dtype=int),
-        path_offsets=path_offsets,
-    )
+    region = reachable(blocked, cells[0])
+    for label, cell in zip(labels[1:], cells[1:]):
+        if not region[cell]:
+            raise ScenarioError(f"{label} cannot be reached from {labels[0]}")
+    return np.asarray(cells, dtype=int)
 
 
-def _path_length(path: np.ndarray) -> float:
-    """Length in cells of a cell path (k, 3), summed by step kind so that it is exact and
-    independent of the order of the steps."""
-    kinds = np.abs(np.diff(path, axis=0)).sum(axis=1)
-    return float(np.sum(kinds == 1) + SQRT2 * np.sum(kinds == 2) + SQRT3 * np.sum(kinds == 3))
+def _shortest_path_trees(graph: csr_matrix, sources: np.ndarray
+                         ) -> Iterator[tuple[int, np.ndarray]]:
+    """Yield ``(k, predecessors)`` for each flat cell ``sources[k]``: the (N,) int32 parent of
+    every cell in a shortest-path tree rooted there (negative at the root and unreached cells).
+
+    Sources are searched :data:`SOURCES_PER_CALL` at a time, which bounds the memory.
+    """
+    for first in range(0, len(sources), SOURCES_PER_CALL):
+        chunk = sources[first:first + SOURCES_PER_CALL]
+        _, predecessors = dijkstra(graph, indices=chunk, return_predecessors=True)
+        for k, row in enumerate(predecessors):
+            yield first + k, row
 
 
-def _turning_cells(path: np.ndarray) -> np.ndarray:
-    """The cells of a path (k, 3) where its direction changes, with both ends."""
-    if len(path) <= 2:
-        return path
-    direction = np.diff(path, axis=0)
-    turn = np.any(direction[1:] != direction[:-1], axis=1)
-    keep = np.concatenate([[True], turn, [True]])
-    return path[keep]
+def _tree_paths(predecessors: np.ndarray, source: int, targets: np.ndarray,
+                shape: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paths from ``source`` to each of ``targets`` (flat cells, (T,)) in a shortest-path
+    tree, all walked back at once.
+
+    Args:
+        predecessors: (N,) int parent of each cell in the tree rooted at ``source``; every
+            target must be in the tree.
+        source: flat cell of the root.
+        targets: (T,) flat cells.
+        shape: the grid's shape.
+
+    Returns:
+        ``steps``: (T, 3) int number of axis, face-diagonal and space-diagonal steps of each
+        path; ``turns``: (P, 3) int turning cells of the paths, source to target, path after
+        path (both ends included; one cell where a target shares the source's cell);
+        ``lengths``: (T,) int number of turning cells of each path.
+    """
+    chain = [targets]
+    while (chain[-1] != source).any():
+        at = chain[-1]
+        chain.append(np.where(at == source, at, predecessors[at]))
+    # (L + 1, T, 3) cells, source first; a shorter path waits at the source before it leaves.
+    cells = np.stack(np.unravel_index(np.stack(chain[::-1]), shape), axis=-1)
+    moves = np.diff(cells, axis=0)  # (L, T, 3), zero while waiting
+    kinds = np.abs(moves).sum(axis=-1)
+    steps = np.stack([(kinds == k).sum(axis=0) for k in (1, 2, 3)], axis=-1)
+    still = np.zeros((1,) + moves.shape[1:], dtype=moves.dtype)
+    padded = np.concatenate([still, moves, still])
+    turn = np.any(padded[:-1] != padded[1:], axis=-1)  # (L + 1, T): the move changes here
+    turn[-1] = True
+    target_index, position = np.nonzero(turn.T)
+    return steps, cells[position, target_index], turn.sum(axis=0)
 
 
 def cache_dir() -> Path:
