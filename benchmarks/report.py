@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from common import RESULTS
 
 OUT = Path(__file__).parent.parent / "BENCHMARKS.md"
@@ -262,8 +264,88 @@ def _counts(uavs: dict) -> str:
     return ", ".join(f"{k}: {v}" for k, v in uavs.items())
 
 
+def split_choice_section(doc: dict) -> list[str]:
+    """The default split: best plans in the least wall time, per policy."""
+    lines = [
+        f"## Which split by default ({doc['scenario']}, {doc['seeds']} seeds, "
+        f"{doc['population']} x {doc['generations']}, the paper's GA alone)",
+        "",
+        f"`benchmarks/split_choice.py`, {doc['date']}: {_machine(doc['machine'])}. Target: the "
+        f"best plan any run of the policy found; a run reaches it when its best penalised cost "
+        f"comes within {100 * doc['tolerance']:g} % (time = generation x the batch's wall time "
+        "per generation).",
+        "",
+        "| policy | split | median cost | best | worst | UAVs (runs) | runs reaching the target | "
+        "median time to it (s) | batch run (s) |",
+        "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: |",
+    ]
+    for policy, p in doc["policies"].items():
+        for split, r in p["splits"].items():
+            reached = sorted(t for t in r["time_to_target_s"] if t is not None)
+            counts = {}
+            for u in r["uavs"]:
+                counts[u] = counts.get(u, 0) + 1
+            median = f"{reached[len(reached) // 2]:.2f}" if reached else "-"
+            lines.append(
+                f"| {policy} | {split} | {np.median(r['cost']):.2f} | {min(r['cost']):.2f} | "
+                f"{max(r['cost']):.2f} | {_counts(dict(sorted(counts.items())))} | "
+                f"{len(reached)} of {len(r['cost'])} | {median} | {r['run_s']:.1f} |")
+    return lines
+
+
+def astar_scaling_section(doc: dict) -> list[str]:
+    """Distance matrices for many points: per-source Dijkstra vs the old pairwise A*."""
+    lines = [
+        f"## Distances for many points ({doc['scenario']})",
+        "",
+        f"`benchmarks/astar_scaling.py`, {doc['date']}: {_machine(doc['machine'])}. The "
+        "matrix and waypoint paths of random free points, by one scipy csgraph Dijkstra search "
+        "per node; the pairwise A* it replaced (commit "
+        f"{doc['pairwise_commit'][:7]}) where it finishes in reasonable time.",
+        "",
+        "| points | first call (s) | from cache (s) | peak memory (MB) | cache file (MB) | "
+        "pairwise A* (s) | equal distances |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for size in doc["sizes"]:
+        new, old = size["csgraph"], size.get("pairwise_astar")
+        lines.append(
+            f"| {size['points']} | {new['first_call_s']:.1f} | {new['cached_call_s']:.3f} | "
+            f"{new['peak_resident_mb']:.0f} | {new['cache_file_mb']:.1f} | "
+            + (f"{old['wall_s']:.1f} | {'yes' if old['equal_to_csgraph'] else 'NO'} |" if old
+               else "not run | - |"))
+    return lines
+
+
+def scaling_section(doc: dict) -> list[str]:
+    """The GA on generated factories of growing size."""
+    lines = [
+        f"## Scaling with the number of points (generated factories, {doc['runs']} runs x "
+        f"population {doc['population']}, {doc['generations']} generations timed)",
+        "",
+        f"`benchmarks/scaling.py`, {doc['date']}: {_machine(doc['machine'])}. Policy `wait`, "
+        "optimal split bounded by the batteries (points per route), the paper's GA alone; "
+        "memory is what XLA reports for the compiled batch (all host devices).",
+        "",
+        "| points | generate + distances (s) | compile (s) | per generation (s) | "
+        "evaluations/s | batch memory (MiB) | peak RSS (MiB) | points per route | "
+        "best plan | known plan's UAVs |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+    ]
+    for r in doc["sizes"]:
+        plan = f"{r['uavs']} UAVs, {'feasible' if r['feasible'] else 'infeasible'}"
+        lines.append(
+            f"| {r['points']} | {r['generate_s']:.1f} | {r['compile_s']:.1f} | "
+            f"{r['per_generation_s']:.3f} | {r['evaluations_per_s']:,.0f} | "
+            f"{r['memory_bytes'] / 2**20:.0f} | {r['peak_rss_bytes'] / 2**20:.0f} | "
+            f"{r['max_route_points'] or r['points']} | {plan} | {r['known_plan_uavs']} |")
+    return lines
+
+
 SECTIONS = {"variants": variants_section, "throughput": throughput_section,
-            "peers": peers_section, "solvers": solvers_section}
+            "peers": peers_section, "solvers": solvers_section,
+            "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
+            "scaling": scaling_section}
 
 
 def main() -> None:
