@@ -317,8 +317,39 @@ def astar_scaling_section(doc: dict) -> list[str]:
     return lines
 
 
+FIGURES = Path(__file__).parent / "figures"
+
+
+def scaling_chart(doc: dict, path: Path) -> Path:
+    """Time per generation and batch memory against the number of points, log-log."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
+
+    sizes = doc["sizes"]
+    n = [r["points"] for r in sizes]
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    time_ax, memory_ax = fig.subplots(1, 2)
+    time_ax.loglog(n, [r["per_generation_s"] for r in sizes], "o-", label="per generation")
+    time_ax.loglog(n, [r["generate_s"] for r in sizes], "s--", label="generate + distances")
+    time_ax.set(xlabel="points n", ylabel="seconds",
+                title=f"{doc['runs']} runs x population {doc['population']}")
+    time_ax.legend()
+    memory_ax.loglog(n, [r["memory_bytes"] / 2**20 for r in sizes], "o-", label="batch (XLA)")
+    memory_ax.loglog(n, [r["peak_rss_bytes"] / 2**20 for r in sizes], "s--", label="peak RSS")
+    memory_ax.set(xlabel="points n", ylabel="MiB", title="memory")
+    memory_ax.legend()
+    for ax in (time_ax, memory_ax):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_xticks(n, [str(v) for v in n])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def scaling_section(doc: dict) -> list[str]:
-    """The GA on generated factories of growing size."""
+    """The GA on generated factories of growing size, with its chart."""
+    chart = scaling_chart(doc, FIGURES / "scaling.png")
     lines = [
         f"## Scaling with the number of points (generated factories, {doc['runs']} runs x "
         f"population {doc['population']}, {doc['generations']} generations timed)",
@@ -339,13 +370,32 @@ def scaling_section(doc: dict) -> list[str]:
             f"{r['per_generation_s']:.3f} | {r['evaluations_per_s']:,.0f} | "
             f"{r['memory_bytes'] / 2**20:.0f} | {r['peak_rss_bytes'] / 2**20:.0f} | "
             f"{r['max_route_points'] or r['points']} | {plan} | {r['known_plan_uavs']} |")
+    return lines + ["", f"![scaling](benchmarks/{chart.relative_to(chart.parent.parent)})"]
+
+
+def profile_step_section(doc: dict) -> list[str]:
+    """Where a generation's time goes."""
+    lines = [
+        f"## Where a generation's time goes ({doc['scenario']}, population {doc['population']})",
+        "",
+        f"`benchmarks/profile_step.py`, {doc['date']}: {_machine(doc['machine'])}. One XLA host "
+        "device; each part jitted and vmapped over the runs alone, best of several calls.",
+        "",
+        "| policy | split | runs | whole generation (s) | decode of the children (s) | "
+        "selection, OX, swap, elitism (s) | decode share | evaluations/s |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for c in doc["cases"]:
+        lines.append(f"| {c['policy']} | {c['split']} | {c['runs']} | {c['step_s']:.4f} | "
+                     f"{c['decode_s']:.4f} | {c['operators_s']:.4f} | "
+                     f"{100 * c['decode_share']:.0f} % | {c['evaluations_per_s']:,.0f} |")
     return lines
 
 
 SECTIONS = {"variants": variants_section, "throughput": throughput_section,
             "peers": peers_section, "solvers": solvers_section,
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
-            "scaling": scaling_section}
+            "scaling": scaling_section, "profile_step": profile_step_section}
 
 
 def main() -> None:
