@@ -21,7 +21,7 @@ from .diagnose import check_scenario, fleet_lower_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
 from .generate import format_routes, generate, write_scenario
-from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
+from .params import OVERRIDE_NAMES, VARIANTS, params_from_scenario, with_overrides
 from .plan import Plan, parse_routes
 from .compare import compare
 from .output import write_csv, write_json, write_text
@@ -29,7 +29,7 @@ from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
 from .scenario import POLICIES, load_scenario, shipped_scenarios
-from .solve import check_arguments, repeat, solve
+from .solve import DEFAULT_CHUNK, check_arguments, repeat, solve
 from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
@@ -128,7 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     group.add_argument("--out", metavar="DIR",
                        help="write results and charts into DIR; while running, DIR/"
                             f"{CHECKPOINT} holds all work done so far (rewritten after every "
-                            "chunk of 10 generations, removed once the results are written)")
+                            f"chunk of {DEFAULT_CHUNK} generations, removed once the results "
+                            "are written)")
     group.add_argument("--resume", action="store_true",
                        help="go on from the checkpoint an interrupted run with the same "
                             "arguments left in --out DIR; nothing finished is computed again")
@@ -331,19 +332,25 @@ def _checkpoint(args) -> Path | None:
     if not args.out:
         return None
     path = Path(args.out) / CHECKPOINT
-    stems = list(path.parent.glob(f"{path.stem}*{path.suffix}"))
-    if stems and not args.resume:
+    held = _checkpoints(args.out)
+    if held and not args.resume:
         raise ParameterError(
-            f"--out {args.out}: it holds {stems[0].name}, the checkpoint of an unfinished run; "
+            f"--out {args.out}: it holds {held[0].name}, the checkpoint of an unfinished run; "
             "add --resume to go on from it, or delete it to start afresh")
     return path
+
+
+def _checkpoints(out) -> list[Path]:
+    """The checkpoint files of a command in ``out``: one, or one per variant (compare)."""
+    folder, stem = Path(out), Path(CHECKPOINT).stem
+    names = [CHECKPOINT] + [f"{stem}-{v}.npz" for v in VARIANTS]
+    return [folder / name for name in names if (folder / name).is_file()]
 
 
 def _drop_checkpoints(args) -> None:
     """Remove the checkpoints in --out once the results are written there."""
     if args.out:
-        path = Path(args.out) / CHECKPOINT
-        for stale in path.parent.glob(f"{path.stem}*{path.suffix}"):
+        for stale in _checkpoints(args.out):
             stale.unlink()
 
 
@@ -399,7 +406,10 @@ def _recorded_request(args) -> dict:
 def _solve(args) -> int:
     if args.repeat:
         request = _recorded_request(args)
-        scenario = load_scenario(request.get("scenario", {}).get("source", "?"))
+        source = request.get("scenario", {}).get("source") if isinstance(request, dict) else None
+        if not isinstance(source, str):
+            raise ParameterError(f"--from {args.repeat}: its request names no scenario source")
+        scenario = load_scenario(source)
         args.seeds = len(request.get("seeds", [])) or None
         options = {k: v for k, v in _solve_options(args, scenario).items()
                    if k in ("checkpoint", "resume", "flight_map", "progress")}
@@ -560,7 +570,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     except KeyboardInterrupt:
         kept = (f"; the work done so far is kept in {args.out}: run the same command with "
-                "--resume to go on") if getattr(args, "out", None) and hasattr(args, "resume") else ""
+                "--resume to go on") if (hasattr(args, "resume") and args.out
+                                         and _checkpoints(args.out)) else ""
         print(f"\nerror: interrupted{kept}", file=sys.stderr)
         return 130
 

@@ -42,6 +42,8 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
       the first as early as it may, the second's tolerance window has closed on arrival);
       points that conflict pairwise need a UAV each, so a clique of conflicts (found
       greedily) bounds the fleet.
+    - Route length: no battery-feasible route holds more than :func:`route_points_bound`
+      points.
 
     Args:
         params: one run's parameters.
@@ -52,7 +54,9 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
     entry = d[:, 1:].min(axis=0)                          # (n,) shortest leg into each point
     flight = entry.sum() / float(params.speed)
     load = flight / float(params.cruise_limit) + np.sum(params.service) / float(params.hover_limit)
-    return max(1, math.ceil(load - BATTERY_TOL), len(_conflict_clique(params, distances)))
+    longest = route_points_bound(params, distances)
+    return max(1, math.ceil(load - BATTERY_TOL), len(_conflict_clique(params, distances)),
+               math.ceil(len(entry) / longest))
 
 
 def route_points_bound(params: Params, distances: np.ndarray) -> int:

@@ -216,7 +216,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             routes by itself (under ``flexible`` on factory20 it finds 2-UAV plans this way).
             Off: the paper's GA alone. Every stage is one batched call of the same program.
         chunk: generations per compiled call; checks, progress and stops happen between
-            chunks. It changes no result.
+            chunks. It changes no result, except where a time limit or patience stops a
+            stage (at the end of a chunk).
         progress: called as ``progress(generations_done, generations)`` after each chunk
             (of each stage).
         checkpoint: a ``.npz`` file rewritten after every chunk with all this call needs to
@@ -265,7 +266,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                                               for k, v in dataclasses.asdict(ga).items()},
         "descend": descend, "patience": patience, "time_limit": time_limit,
     }  # what repeat() needs to run the call again
-    identity = fingerprint({k: v for k, v in request.items() if k != "time_limit"})
+    identity = fingerprint({**{k: v for k, v in request.items() if k != "time_limit"},
+                            "chunk": chunk if patience else None})
     saved = checkpoint_io.load(checkpoint, identity) if checkpoint and resume else None
     stages = [_Stage(**s) for s in saved.stages] if saved else []
     # A run descends while each of its descent stages found a better plan; its stages
@@ -300,6 +302,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
         if stages:
             descending = np.array([go and new.feasible and new.cost < old.cost
+                                   and new.uavs < old.uavs
                                    for go, new, old in zip(tried, trial_plans, plans)])
             plans = [new if go else old for go, new, old in zip(descending, trial_plans, plans)]
             trial = stages[-1].adopt(trial, descending, tried)
@@ -409,10 +412,14 @@ class _Stage:
         def pick(mask, a, b):
             return np.where(mask.reshape(-1, *[1] * (a.ndim - 1)), a, b)
 
+        held = self.best_history[:, -1:]
+        # A rejected attempt shows its search, but never below the best kept (float32 may
+        # rank its plan a hair lower than the float64 oracle did).
+        attempt = pick(better, trial.best_history, np.maximum(trial.best_history, held))
         return dataclasses.replace(
             trial, tour=pick(better, trial.tour, self.tour),
             starts=pick(better, trial.starts, self.starts), cost=pick(better, trial.cost, self.cost),
-            best_history=pick(tried, trial.best_history, self.best_history[:, -1:]),
+            best_history=pick(tried, attempt, held),
             mean_history=pick(tried, trial.mean_history, self.mean_history[:, -1:]))
 
 
@@ -446,8 +453,11 @@ class _Batch:
         clock = time.perf_counter()
         program, needed = _program(function, static, args)
         self.compile_s += time.perf_counter() - clock
+        if needed > self.memory_bytes and jax.default_backend() == "cpu":
+            # Host devices share the machine's memory; checked once per program, before it
+            # first runs (later, the batch's own buffers count as used).
+            check_fits(needed, self.runs, self.config.population)
         self.memory_bytes = max(self.memory_bytes, needed)
-        check_fits(needed, self.runs, self.config.population)
         return program
 
     def run(self, keys, per_run: list[Params], time_limit: float | None,
@@ -477,9 +487,13 @@ class _Batch:
             tour, starts, cost = (np.asarray(x)[:runs] for x in (tour, starts, cost))
             done, stopped = 0, False
         else:
-            state = GAState(population=jnp.asarray(resume["population"]),
-                            cost=jnp.asarray(resume["population_cost"]),
-                            key=jax.random.wrap_key_data(jnp.asarray(resume["key_data"])))
+            def padded(rows):  # the checkpoint holds the real runs; pad as at the start
+                rows = np.asarray(rows)
+                return jnp.asarray(np.concatenate([rows, np.repeat(rows[-1:], extra, axis=0)]))
+
+            state = GAState(population=padded(resume["population"]),
+                            cost=padded(resume["population_cost"]),
+                            key=jax.random.wrap_key_data(padded(resume["key_data"])))
             if self.across is not None:
                 state = jax.device_put(state, self.across)
             best, mean = resume["best"], resume["mean"]
@@ -503,9 +517,9 @@ class _Batch:
             stopped = ((time_limit is not None and run_s >= time_limit)
                        or (patience is not None and _stalled(best, patience)))
             if snapshot is not None:
-                snapshot({"population": np.asarray(state.population),
-                          "population_cost": np.asarray(state.cost),
-                          "key_data": np.asarray(jax.random.key_data(state.key)),
+                snapshot({"population": np.asarray(state.population)[:runs],
+                          "population_cost": np.asarray(state.cost)[:runs],
+                          "key_data": np.asarray(jax.random.key_data(state.key))[:runs],
                           "best": best, "mean": mean, "tour": tour, "starts": starts,
                           "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
