@@ -34,10 +34,7 @@ def variants_section(doc: dict) -> list[str]:
         "| --- | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for name, v in doc["variants"].items():
-        counts = {}
-        for u in v["uavs"]:
-            counts[u] = counts.get(u, 0) + 1
-        uavs = ", ".join(f"{k}: {counts[k]}" for k in sorted(counts))
+        uavs = _tally(v["uavs"])
         distance = sorted(v["distance"])[len(v["distance"]) // 2]
         converged = sorted(v["converged_at"])[len(v["converged_at"]) // 2]
         lines.append(
@@ -264,6 +261,11 @@ def _counts(uavs: dict) -> str:
     return ", ".join(f"{k}: {v}" for k, v in uavs.items())
 
 
+def _tally(uavs: list) -> str:
+    """``3: 8, 4: 2`` from the UAV count of each run."""
+    return _counts({k: uavs.count(k) for k in sorted(set(uavs))})
+
+
 def split_choice_section(doc: dict) -> list[str]:
     """The default split: best plans in the least wall time, per policy."""
     lines = [
@@ -282,13 +284,10 @@ def split_choice_section(doc: dict) -> list[str]:
     for policy, p in doc["policies"].items():
         for split, r in p["splits"].items():
             reached = sorted(t for t in r["time_to_target_s"] if t is not None)
-            counts = {}
-            for u in r["uavs"]:
-                counts[u] = counts.get(u, 0) + 1
             median = f"{reached[len(reached) // 2]:.2f}" if reached else "-"
             lines.append(
                 f"| {policy} | {split} | {np.median(r['cost']):.2f} | {min(r['cost']):.2f} | "
-                f"{max(r['cost']):.2f} | {_counts(dict(sorted(counts.items())))} | "
+                f"{max(r['cost']):.2f} | {_tally(r['uavs'])} | "
                 f"{len(reached)} of {len(r['cost'])} | {median} | {r['run_s']:.1f} |")
     return lines
 

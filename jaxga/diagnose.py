@@ -49,9 +49,7 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
         params: one run's parameters.
         distances: (n + 1, n + 1) metres, the depot first.
     """
-    d = np.array(distances, dtype=np.float64)
-    np.fill_diagonal(d, np.inf)
-    entry = d[:, 1:].min(axis=0)                          # (n,) shortest leg into each point
+    entry = _shortest_legs_in(distances)
     flight = entry.sum() / float(params.speed)
     load = flight / float(params.cruise_limit) + np.sum(params.service) / float(params.hover_limit)
     longest = route_points_bound(params, distances)
@@ -66,13 +64,18 @@ def route_points_bound(params: Params, distances: np.ndarray) -> int:
     Args:
         params: one run's parameters. distances: (n + 1, n + 1) metres, the depot first.
     """
-    d = np.array(distances, dtype=np.float64)
-    np.fill_diagonal(d, np.inf)
-    entry = np.sort(d[:, 1:].min(axis=0)) / float(params.speed)
+    entry = np.sort(_shortest_legs_in(distances)) / float(params.speed)
     service = np.sort(np.asarray(params.service, np.float64))
     load = (np.cumsum(entry) / float(params.cruise_limit)
             + np.cumsum(service) / float(params.hover_limit))
     return max(1, int(np.searchsorted(load, 1 + BATTERY_TOL, side="right")))
+
+
+def _shortest_legs_in(distances: np.ndarray) -> np.ndarray:
+    """(n,) metres of the shortest leg into each point, from the depot or another point."""
+    d = np.array(distances, dtype=np.float64)
+    np.fill_diagonal(d, np.inf)
+    return d[:, 1:].min(axis=0)
 
 
 def _conflict_clique(params: Params, distances: np.ndarray) -> list[int]:
