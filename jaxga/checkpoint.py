@@ -3,7 +3,8 @@ end with exactly the results of an uninterrupted run.
 
 A checkpoint is one ``.npz`` file (plain arrays plus a JSON header, read back with
 ``allow_pickle=False``), rewritten atomically after every chunk of generations. It holds the
-GA stages already finished (their best tours and histories), which runs still descend, and
+GA stages already finished (their best tours and histories), the descent attempts each run
+has left, and
 the stage in progress: its populations, their costs and PRNG keys, and its histories so far.
 A resumed run continues from that state with the same compiled program; since the key
 travels in the state, the generations it runs are the ones the interrupted run would have.
@@ -23,7 +24,7 @@ import numpy as np
 from .errors import JaxgaError
 from .output import write_npz
 
-FORMAT = 1
+FORMAT = 2
 STAGE_ARRAYS = ("tour", "starts", "cost", "best_history", "mean_history")
 STATE_ARRAYS = ("population", "population_cost", "key_data", "best", "mean", "tour", "starts",
                 "cost")
@@ -55,20 +56,21 @@ class Checkpoint:
         fingerprint: of the request it belongs to (see :func:`fingerprint`).
         stages: the finished GA stages, each a mapping of :data:`STAGE_ARRAYS` (leading axis:
             runs) plus ``generations_done`` and ``run_s``.
-        descending: (R,) bool, the runs that go on descending after the last finished stage.
+        attempts_left: (R,) int, the descent stages each run may still try at its current
+            fleet cap after the last finished stage (0: it descends no more).
         current: the stage in progress (None between stages): :data:`STATE_ARRAYS` plus
             ``done`` (generations), ``run_s`` and ``stopped`` (a stopping rule ended it).
     """
 
     fingerprint: str
     stages: list[dict[str, Any]]
-    descending: np.ndarray
+    attempts_left: np.ndarray
     current: dict[str, Any] | None
 
 
 def save(path: str | Path, checkpoint: Checkpoint) -> Path:
     """Write ``checkpoint`` to ``path`` atomically."""
-    arrays: dict[str, np.ndarray] = {"descending": np.asarray(checkpoint.descending, bool)}
+    arrays: dict[str, np.ndarray] = {"attempts_left": np.asarray(checkpoint.attempts_left, np.int64)}
     header: dict[str, Any] = {"format": FORMAT, "fingerprint": checkpoint.fingerprint,
                               "stages": [], "current": None}
     for k, stage in enumerate(checkpoint.stages):
@@ -106,7 +108,7 @@ def load(path: str | Path, expected: str) -> Checkpoint | None:
         if header["current"] is not None:
             current = {**{name: arrays[f"current.{name}"] for name in STATE_ARRAYS},
                        **header["current"]}
-        checkpoint = Checkpoint(header["fingerprint"], stages, arrays["descending"], current)
+        checkpoint = Checkpoint(header["fingerprint"], stages, arrays["attempts_left"], current)
     except (OSError, KeyError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
         raise CheckpointError(f"{path}: unreadable checkpoint ({exc}); delete it to start "
                               "afresh") from None

@@ -29,7 +29,7 @@ from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
 from .scenario import POLICIES, load_scenario, shipped_scenarios
-from .solve import DEFAULT_CHUNK, check_arguments, repeat, solve
+from .solve import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check_arguments, repeat, solve
 from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
@@ -125,6 +125,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run the paper's GA alone, without the fleet-descent stages "
                             "(by default, a run whose best plan uses K UAVs is run again with "
                             "the fleet capped at K-1, kept if feasible and cheaper)")
+    group.add_argument("--descent-attempts", type=int, default=DESCENT_ATTEMPTS, metavar="A",
+                       help="fleet-descent stages in a row, each from a fresh population, "
+                            "that may find no plan within the capped fleet before a run keeps "
+                            f"its plan (default {DESCENT_ATTEMPTS})")
     group.add_argument("--out", metavar="DIR",
                        help="write results and charts into DIR; while running, DIR/"
                             f"{CHECKPOINT} holds all work done so far (rewritten after every "
@@ -361,7 +365,8 @@ def _check(args, scenario, params, base=None) -> None:
     check_arguments(scenario, variant=getattr(args, "variant", "hybrid"), seeds=_seeds(args),
                     seed_start=args.seed_start, params=params, population=args.population,
                     generations=args.generations, split=args.split, policy=args.policy,
-                    time_limit=args.time_limit, patience=args.patience)
+                    time_limit=args.time_limit, patience=args.patience,
+                    descent_attempts=args.descent_attempts)
 
 
 def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
@@ -373,13 +378,14 @@ def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
         seeds=seeds, seed_start=args.seed_start, population=args.population,
         generations=args.generations, split=args.split, policy=args.policy,
         time_limit=args.time_limit, patience=args.patience, descend=args.descend,
+        descent_attempts=args.descent_attempts,
         flight_map=flight_map(scenario, use_cache=not args.no_cache),
         progress=ProgressLine(seeds * runs_per_seed, f"{args.command} {scenario.name}") if show else None,
     )
 
 
 GA_DESTS = ("seeds", "seed_start", "generations", "population", "split", "policy", "set",
-            "time_limit", "patience", "descend", "variant")
+            "time_limit", "patience", "descend", "descent_attempts", "variant")
 
 
 def _recorded_request(args) -> dict:

@@ -40,6 +40,7 @@ from .scenario import Scenario, load_scenario, shipped_scenarios
 BASE_SEED = 0
 MAX_SEED = 2**32 - 1
 DEFAULT_CHUNK = 10
+DESCENT_ATTEMPTS = 3
 _compiled_programs: dict[Any, Any] = {}
 _lowerings = 0
 
@@ -155,7 +156,8 @@ def check_arguments(scenario: Scenario, *, variant: str = "hybrid",
                     population: int = 300, generations: int = 200, split: str = "optimal",
                     policy: str | None = None, tournament: int = 2, generation_gap: float = 0.9,
                     nnc_share: float = 0.1, time_limit: float | None = None,
-                    patience: int | None = None, chunk: int = DEFAULT_CHUNK):
+                    patience: int | None = None, descent_attempts: int = DESCENT_ATTEMPTS,
+                    chunk: int = DEFAULT_CHUNK):
     """Check :func:`solve`'s arguments (cheaply: nothing is compiled or run) and return
     (seeds (S,), settings shape, settings, parameters per setting, Config).
 
@@ -164,8 +166,9 @@ def check_arguments(scenario: Scenario, *, variant: str = "hybrid",
     """
     _positive_or_none("time_limit", time_limit)
     _positive_or_none("patience", patience)
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise JaxgaError(f"chunk: must be a whole number >= 1 (got {chunk!r})")
+    for name, value in (("chunk", chunk), ("descent_attempts", descent_attempts)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise JaxgaError(f"{name}: must be a whole number >= 1 (got {value!r})")
     seed_values = _seed_list(seeds, seed_start)
     shape, settings = settings_list(params)
     base = params_from_scenario(scenario)
@@ -185,8 +188,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
           time_limit: float | None = None, patience: int | None = None,
-          descend: bool = True, chunk: int = DEFAULT_CHUNK,
-          progress: Callable[[int, int], None] | None = None,
+          descend: bool = True, descent_attempts: int = DESCENT_ATTEMPTS,
+          chunk: int = DEFAULT_CHUNK, progress: Callable[[int, int], None] | None = None,
           checkpoint: str | Path | None = None, resume: bool = False) -> "Result":
     """Run the GA for every (parameter setting, seed) in one batched call.
 
@@ -210,11 +213,16 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         descend: fleet descent: after the GA, run it again on every run whose best plan is
             feasible with K UAVs, with the fleet capped at K - 1 (a fresh population, the
             run's key folded with the stage number), and keep the new plan when it is feasible
-            and cheaper; repeat while some run improves and K - 1 is not below
-            :func:`~jaxga.diagnose.fleet_lower_bound`. The fixed cost per UAV dominates the
+            and cheaper; repeat while K - 1 is not below
+            :func:`~jaxga.diagnose.fleet_lower_bound`. A capped stage that finds no feasible
+            plan within the cap is tried again from another fresh population, up to
+            ``descent_attempts`` stages in a row; one that finds such a plan, but a dearer
+            one, ends the run's descent. The fixed cost per UAV dominates the
             objective, and the GA rarely crosses the infeasible tours between K and K - 1
             routes by itself (under ``flexible`` on factory20 it finds 2-UAV plans this way).
             Off: the paper's GA alone. Every stage is one batched call of the same program.
+        descent_attempts: capped stages in a row that may find no plan within the cap
+            before a run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
             chunks. It changes no result, except where a time limit or patience stops a
             stage (at the end of a chunk).
@@ -241,7 +249,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         scenario, variant=variant, seeds=seeds, seed_start=seed_start, params=params,
         population=population, generations=generations, split=split, policy=policy,
         tournament=tournament, generation_gap=generation_gap, nnc_share=nnc_share,
-        time_limit=time_limit, patience=patience, chunk=chunk)
+        time_limit=time_limit, patience=patience, descent_attempts=descent_attempts, chunk=chunk)
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
     ga_defaults = variant_ga_params(variant)
     longest = max(route_points_bound(p, fm.distances) for p in run_params)
@@ -264,30 +272,31 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         "policy": config.policy, "tournament": tournament, "generation_gap": generation_gap,
         "nnc_share": nnc_share, "ga_params": {k: np.asarray(v).tolist()
                                               for k, v in dataclasses.asdict(ga).items()},
-        "descend": descend, "patience": patience, "time_limit": time_limit,
+        "descend": descend, "descent_attempts": descent_attempts, "patience": patience, "time_limit": time_limit,
     }  # what repeat() needs to run the call again
     identity = fingerprint({**{k: v for k, v in request.items() if k != "time_limit"},
                             "chunk": chunk if patience else None})
     saved = checkpoint_io.load(checkpoint, identity) if checkpoint and resume else None
     stages = [_Stage(**s) for s in saved.stages] if saved else []
-    # A run descends while each of its descent stages found a better plan; its stages
-    # depend on nothing but its own seed and parameters, whatever the batch.
-    descending = saved.descending if saved and stages else np.full(len(per_run), descend)
+    # A run descends while it has attempts left at its current cap (a success renews them);
+    # its stages depend on nothing but its own seed and parameters, whatever the batch.
+    attempts_left = (saved.attempts_left if saved and stages
+                     else np.full(len(per_run), descent_attempts if descend else 0))
     current = saved.current if saved else None
     plans = _score(scenario, fm, config, stages[-1].tour, stages[-1].starts, per_run) if stages else []
 
     def save(snapshot):
         if checkpoint:
             checkpoint_io.save(checkpoint, checkpoint_io.Checkpoint(
-                identity, [dataclasses.asdict(s) for s in stages], descending, snapshot))
+                identity, [dataclasses.asdict(s) for s in stages], attempts_left, snapshot))
 
     while True:
         remaining = None if time_limit is None else time_limit - sum(s.run_s for s in stages)
-        if stages and (not descending.any() or (remaining is not None and remaining <= 0)):
+        if stages and (not attempts_left.any() or (remaining is not None and remaining <= 0)):
             break
         if stages:
-            caps = [cap if go else None
-                    for cap, go in zip(_descent_caps(plans, per_run, fm.distances), descending)]
+            caps = [cap if left else None
+                    for cap, left in zip(_descent_caps(plans, per_run, fm.distances), attempts_left)]
             tried = np.array([cap is not None for cap in caps])
             if not tried.any():
                 break
@@ -301,11 +310,15 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         current = None
         trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
         if stages:
-            descending = np.array([go and new.feasible and new.cost < old.cost
-                                   and new.uavs < old.uavs
-                                   for go, new, old in zip(tried, trial_plans, plans)])
-            plans = [new if go else old for go, new, old in zip(descending, trial_plans, plans)]
-            trial = stages[-1].adopt(trial, descending, tried)
+            found = np.array([go and new.feasible and new.uavs < old.uavs
+                              for go, new, old in zip(tried, trial_plans, plans)])
+            better = found & np.array([new.cost < old.cost for new, old in zip(trial_plans, plans)])
+            # A search that found no plan within the cap may try again; a plan with fewer
+            # UAVs that costs more says that fewer UAVs do not pay here.
+            attempts_left = np.where(better, descent_attempts,
+                                     np.where(tried & ~found, attempts_left - 1, 0))
+            plans = [new if go else old for go, new, old in zip(better, trial_plans, plans)]
+            trial = stages[-1].adopt(trial, better, tried)
         else:
             plans = trial_plans
         stages.append(trial)
@@ -366,6 +379,8 @@ def repeat(request: Mapping[str, Any], **options) -> "Result":
         arguments = {k: request[k] for k in (
             "variant", "seeds", "params", "population", "generations", "split", "policy",
             "tournament", "generation_gap", "nnc_share", "descend", "patience", "time_limit")}
+        # Records from before descent attempts existed made one attempt.
+        arguments["descent_attempts"] = request.get("descent_attempts", 1)
         ga_params = GAParams(**{k: np.asarray(v) for k, v in request["ga_params"].items()})
     except (KeyError, TypeError) as exc:
         raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None

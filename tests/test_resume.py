@@ -57,12 +57,14 @@ def test_an_interrupted_solve_resumes_to_the_same_result(open20, tmp_path):
 def test_a_checkpoint_of_another_run_is_refused(open20, tmp_path):
     """Resuming with other seeds or parameters names the file and refuses."""
     path = tmp_path / "run.npz"
-    solve(open20, checkpoint=path, **{**RUN, "generations": 3})
+    short = {**RUN, "generations": 3, "descent_attempts": 1}
+    solve(open20, checkpoint=path, **short)
     with pytest.raises(CheckpointError, match="belongs to another run"):
-        solve(open20, checkpoint=path, resume=True, **{**RUN, "generations": 3, "seeds": [7]})
+        solve(open20, checkpoint=path, resume=True, **{**short, "seeds": [7]})
+    with pytest.raises(CheckpointError, match="belongs to another run"):
+        solve(open20, checkpoint=path, resume=True, **{**short, "descent_attempts": 2})
     with pytest.raises(CheckpointError, match=str(path)):
-        solve(open20, checkpoint=path, resume=True, params={"speed": 1.0},
-              **{**RUN, "generations": 3})
+        solve(open20, checkpoint=path, resume=True, params={"speed": 1.0}, **short)
 
 
 def _outputs(folder):
@@ -76,7 +78,7 @@ def test_a_killed_cli_run_resumes_to_the_same_outputs(tmp_path, capsys):
     """`jaxga solve --out DIR` killed with SIGKILL mid-run leaves a checkpoint; the same command
     with --resume finishes it, and its outputs equal those of a run never interrupted."""
     args = ["solve", "factory20-open", "--seeds", "2", "--population", "60", "--generations",
-            "60", "--policy", "flexible", "--quiet"]
+            "60", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
     killed = tmp_path / "killed"
     env = {**os.environ, "JAXGA_HOST_DEVICES": "2"}
     process = subprocess.Popen([sys.executable, "-m", "jaxga.cli", *args, "--out", str(killed)],

@@ -201,6 +201,21 @@ def test_fleet_descent_does_not_depend_on_the_batch(descended, open20):
     assert (descended.best_history[2, own:] == alone.best_history[0, -1]).all()
 
 
+def test_a_failed_descent_attempt_is_tried_again(open20):
+    """A run whose capped stage finds no better plan tries the same cap again from a fresh
+    population, up to ``descent_attempts`` stages in a row: one more attempt adds one stage
+    and leaves the earlier stages as they were."""
+    once = solve(open20, seeds=[1], descent_attempts=1, **DESCENT)
+    twice = solve(open20, seeds=[1], descent_attempts=2, **DESCENT)
+    stage = DESCENT["generations"] + 1
+    assert twice.stages == once.stages + 1
+    np.testing.assert_array_equal(twice.best_history[:, :once.stages * stage], once.best_history)
+    assert twice.cost[0] <= once.cost[0]
+    assert twice.request["descent_attempts"] == 2
+    with pytest.raises(JaxgaError, match="descent_attempts: must be a whole number >= 1"):
+        solve(open20, seeds=[1], descent_attempts=0, **DESCENT)
+
+
 def test_a_batch_that_would_not_fit_is_refused(open20, monkeypatch):
     """The compiled batch's memory, as XLA reports it, is recorded; with too little memory
     available the call is refused before running, naming the batch and the figures."""
