@@ -31,6 +31,7 @@ from .params import (
 )
 from .penalty import violation_weight
 from . import checkpoint as checkpoint_io
+from ._processes import agreed_seconds, fetch, put
 from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound, route_points_bound
 from .memory import check_fits, program_bytes
@@ -116,9 +117,9 @@ def settings_list(params: Settings) -> tuple[tuple[int, ...], list[dict[str, flo
 
 
 def _layout(count: int):
-    """(padded batch size, sharding of the run axis, replicated sharding) over the local
-    devices; None shardings on a single device."""
-    devices = jax.local_devices()
+    """(padded batch size, sharding of the run axis, replicated sharding) over the devices
+    of every process (see :mod:`jaxga._processes`); None shardings on a single device."""
+    devices = jax.devices()
     if len(devices) == 1:
         return count, None, None
     mesh = jax.sharding.Mesh(np.array(devices), ("runs",))
@@ -444,7 +445,7 @@ class _Batch:
         distances = jnp.asarray(fm.distances, jnp.float32)
         ga = jax.tree.map(jnp.asarray, ga)
         if across is not None:
-            distances, ga = jax.device_put((distances, ga), replicated)
+            distances, ga = put((distances, ga), replicated)
         return cls(distances, ga, config, runs, padded, across, replicated,
                    min(chunk, max(config.generations, 1)))
 
@@ -475,16 +476,16 @@ class _Batch:
                                *per_run, *[per_run[-1]] * extra)
         keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
         if self.across is not None:
-            keys, batched = jax.device_put((keys, batched), self.across)
+            keys, batched = put((keys, batched), self.across)
         if resume is None:
             args = (keys, self.distances, batched, self.ga)
             start = self._program(_start_batch, {"config": self.config}, args)
             clock = time.perf_counter()
             state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
-            run_s = time.perf_counter() - clock
-            best = np.asarray(best0)[:runs, None]
-            mean = np.asarray(mean0)[:runs, None]
-            tour, starts, cost = (np.asarray(x)[:runs] for x in (tour, starts, cost))
+            run_s = agreed_seconds(time.perf_counter() - clock)
+            best = fetch(best0)[:runs, None]
+            mean = fetch(mean0)[:runs, None]
+            tour, starts, cost = (fetch(x)[:runs] for x in (tour, starts, cost))
             done, stopped = 0, False
         else:
             def padded(rows):  # the checkpoint holds the real runs; pad as at the start
@@ -495,31 +496,31 @@ class _Batch:
                             cost=padded(resume["population_cost"]),
                             key=jax.random.wrap_key_data(padded(resume["key_data"])))
             if self.across is not None:
-                state = jax.device_put(state, self.across)
+                state = put(state, self.across)
             best, mean = resume["best"], resume["mean"]
             tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
             done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
         while done < generations and not stopped:
             counter = jnp.asarray(done, jnp.int32)
             if self.replicated is not None:
-                counter = jax.device_put(counter, self.replicated)
+                counter = put(counter, self.replicated)
             args = (state, counter, self.distances, batched, self.ga)
             program = self._program(_advance_batch, {"config": self.config, "length": self.chunk},
                                     args)
             clock = time.perf_counter()
             state, out = jax.block_until_ready(program(*args))
-            run_s += time.perf_counter() - clock
+            run_s += agreed_seconds(time.perf_counter() - clock)
             steps = min(self.chunk, generations - done)
             done += steps
-            best = np.concatenate([best, np.asarray(out.best)[:runs, :steps]], axis=1)
-            mean = np.concatenate([mean, np.asarray(out.mean)[:runs, :steps]], axis=1)
-            tour, starts, cost = (np.asarray(x)[:runs] for x in (out.tour, out.starts, out.cost))
+            best = np.concatenate([best, fetch(out.best)[:runs, :steps]], axis=1)
+            mean = np.concatenate([mean, fetch(out.mean)[:runs, :steps]], axis=1)
+            tour, starts, cost = (fetch(x)[:runs] for x in (out.tour, out.starts, out.cost))
             stopped = ((time_limit is not None and run_s >= time_limit)
                        or (patience is not None and _stalled(best, patience)))
             if snapshot is not None:
-                snapshot({"population": np.asarray(state.population)[:runs],
-                          "population_cost": np.asarray(state.cost)[:runs],
-                          "key_data": np.asarray(jax.random.key_data(state.key))[:runs],
+                snapshot({"population": fetch(state.population)[:runs],
+                          "population_cost": fetch(state.cost)[:runs],
+                          "key_data": fetch(jax.random.key_data(state.key))[:runs],
                           "best": best, "mean": mean, "tour": tour, "starts": starts,
                           "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
