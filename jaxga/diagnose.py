@@ -44,6 +44,9 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
       greedily) bounds the fleet.
     - Route length: no battery-feasible route holds more than :func:`route_points_bound`
       points.
+    - Workload: the points whose tolerance windows lie inside a span of time are inspected
+      within it, with a flight of at least the shortest leg between two of them, so the
+      span bounds how many UAVs share that work (:func:`_workload_bound`).
 
     Args:
         params: one run's parameters.
@@ -54,7 +57,7 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
     load = flight / float(params.cruise_limit) + np.sum(params.service) / float(params.hover_limit)
     longest = route_points_bound(params, distances)
     return max(1, math.ceil(load - BATTERY_TOL), len(_conflict_clique(params, distances)),
-               math.ceil(len(entry) / longest))
+               math.ceil(len(entry) / longest), _workload_bound(params, distances))
 
 
 def route_points_bound(params: Params, distances: np.ndarray) -> int:
@@ -76,6 +79,32 @@ def _shortest_legs_in(distances: np.ndarray) -> np.ndarray:
     d = np.array(distances, dtype=np.float64)
     np.fill_diagonal(d, np.inf)
     return d[:, 1:].min(axis=0)
+
+
+def _workload_bound(params: Params, distances: np.ndarray) -> int:
+    """UAVs needed by the inspections that must lie inside a span of time.
+
+    The points I whose inspections must start at or after ``a`` and end by ``b`` (tolerance
+    windows, every policy) occupy a UAV that serves m of them for at least their inspections
+    plus (m - 1) legs of at least ``l`` seconds, the shortest leg between two points; K UAVs
+    then need ``sum_I A + (|I| - K) l <= K (b - a)``, so ``K >= (sum_I A + |I| l) / (b - a + l)``.
+    Every ``a`` (a window start) and ``b`` (a window's latest end) is tried, O(n^2 log n).
+    """
+    speed = float(params.speed)
+    start = np.asarray(params.tolerance_start, np.float64) - TIME_TOL
+    service = np.asarray(params.service, np.float64)
+    end = np.asarray(params.tolerance_end, np.float64) + TIME_TOL + service
+    legs = np.array(distances, dtype=np.float64)[1:, 1:] / speed
+    np.fill_diagonal(legs, np.inf)
+    shortest = float(legs.min()) if len(legs) > 1 else 0.0
+    need = 1
+    for a in np.unique(start):
+        inside = start >= a
+        order = np.argsort(end[inside], kind="stable")
+        span = end[inside][order] - a
+        work = np.cumsum(service[inside][order]) + np.arange(1, len(order) + 1) * shortest
+        need = max(need, math.ceil(float(np.max(work / (span + shortest))) - 1e-9))
+    return need
 
 
 def _conflict_clique(params: Params, distances: np.ndarray) -> list[int]:

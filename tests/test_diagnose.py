@@ -10,7 +10,9 @@ import pytest
 
 import jaxga
 from jaxga.cli import main
-from jaxga.diagnose import check_scenario, diagnose, fleet_lower_bound, route_points_bound
+from jaxga.diagnose import (
+    _workload_bound, check_scenario, diagnose, fleet_lower_bound, route_points_bound,
+)
 from jaxga.evaluate import evaluate_indices
 from jaxga.scenario import scenario_from_document
 
@@ -56,16 +58,12 @@ def test_no_finding_on_the_shipped_scenarios():
         assert check_scenario(jaxga.load_scenario(name)) == []
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_the_fleet_bound_holds_for_every_feasible_plan(seed):
-    """On random small instances, no oracle-feasible partition of any tour uses fewer UAVs
-    than the bound, and an empty finding list goes with some feasible plan being possible."""
-    rng = np.random.default_rng(seed)
-    distances, params, ids = random_problem(rng, 5, slack=0.3, battery=400.0, fleet=5)
-    bound = fleet_lower_bound(params, distances)
+def _fewest_uavs(distances, params, ids, n: int = 5) -> int | None:
+    """Fewest routes of an oracle-feasible plan (flexible policy) over every partition of
+    every tour of the n points, by brute force (None: no feasible plan)."""
     fewest = None
-    for tour in itertools.permutations(range(1, 6)):
-        for cuts in itertools.product([False, True], repeat=4):
+    for tour in itertools.permutations(range(1, n + 1)):
+        for cuts in itertools.product([False, True], repeat=n - 1):
             routes, current = [], [tour[0]]
             for point, cut in zip(tour[1:], cuts):
                 if cut:
@@ -73,14 +71,46 @@ def test_the_fleet_bound_holds_for_every_feasible_plan(seed):
                     current = []
                 current.append(point)
             routes.append(current)
-            if len(routes) >= (fewest or 6):
+            if len(routes) >= (fewest or n + 1):
                 continue
             if evaluate_indices(distances, params, routes, policy="flexible", ids=ids).feasible:
                 fewest = len(routes)
+    return fewest
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_fleet_bound_holds_for_every_feasible_plan(seed):
+    """On random small instances, no oracle-feasible partition of any tour uses fewer UAVs
+    than the bound, and an empty finding list goes with some feasible plan being possible."""
+    rng = np.random.default_rng(seed)
+    distances, params, ids = random_problem(rng, 5, slack=0.3, battery=400.0, fleet=5)
+    bound = fleet_lower_bound(params, distances)
+    fewest = _fewest_uavs(distances, params, ids)
     if fewest is not None:
         assert bound <= fewest
     if any(f.point is not None for f in diagnose(params, distances, ids[1:])):
         assert fewest is None
+
+
+def test_the_workload_bound_holds_and_binds():
+    """Windows crowded into a short span: the workload bound (what the inspections due in a
+    span need) is never above the fewest UAVs of a feasible plan, it binds (above 1) here,
+    and the fleet lower bound includes it."""
+    bounds, fewest, fleet = [], [], []
+    for seed in range(8):
+        rng = np.random.default_rng(100 + seed)
+        distances, params, ids = random_problem(rng, 5, slack=0.2, battery=4000.0, fleet=5)
+        start = rng.uniform(0, 60, 5)
+        params = params.replace(window_start=start, window_end=start + 60,
+                                tolerance_start=np.maximum(start - 10, 0),
+                                tolerance_end=start + 80)
+        bounds.append(_workload_bound(params, distances))
+        fewest.append(_fewest_uavs(distances, params, ids))
+        fleet.append(fleet_lower_bound(params, distances))
+    for bound, least in zip(bounds, fewest):
+        assert least is None or bound <= least
+    assert min(bounds) > 1
+    assert all(f >= b for f, b in zip(fleet, bounds))
 
 
 def test_cli_reports_findings_then_an_infeasible_run(capsys):
@@ -101,7 +131,7 @@ def test_cli_info_lists_the_checks(capsys):
     """info ends with the fleet bound and the findings (none on the shipped map)."""
     assert main(["info", "factory20-open"]) == 0
     out = capsys.readouterr().out
-    assert out.splitlines()[-1] == ("feasibility checks: any plan needs at least 1 UAV(s) "
+    assert out.splitlines()[-1] == ("feasibility checks: any plan needs at least 2 UAV(s) "
                                     "(5 available); no point is impossible to serve")
 
 
