@@ -2,7 +2,8 @@
 
 On factory20-open, population 300, a batch of ``--runs`` runs on one XLA host device: the
 whole generation (``engine.step``), the decode of its children alone (the fitness), and the
-operators alone (tournament, OX crossover, swap mutation, elitism). Each is jitted and vmapped
+operators alone (tournament, OX crossover, swap mutation, elitism); the decode both as one pass
+over all the batch's tours and in cache-sized tiles (``Config.decode_tile``, as solve() runs it). Each is jitted and vmapped
 over runs as in the engine, run ``--repeats`` times after a warm-up; the best time counts.
 Run: ``python benchmarks/profile_step.py [--runs 160] [--repeats 5]``.
 """
@@ -10,6 +11,7 @@ Run: ``python benchmarks/profile_step.py [--runs 160] [--repeats 5]``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -23,6 +25,7 @@ import numpy as np  # noqa: E402
 from common import write_result  # noqa: E402
 from jaxga.ga import engine  # noqa: E402
 from jaxga.ga.crossover import order_crossover  # noqa: E402
+from jaxga.ga.decode import tile_size  # noqa: E402
 from jaxga.ga.instance import make_instance  # noqa: E402
 from jaxga.ga.mutation import swap_mutation  # noqa: E402
 from jaxga.ga.selection import tournament  # noqa: E402
@@ -54,9 +57,14 @@ def operators(key, population, cost, config: Config):
     return jnp.concatenate([population[elite], mutated])
 
 
-def measure(policy: str, split: str, runs: int, repeats: int, distances, params) -> dict:
-    """The three timings of one policy and split."""
+def measure(policy: str, split: str, runs: int, repeats: int, distances, params,
+            tiled: bool) -> dict:
+    """The three timings of one policy and split; ``tiled``: the children decoded in tiles as
+    :func:`jaxga.solve` lays them out on CPU (else all at once, as before the tiling)."""
     config = Config(policy=policy, split=split, max_routes=5)
+    if tiled:
+        config = dataclasses.replace(config, decode_tile=tile_size(config, distances.shape[0] - 1,
+                                                                  runs))
     ga = jax.tree.map(jnp.asarray, variant_ga_params("hybrid"))
     batched = jax.tree.map(lambda x: jnp.broadcast_to(jnp.asarray(x, jnp.float32),
                                                       (runs, *np.shape(x))), params)
@@ -69,7 +77,7 @@ def measure(policy: str, split: str, runs: int, repeats: int, distances, params)
                                                             config)))
     ops = jax.jit(jax.vmap(lambda k, pop, c: operators(k, pop, c, config)))
     record = {
-        "policy": policy, "split": split, "runs": runs,
+        "policy": policy, "split": split, "runs": runs, "decode_tile": config.decode_tile,
         "step_s": best_time(step, (states, batched), repeats),
         "decode_s": best_time(fitness, (children, batched), repeats),
         "operators_s": best_time(ops, (keys, states.population, states.cost), repeats),
@@ -89,7 +97,8 @@ def main() -> None:
     distances = jnp.asarray(jaxga.flight_map(scenario).distances, jnp.float32)
     params = params_from_scenario(scenario)
     records = [measure(policy, split, args.runs if policy == "wait" else max(args.runs // 16, 1),
-                       args.repeats, distances, params) for policy, split in CASES]
+                       args.repeats, distances, params, tiled)
+               for policy, split in CASES for tiled in (False, True)]
     path = write_result("profile_step", {"scenario": "factory20-open", "population": 300,
                                          "cases": records})
     print(f"wrote {path}")

@@ -380,14 +380,20 @@ def profile_step_section(doc: dict) -> list[str]:
         f"`benchmarks/profile_step.py`, {doc['date']}: {_machine(doc['machine'])}. One XLA host "
         "device; each part jitted and vmapped over the runs alone, best of several calls.",
         "",
-        "| policy | split | runs | whole generation (s) | decode of the children (s) | "
-        "selection, OX, swap, elitism (s) | decode share | evaluations/s |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| policy | split | runs | decoded per pass | whole generation (s) | "
+        "decode of the children (s) | selection, OX, swap, elitism (s) | decode share | "
+        "evaluations/s |",
+        "| --- | --- | ---: | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for c in doc["cases"]:
-        lines.append(f"| {c['policy']} | {c['split']} | {c['runs']} | {c['step_s']:.4f} | "
-                     f"{c['decode_s']:.4f} | {c['operators_s']:.4f} | "
+        tile = c.get("decode_tile")
+        per_pass = "all at once" if tile is None else f"{tile} x {c['runs']} runs"
+        lines.append(f"| {c['policy']} | {c['split']} | {c['runs']} | {per_pass} | "
+                     f"{c['step_s']:.4f} | {c['decode_s']:.4f} | {c['operators_s']:.4f} | "
                      f"{100 * c['decode_share']:.0f} % | {c['evaluations_per_s']:,.0f} |")
+    lines += ["", "Decoded per pass: the children of each run that one pass of the split's loop "
+              "decodes together (`Config.decode_tile`, which `solve` sets on CPU so that a pass's "
+              "state stays near a core's cache); all at once is the engine before the tiling."]
     return lines
 
 

@@ -216,6 +216,9 @@ class Config:
             ask for NNC seeding (``hybrid``).
         max_route_points: static bound on the points per route in the optimal split (None:
             none); :func:`jaxga.solve` sets it from the batteries when they bind.
+        decode_tile: tours of a run decoded together in one pass of the split's loop (None:
+            all of them at once). It changes no result, only speed: on CPU,
+            :func:`jaxga.solve` sets it from :func:`jaxga.ga.decode.tile_size`.
     """
 
     population: int = 300
@@ -227,6 +230,7 @@ class Config:
     max_routes: int = 5
     nnc_share: float = 0.1
     max_route_points: int | None = None
+    decode_tile: int | None = None
 
     def __post_init__(self):
         checks = [
@@ -245,6 +249,9 @@ class Config:
             ("nnc_share", self.nnc_share, 0 <= self.nnc_share <= 1, "in [0, 1]"),
             ("max_route_points", self.max_route_points, self.max_route_points is None or (
                 isinstance(self.max_route_points, int) and self.max_route_points >= 1),
+             "None or a whole number >= 1"),
+            ("decode_tile", self.decode_tile, self.decode_tile is None or (
+                isinstance(self.decode_tile, int) and self.decode_tile >= 1),
              "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:

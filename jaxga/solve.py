@@ -22,7 +22,7 @@ from . import __version__
 from .astar import FlightMap, flight_map as scenario_flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate_indices
-from .ga.decode import routes_of
+from .ga.decode import routes_of, tile_size
 from .ga.engine import GAState, advance, best_so_far, init
 from .ga.instance import make_instance
 from .params import (
@@ -256,6 +256,9 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
     longest = max(route_points_bound(p, fm.distances) for p in run_params)
     if longest < scenario.n and longest * config.max_routes >= scenario.n:
         config = dataclasses.replace(config, max_route_points=longest)
+    if jax.default_backend() == "cpu":
+        per_device = -(-len(run_params) * len(seed_values) // jax.device_count())
+        config = dataclasses.replace(config, decode_tile=tile_size(config, scenario.n, per_device))
 
     _check_float32_range(settings, run_params, fm.distances)
     per_run = [p for p in run_params for _ in seed_values]

@@ -170,6 +170,38 @@ def decode(tour, inst: Instance, *, split: str, policy: str, max_routes: int,
     raise ValueError(f"split: must be one of {SPLITS} (got {split!r})")
 
 
+# Bytes of split state a pass over a tile of tours may touch: about what a core's L2 cache
+# holds. XLA's CPU backend runs each step of the split's loop as whole-array passes over
+# every tour of the pass, so the state of a whole batch (MBs) streams through memory at
+# every step; tiles of this size stay in cache (about 2x faster over a whole batch, results
+# unchanged; benchmarks/profile_step.py).
+TILE_BYTES = 1.5 * 2**20
+TILE_TOURS = (8, 1024)
+
+
+def tile_size(config, n: int, runs: int) -> int | None:
+    """Tours of each run to decode per pass (``Config.decode_tile``) when ``runs`` runs
+    share a device: the pass of ``runs x tile`` tours keeps its split state near
+    :data:`TILE_BYTES` (a power of two within :data:`TILE_TOURS`). None: the population at once.
+
+    Float32 words per tour: the stops (10 n), under ``no_wait`` and ``flexible`` the candidate
+    shifts (C = 5 n, 8 words each), and per open route 13 words plus the scan over C (4 or 2
+    words each); the optimal split keeps ``max_points`` routes and its (routes x n) tables.
+    """
+    candidates = 0 if config.policy == "wait" else 5 * n
+    route = 13 + {"wait": 0, "no_wait": 4, "flexible": 2}[config.policy] * candidates
+    words = 10 * n + 8 * candidates
+    if config.split == "optimal":
+        width = min(config.max_route_points or n, n)
+        words += width * route + 2 * (config.max_routes + 1) * (n + 1)
+    else:
+        words += 2 * route
+    tours = int(np.clip(TILE_BYTES // (4 * words), *TILE_TOURS))
+    tours = 2 ** int(np.log2(tours))
+    tile = max(1, tours // runs)
+    return None if tile >= config.offspring else tile
+
+
 def routes_of(tour, starts) -> list[list[int]]:
     """The routes of a decoded tour as lists of node indices (1..n), in NumPy."""
     tour, starts = np.asarray(tour), np.asarray(starts)

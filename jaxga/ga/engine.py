@@ -49,10 +49,15 @@ class Chunk(NamedTuple):
 
 
 def _fitness(tours, inst: Instance, config: Config):
-    """Penalised costs (N,) of tours (N, n)."""
-    return jax.vmap(lambda t: decode(t, inst, split=config.split, policy=config.policy,
-                                     max_routes=config.max_routes, with_routes=False,
-                                     max_points=config.max_route_points).cost)(tours)
+    """Penalised costs (N,) of tours (N, n), ``config.decode_tile`` tours per pass."""
+    def one(tour):
+        return decode(tour, inst, split=config.split, policy=config.policy,
+                      max_routes=config.max_routes, with_routes=False,
+                      max_points=config.max_route_points).cost
+
+    if config.decode_tile is None or config.decode_tile >= tours.shape[0]:
+        return jax.vmap(one)(tours)
+    return jax.lax.map(one, tours, batch_size=config.decode_tile)
 
 
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAState:
