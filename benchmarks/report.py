@@ -382,18 +382,83 @@ def profile_step_section(doc: dict) -> list[str]:
         "",
         "| policy | split | runs | decoded per pass | whole generation (s) | "
         "decode of the children (s) | selection, OX, swap, elitism (s) | decode share | "
-        "evaluations/s |",
-        "| --- | --- | ---: | --- | ---: | ---: | ---: | ---: | ---: |",
+        "evaluations/s | without the decode |",
+        "| --- | --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for c in doc["cases"]:
         tile = c.get("decode_tile")
         per_pass = "all at once" if tile is None else f"{tile} x {c['runs']} runs"
         lines.append(f"| {c['policy']} | {c['split']} | {c['runs']} | {per_pass} | "
                      f"{c['step_s']:.4f} | {c['decode_s']:.4f} | {c['operators_s']:.4f} | "
-                     f"{100 * c['decode_share']:.0f} % | {c['evaluations_per_s']:,.0f} |")
+                     f"{100 * c['decode_share']:.0f} % | {c['evaluations_per_s']:,.0f} | "
+                     f"{c['evaluations_per_s'] * c['step_s'] / c['operators_s']:,.0f} |")
     lines += ["", "Decoded per pass: the children of each run that one pass of the split's loop "
               "decodes together (`Config.decode_tile`, which `solve` sets on CPU so that a pass's "
-              "state stays near a core's cache); all at once is the engine before the tiling."]
+              "state stays near a core's cache); all at once is the engine before the tiling. Without the "
+              "decode: the evaluations per second the operators alone would allow one device, "
+              "were the decode free."]
+    return lines
+
+
+def targets_section(docs: dict[str, dict]) -> list[str]:
+    """The engine's speed targets (issue 6) against the figures measured, and what bounds them."""
+    if not {"throughput", "peers", "profile_step"} <= docs.keys():
+        return []
+    cases = docs["throughput"]["cases"]
+    most = max(c["devices"] for c in cases)
+
+    def speed(split: str) -> dict:
+        return next(c for c in cases if (c["policy"], c["split"], c["runs"], c["devices"])
+                    == ("wait", split, 160, most))
+
+    a = docs["peers"]["approaches"]
+    greedy, optimal = speed("greedy")["evaluations_per_s"], speed("optimal")["evaluations_per_s"]
+    study = 160 * docs["peers"]["evaluations_per_run"] / optimal
+    alone = a["one_by_one"]["per_run_s"] / a["batched"]["per_run_s"]
+    deap = a["deap"]["per_run_s"] / a["batched"]["per_run_s"]
+    compile_s = speed("optimal")["compile_s"]
+    rows = [  # (target, asked, met, measured, script)
+        ("evaluations/s, greedy split, B = 160", "2,000,000", greedy >= 2e6, f"{greedy:,.0f}",
+         "throughput.py"),
+        ("evaluations/s, optimal split, B = 160", "1,000,000", optimal >= 1e6, f"{optimal:,.0f}",
+         "throughput.py"),
+        ("paper study (160 runs x 300 x 200) after compilation", "< 10 s", study < 10,
+         f"{study:.0f} s at that rate ({a['batched']['study_s']:.0f} s in peers.py's run)",
+         "throughput.py, peers.py"),
+        ("compilation", "< 10 s", compile_s < 10, f"{compile_s:.1f} s", "throughput.py"),
+        ("batched vs one call per run", ">= 5x", alone >= 5, f"{alone:.1f}x", "peers.py"),
+        ("batched vs DEAP", ">= 100x", deap >= 100, f"{deap:.1f}x", "peers.py"),
+    ]
+    ceiling = {(c["policy"], c["split"]): c["evaluations_per_s"] * c["step_s"] / c["operators_s"]
+               for c in docs["profile_step"]["cases"] if c.get("decode_tile") is not None}
+    lines = [
+        "## The engine's targets (n = 20, population 300, B = 160, the full GA)", "",
+        f"From the sections below ({most} host devices); {sum(r[2] for r in rows)} of "
+        f"{len(rows)} targets met. What bounds the rest, from the profile:", "",
+        "| target | asked | measured | met | from |", "| --- | ---: | ---: | --- | --- |",
+        *[f"| {t} | {asked} | {got} | {'yes' if met else 'no'} | `{script}` |"
+          for t, asked, met, got, script in rows], "",
+        "- The decode is a loop over the tour's positions (Prins' split: every open route "
+        "takes the next point, O(n x points per route) small steps per tour). XLA's CPU "
+        "backend runs each step as passes over whole arrays, so the loop carries the state "
+        "of every open route of a pass through memory at every step; the cache-sized tiles "
+        "(`Config.decode_tile`) made it 1.3-2x faster, but it stays the larger part of a "
+        "generation.",
+        "- Even with a free decode the operators (tournament, OX crossover, swap mutation, "
+        "elitism) cap one device at about "
+        f"{ceiling.get(('wait', 'greedy'), float('nan')):,.0f} evaluations/s (profile, "
+        "\"without the decode\"), so two devices stay below 2 million with any split.",
+        "- One call per run is only a little slower than the batch: the per-run programs "
+        "already vectorise over the population of 300, and CPU cores have no idle width "
+        "left for more runs; the batch's gain on CPU is the second core and fewer calls. "
+        "On a GPU the batch is what fills the device.",
+        "- What would reach the targets: a decode kernel that keeps each tour's route state "
+        "in registers for the whole loop (a fused per-tour loop, e.g. an XLA custom call or "
+        "a Pallas kernel on GPU) instead of whole-array passes, and operators fused the "
+        "same way; or an accelerator, where the batch fills thousands of lanes. Compilation "
+        "is paid once per configuration and batch shape: the command line's persistent "
+        "cache skips it on the next run.",
+    ]
     return lines
 
 
@@ -407,10 +472,13 @@ def main() -> None:
     lines = ["# Benchmarks", "",
              "Generated by `python benchmarks/report.py` from `benchmarks/results/*.json`; "
              "each section names the script that measured it and the machine it ran on.", ""]
-    for path in sorted(RESULTS.glob("*.json")):
-        doc = json.loads(path.read_text())
-        if doc["name"] in SECTIONS:
-            lines += SECTIONS[doc["name"]](doc) + [""]
+    docs = {doc["name"]: doc for doc in
+            (json.loads(path.read_text()) for path in sorted(RESULTS.glob("*.json")))}
+    if targets := targets_section(docs):
+        lines += targets + [""]
+    for name, doc in docs.items():
+        if name in SECTIONS:
+            lines += SECTIONS[name](doc) + [""]
     OUT.write_text("\n".join(lines))
     print(f"wrote {OUT}")
 

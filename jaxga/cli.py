@@ -127,8 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "the fleet capped at K-1, kept if feasible and cheaper)")
     group.add_argument("--descent-attempts", type=int, default=DESCENT_ATTEMPTS, metavar="A",
                        help="fleet-descent stages in a row, each from a fresh population, "
-                            "that may find no plan within the capped fleet before a run keeps "
-                            f"its plan (default {DESCENT_ATTEMPTS})")
+                            "that may find no better plan before a run keeps the one it has "
+                            f"(default {DESCENT_ATTEMPTS})")
     group.add_argument("--out", metavar="DIR",
                        help="write results and charts into DIR; while running, DIR/"
                             f"{CHECKPOINT} holds all work done so far (rewritten after every "

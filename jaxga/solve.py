@@ -215,15 +215,14 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             feasible with K UAVs, with the fleet capped at K - 1 (a fresh population, the
             run's key folded with the stage number), and keep the new plan when it is feasible
             and cheaper; repeat while K - 1 is not below
-            :func:`~jaxga.diagnose.fleet_lower_bound`. A capped stage that finds no feasible
-            plan within the cap is tried again from another fresh population, up to
-            ``descent_attempts`` stages in a row; one that finds such a plan, but a dearer
-            one, ends the run's descent. The fixed cost per UAV dominates the
+            :func:`~jaxga.diagnose.fleet_lower_bound`. A capped stage that finds no better
+            plan is tried again from another fresh population, up to ``descent_attempts``
+            stages in a row. The fixed cost per UAV dominates the
             objective, and the GA rarely crosses the infeasible tours between K and K - 1
             routes by itself (under ``flexible`` on factory20 it finds 2-UAV plans this way).
             Off: the paper's GA alone. Every stage is one batched call of the same program.
-        descent_attempts: capped stages in a row that may find no plan within the cap
-            before a run stops descending.
+        descent_attempts: capped stages in a row that may find no better plan before a
+            run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
             chunks. It changes no result, except where a time limit or patience stops a
             stage (at the end of a chunk).
@@ -314,13 +313,11 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         current = None
         trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
         if stages:
-            found = np.array([go and new.feasible and new.uavs < old.uavs
-                              for go, new, old in zip(tried, trial_plans, plans)])
-            better = found & np.array([new.cost < old.cost for new, old in zip(trial_plans, plans)])
-            # A search that found no plan within the cap may try again; a plan with fewer
-            # UAVs that costs more says that fewer UAVs do not pay here.
+            better = np.array([go and new.feasible and new.cost < old.cost
+                               and new.uavs < old.uavs
+                               for go, new, old in zip(tried, trial_plans, plans)])
             attempts_left = np.where(better, descent_attempts,
-                                     np.where(tried & ~found, attempts_left - 1, 0))
+                                     np.where(tried, attempts_left - 1, 0))
             plans = [new if go else old for go, new, old in zip(better, trial_plans, plans)]
             trial = stages[-1].adopt(trial, better, tried)
         else:
