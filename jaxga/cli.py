@@ -214,8 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
     po.add_argument("--seeds", type=int, default=2, metavar="N", help="seeds per setting (default 2)")
     po.add_argument("--population", type=int, default=300, metavar="N", help="default 300")
     po.add_argument("--generations", type=int, default=100, metavar="G", help="default 100")
-    po.add_argument("--split", choices=("optimal", "greedy"), default="greedy",
-                    help="route splitting (default greedy: flexible's optimal split is slow)")
+    po.add_argument("--split", choices=("optimal", "greedy"), default="optimal",
+                    help="route splitting (default optimal: only it keeps the fleet descent's "
+                         "capped fleet; greedy is faster)")
     po.add_argument("--out", default="docs/policies.md", metavar="FILE.md",
                     help="the report (default docs/policies.md)")
     po.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -539,7 +540,7 @@ def _write_solve_outputs(result, best: Plan, out: Path) -> None:
     plots.route_map(best, result.scenario, out / "route-map.png")
     plots.convergence(result.best_history.reshape(-1, result.best_history.shape[-1]),
                       result.mean_history.reshape(-1, result.mean_history.shape[-1]),
-                      out / "convergence.png",
+                      out / "convergence.png", stages=result.stages,
                       title=f"{result.scenario.name}, {result.variant}: "
                             f"{len(result.plans)} run(s), best {best.cost:.2f} yuan")
     plots.schedule_chart(best, out / "schedule.png")

@@ -220,7 +220,7 @@ POLICY_NOTES = """\
 
 
 def policy_study(*, scenarios=SCENARIOS, policies=("wait", "no_wait", "flexible"), seeds: int = 2,
-                 population: int = 300, generations: int = 100, split: str = "greedy",
+                 population: int = 300, generations: int = 100, split: str = "optimal",
                  progress: Callable[[str], Callable[[int, int], None] | None] | None = None
                  ) -> dict[str, Any]:
     """The sensitivity settings of Tables 6-9 under each policy, per scenario (one sweep per

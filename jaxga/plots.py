@@ -90,12 +90,15 @@ def _box_3d(ax, lo, hi, colour):
         ax.plot([x, x], [y, y], [z0, z1], color=colour, lw=0.8)
 
 
-def convergence(best: np.ndarray, mean: np.ndarray, path: str | Path, *, title: str = "") -> Path:
+def convergence(best: np.ndarray, mean: np.ndarray, path: str | Path, *, title: str = "",
+                stages: int = 1) -> Path:
     """Best (linear scale) and mean (log scale: infeasible plans cost far more) penalised cost
     per generation.
 
     Args:
         best, mean: (G + 1,) one run, or (R, G + 1) several runs (median line, min-max band).
+        stages: GA stages laid end to end along the generations (fleet descent), each
+            marked where it starts.
     """
     fig = Figure(figsize=(8, 6.5))
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
@@ -113,6 +116,13 @@ def convergence(best: np.ndarray, mean: np.ndarray, path: str | Path, *, title: 
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     top.axhline(final, color="black", ls=":", lw=1)
+    length = len(gens) // max(stages, 1)
+    for k in range(1, stages):
+        for ax in (top, bottom):
+            ax.axvline(k * length, color="grey", ls="--", lw=0.8)
+        top.annotate(f"descent stage {k}", (k * length, 0), xycoords=("data", "axes fraction"),
+                     xytext=(3, 4), textcoords="offset points", fontsize=7, color="grey",
+                     rotation=90)
     top.set(ylabel="best penalised cost (yuan)",
             title=title or f"convergence (final best {final:.2f} yuan)")
     bottom.set(yscale="log", xlabel="generation", ylabel="mean (yuan, log)")
