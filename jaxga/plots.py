@@ -30,6 +30,12 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
+# Beyond these, a route map drops the per-UAV legend and the point labels (they would hide
+# the map; the plan's tables hold them).
+LEGEND_ROUTES = 12
+LABELLED_POINTS = 50
+
+
 def route_map(plan: Plan, scenario, path: str | Path) -> Path:
     """Top view and 3D view of the factory with each UAV's A* path in its own colour."""
     fig = Figure(figsize=(15, 7))
@@ -54,7 +60,8 @@ def route_map(plan: Plan, scenario, path: str | Path) -> Path:
     for k, route in enumerate(plan.routes):
         colour = COLOURS[k % len(COLOURS)]
         waypoints = route.path if route.path is not None else np.zeros((0, 3))
-        label = f"UAV {k + 1}: {route.distance:.0f} m, {100 * route.battery:.0f} % battery"
+        label = (f"UAV {k + 1}: {route.distance:.0f} m, {100 * route.battery:.0f} % battery"
+                 if plan.uavs <= LEGEND_ROUTES else None)
         top.plot(waypoints[:, 0], waypoints[:, 1], color=colour, lw=2, label=label)
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             if np.hypot(*(b - a)[:2]) > 4:
@@ -64,8 +71,10 @@ def route_map(plan: Plan, scenario, path: str | Path) -> Path:
         view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color=colour, lw=2)
 
     pts = scenario.positions
-    top.scatter(pts[:, 0], pts[:, 1], s=60, c="white", edgecolors="black", zorder=5)
-    for pid, (x, y, _) in zip(scenario.ids, pts):
+    labelled = len(pts) <= LABELLED_POINTS
+    top.scatter(pts[:, 0], pts[:, 1], s=60 if labelled else 15, c="white", edgecolors="black",
+                zorder=5)
+    for pid, (x, y, _) in zip(scenario.ids, pts) if labelled else ():
         top.annotate(str(pid), (x, y), xytext=(5, 5), textcoords="offset points", fontsize=9,
                      zorder=6)
     top.scatter(*scenario.depot[:2], marker="s", s=120, c="black", zorder=6, label="depot")

@@ -187,7 +187,12 @@ def tile_size(config, n: int, runs: int) -> int | None:
     Float32 words per tour: the stops (10 n), under ``no_wait`` and ``flexible`` the candidate
     shifts (C = 5 n, 8 words each), and per open route 13 words plus the scan over C (4 or 2
     words each); the optimal split keeps ``max_points`` routes and its (routes x n) tables.
+    The greedy split under ``no_wait`` and ``flexible`` is not tiled: its one open route's
+    scan is small next to the per-point work over the candidates, and tiles measured no
+    faster there (up to 30 % slower).
     """
+    if config.split == "greedy" and config.policy != "wait":
+        return None
     candidates = 0 if config.policy == "wait" else 5 * n
     route = 13 + {"wait": 0, "no_wait": 4, "flexible": 2}[config.policy] * candidates
     words = 10 * n + 8 * candidates
