@@ -448,10 +448,10 @@ def targets_section(docs: dict[str, dict]) -> list[str]:
         "elitism) cap one device at about "
         f"{ceiling.get(('wait', 'greedy'), float('nan')):,.0f} evaluations/s (profile, "
         "\"without the decode\"), so two devices stay below 2 million with any split.",
-        "- One call per run is only a little slower than the batch: the per-run programs "
-        "already vectorise over the population of 300, and CPU cores have no idle width "
-        "left for more runs; the batch's gain on CPU is the second core and fewer calls. "
-        "On a GPU the batch is what fills the device.",
+        f"- One call per run is {alone:.1f}x slower than the batch, not 5x: a run's "
+        "program already vectorises over its population of 300, and CPU cores have little "
+        "idle width left for more runs; the batch's gain on CPU is the second core, fewer "
+        "calls and fuller tiles. On a GPU the batch is what fills the device.",
         "- What would reach the targets: a decode kernel that keeps each tour's route state "
         "in registers for the whole loop (a fused per-tour loop, e.g. an XLA custom call or "
         "a Pallas kernel on GPU) instead of whole-array passes, and operators fused the "
