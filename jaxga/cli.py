@@ -21,14 +21,14 @@ from .diagnose import check_scenario, fleet_lower_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
 from .generate import format_routes, generate, write_scenario
-from .params import OVERRIDE_NAMES, VARIANTS, params_from_scenario, with_overrides
+from .params import OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_scenario, with_overrides
 from .plan import Plan, parse_routes
 from .compare import compare
 from .output import write_csv, write_json, write_text
 from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
-from .scenario import POLICIES, load_scenario, shipped_scenarios
+from .scenario import load_scenario, shipped_scenarios
 from .solve import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check_arguments, repeat, solve
 from .sweep import sweep, sweep_settings
 
@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="generations per run (default 200)")
     group.add_argument("--population", type=int, default=300, metavar="N",
                        help="individuals per run (default 300)")
-    group.add_argument("--split", choices=("optimal", "greedy"), default="optimal",
+    group.add_argument("--split", choices=SPLITS, default="optimal",
                        help="route splitting of a giant tour (default optimal)")
     group.add_argument("--policy", choices=POLICIES, help="timing policy (default: the scenario's)")
     group.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -214,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     po.add_argument("--seeds", type=int, default=2, metavar="N", help="seeds per setting (default 2)")
     po.add_argument("--population", type=int, default=300, metavar="N", help="default 300")
     po.add_argument("--generations", type=int, default=100, metavar="G", help="default 100")
-    po.add_argument("--split", choices=("optimal", "greedy"), default="optimal",
+    po.add_argument("--split", choices=SPLITS, default="optimal",
                     help="route splitting (default optimal: only it keeps the fleet descent's "
                          "capped fleet; greedy is faster)")
     po.add_argument("--out", default="docs/policies.md", metavar="FILE.md",

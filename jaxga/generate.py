@@ -45,7 +45,8 @@ from .astar import flight_map
 from .errors import ParameterError
 from .grid import Box, Cylinder, Grid, Obstacle, occupancy, reachable
 from .output import write_text
-from .scenario import POLICIES, scenario_from_document
+from .params import POLICIES
+from .scenario import scenario_from_document
 from .scenario_toml import to_toml
 
 # Table 3 of the paper, as in factory20.

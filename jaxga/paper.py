@@ -17,6 +17,7 @@ from . import plots
 from .astar import flight_map
 from .compare import compare
 from .evaluate import evaluate
+from .params import POLICIES
 from .scenario import load_scenario
 from .solve import lowering_count
 from .sweep import sweep
@@ -219,7 +220,7 @@ POLICY_NOTES = """\
 """
 
 
-def policy_study(*, scenarios=SCENARIOS, policies=("wait", "no_wait", "flexible"), seeds: int = 2,
+def policy_study(*, scenarios=SCENARIOS, policies=POLICIES, seeds: int = 2,
                  population: int = 300, generations: int = 100, split: str = "optimal",
                  progress: Callable[[str], Callable[[int, int], None] | None] | None = None
                  ) -> dict[str, Any]:

@@ -16,6 +16,11 @@ import numpy as np
 
 from .errors import JaxgaError, ParameterError
 
+POLICIES = ("wait", "no_wait", "flexible")
+"""Timing policies of a route (docs/model.md, "Timing")."""
+SPLITS = ("optimal", "greedy")
+"""Route splittings of a giant tour (docs/algorithm.md, "Decoding")."""
+
 
 @chex.dataclass(frozen=True)
 class Params:
@@ -241,9 +246,8 @@ class Config:
             ("generation_gap", self.generation_gap, 0 < self.generation_gap <= 1, "in (0, 1]"),
             ("tournament", self.tournament, isinstance(self.tournament, int) and self.tournament >= 1,
              "a whole number >= 1"),
-            ("split", self.split, self.split in ("optimal", "greedy"), "'optimal' or 'greedy'"),
-            ("policy", self.policy, self.policy in ("wait", "no_wait", "flexible"),
-             "'wait', 'no_wait' or 'flexible'"),
+            ("split", self.split, self.split in SPLITS, " or ".join(map(repr, SPLITS))),
+            ("policy", self.policy, self.policy in POLICIES, ", ".join(map(repr, POLICIES))),
             ("max_routes", self.max_routes, isinstance(self.max_routes, int) and self.max_routes >= 1,
              "a whole number >= 1"),
             ("nnc_share", self.nnc_share, 0 <= self.nnc_share <= 1, "in [0, 1]"),

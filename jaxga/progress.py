@@ -8,7 +8,19 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import TextIO
+from typing import NamedTuple, TextIO
+
+
+class Progress(NamedTuple):
+    """What :func:`jaxga.solve` tells its ``progress`` callback after each chunk of
+    generations (host values, never traced)."""
+
+    stage: int          # GA stage, 1 for the first; later ones are fleet-descent stages
+    generation: int     # generations done in this stage
+    generations: int    # generations this stage runs at most
+    best_cost: float    # least penalised cost of any run of the batch so far, yuan
+    runs: int           # runs in the batch
+    elapsed_s: float    # wall seconds since the call began (compilation included)
 
 
 class ProgressLine:

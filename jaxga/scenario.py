@@ -24,8 +24,8 @@ import numpy as np
 
 from .errors import ScenarioError
 from .grid import Box, Cylinder, Grid, Obstacle, cell_of, occupancy, reachable
+from .params import POLICIES
 
-POLICIES = ("wait", "no_wait", "flexible")
 OBSTACLE_KINDS = ("building", "no_fly")
 CONNECTIVITIES = (26, 6)
 # Bounds that keep every later stage in range.

@@ -14,7 +14,8 @@ from jaxga.errors import ParameterError
 from jaxga.generate import format_routes, generate, scenario_text, write_scenario
 from jaxga.grid import cell_of, occupancy, reachable
 from jaxga.plan import parse_routes
-from jaxga.scenario import POLICIES, load_scenario, scenario_from_document
+from jaxga.params import POLICIES
+from jaxga.scenario import load_scenario, scenario_from_document
 from jaxga.scenario_toml import to_toml
 
 SMALL = (40, 40, 20)  # cells: a small map keeps the A* part of each test well under a second

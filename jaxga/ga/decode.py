@@ -24,13 +24,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..params import SPLITS
 from .instance import Instance
 from .routes import (
     accumulate, at_candidates, candidates, empty_route, extend, fleet_penalty, is_feasible,
     no_wait_offsets, open_scan, route_cost, stops_along,
 )
-
-SPLITS = ("optimal", "greedy")
 
 
 class Decoded(NamedTuple):

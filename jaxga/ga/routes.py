@@ -35,7 +35,6 @@ from .instance import Instance
 # float32 slack: seconds for starts against window bounds, a fraction for the battery.
 TIME_TOL = 1e-3
 BATTERY_TOL = 1e-6
-POLICIES = ("wait", "no_wait", "flexible")
 
 
 class Stop(NamedTuple):

@@ -13,11 +13,10 @@ import pytest
 from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.ga.decode import decode, routes_of
 from jaxga.ga.instance import make_instance
-from jaxga.params import params_from_scenario, with_overrides
+from jaxga.params import POLICIES, SPLITS, params_from_scenario, with_overrides
 from tests.conftest import random_problem
 
-POLICIES = ("wait", "no_wait", "flexible")
-COMBINATIONS = [(split, policy) for split in ("optimal", "greedy") for policy in POLICIES]
+COMBINATIONS = [(split, policy) for split in SPLITS for policy in POLICIES]
 
 
 @functools.cache
