@@ -40,11 +40,11 @@ class ProgressLine:
         self.stage = 1
         self.last = 0
 
-    def __call__(self, done: int, total: int) -> None:
-        if done < self.last:  # the next GA stage of a fleet descent began
-            self.stage += 1
+    def __call__(self, update: Progress) -> None:
+        done, total = update.generation, update.generations
+        if update.stage != self.stage:  # the next GA stage of a fleet descent began
+            self.stage = update.stage
             self.started = time.perf_counter()
-        self.last = done
         elapsed = time.perf_counter() - self.started
         eta = elapsed / done * (total - done) if done else float("nan")
         width = 24

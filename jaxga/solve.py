@@ -36,6 +36,7 @@ from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound, route_points_bound
 from .memory import check_fits, program_bytes
 from .plan import Plan
+from .progress import Progress
 from .scenario import Scenario, load_scenario, shipped_scenarios
 
 BASE_SEED = 0
@@ -190,7 +191,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
           time_limit: float | None = None, patience: int | None = None,
           descend: bool = True, descent_attempts: int = DESCENT_ATTEMPTS,
-          chunk: int = DEFAULT_CHUNK, progress: Callable[[int, int], None] | None = None,
+          chunk: int = DEFAULT_CHUNK, progress: Callable[[Progress], None] | None = None,
           checkpoint: str | Path | None = None, resume: bool = False) -> "Result":
     """Run the GA for every (parameter setting, seed) in one batched call.
 
@@ -226,8 +227,9 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         chunk: generations per compiled call; checks, progress and stops happen between
             chunks. It changes no result, except where a time limit or patience stops a
             stage (at the end of a chunk).
-        progress: called as ``progress(generations_done, generations)`` after each chunk
-            (of each stage).
+        progress: called with a :class:`~jaxga.progress.Progress` record (stage, generations
+            done and planned in it, best penalised cost so far, runs, elapsed seconds) after
+            each chunk of each stage.
         checkpoint: a ``.npz`` file rewritten after every chunk with all this call needs to
             go on after an interruption (see :mod:`jaxga.checkpoint`).
         resume: go on from ``checkpoint`` when it exists (it must come from the same
@@ -243,6 +245,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         >>> r.batch_shape
         (2, 2)
     """
+    started = time.perf_counter()
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
     seed_values, shape, settings, run_params, config = check_arguments(
@@ -308,7 +311,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             stage_keys = jax.vmap(jax.random.fold_in, in_axes=(0, None))(keys, len(stages))
         else:
             stage_params, stage_keys = per_run, keys
-        trial = batch.run(stage_keys, stage_params, remaining, patience, progress,
+        trial = batch.run(stage_keys, stage_params, remaining, patience,
+                          _reporter(progress, len(stages) + 1, len(per_run), started),
                           resume=current, snapshot=save)
         current = None
         trial_plans = _score(scenario, fm, config, trial.tour, trial.starts, per_run)
@@ -346,6 +350,16 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
                   best_history=arrays["best_history"], mean_history=arrays["mean_history"],
                   plans=plans, stages=len(stages), request=request, memory_bytes=batch.memory_bytes,
                   compile_s=batch.compile_s, run_s=sum(s.run_s for s in stages))
+
+
+def _reporter(progress: Callable[[Progress], None] | None, stage: int, runs: int,
+              started: float) -> Callable[[int, int, float], None] | None:
+    """The chunk callback of one stage: ``progress`` fed a :class:`Progress` record."""
+    if progress is None:
+        return None
+    return lambda done, total, best: progress(Progress(
+        stage=stage, generation=done, generations=total, best_cost=best, runs=runs,
+        elapsed_s=time.perf_counter() - started))
 
 
 def _check_float32_range(settings, run_params: list[Params], distances) -> None:
@@ -539,7 +553,7 @@ class _Batch:
                           "best": best, "mean": mean, "tour": tour, "starts": starts,
                           "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
-                progress(done, generations)
+                progress(done, generations, float(best[:, -1].min()))
         return _Stage(tour=tour, starts=starts, cost=cost, best_history=best, mean_history=mean,
                       generations_done=done, run_s=run_s)
 

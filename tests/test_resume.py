@@ -36,8 +36,8 @@ def test_an_interrupted_solve_resumes_to_the_same_result(open20, tmp_path):
     path = tmp_path / "run.npz"
     calls = []
 
-    def interrupt(done, total):
-        calls.append(done)
+    def interrupt(update):
+        calls.append(update.generation)
         if len(calls) == 5:  # 3 chunks in stage 1, then the second chunk of stage 2
             raise KeyboardInterrupt
 
@@ -46,11 +46,11 @@ def test_an_interrupted_solve_resumes_to_the_same_result(open20, tmp_path):
     assert path.is_file()
     seen = []
     resumed = solve(open20, checkpoint=path, resume=True,
-                    progress=lambda done, total: seen.append(done), **RUN)
+                    progress=lambda u: seen.append(u.generation), **RUN)
     _same(full, resumed)
     assert seen[0] == 8  # the last chunk of stage 2: nothing before it ran again
     again = []
-    solve(open20, checkpoint=path, resume=True, progress=lambda d, t: again.append(d), **RUN)
+    solve(open20, checkpoint=path, resume=True, progress=lambda u: again.append(u.generation), **RUN)
     assert again == []  # a finished checkpoint computes nothing
 
 

@@ -134,8 +134,9 @@ def test_stopping_rules(open20):
     seen = []
     quick = solve(open20, seeds=[5], population=30, generations=40, chunk=4, time_limit=1e-9,
                   descend=False,
-                  progress=lambda done, total: seen.append((done, total)))
-    assert quick.generations_done == 4 and seen == [(4, 40)]
+                  progress=seen.append)
+    assert quick.generations_done == 4 and [u[:3] for u in seen] == [(1, 4, 40)]
+    assert seen[0].runs == 1 and seen[0].best_cost == pytest.approx(quick.best_history[0, -1])
     assert quick.best_history.shape == (1, 5)
     patient = solve(open20, seeds=[5], population=30, generations=400, chunk=4, patience=8,
                     descend=False)

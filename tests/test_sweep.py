@@ -11,7 +11,7 @@ import pytest
 from jaxga.cli import main
 from jaxga.compare import compare
 from jaxga.errors import ParameterError
-from jaxga.progress import ProgressLine, wanted
+from jaxga.progress import Progress, ProgressLine, wanted
 from jaxga.solve import lowering_count
 from jaxga.stats import mean_ci, success_rate, summarise
 from jaxga.sweep import sweep, sweep_settings
@@ -114,8 +114,8 @@ def test_progress_line():
     """The progress line shows generations, runs and an ETA, and ends with a newline."""
     stream = io.StringIO()
     line = ProgressLine(160, "sweep f20", stream)
-    line(100, 200)
-    line(200, 200)
+    line(Progress(1, 100, 200, 310.0, 160, 5.0))
+    line(Progress(1, 200, 200, 302.5, 160, 10.0))
     text = stream.getvalue()
     assert "generation 100/200" in text and "160 run(s)" in text and "ETA" in text
     assert text.endswith("\n")
