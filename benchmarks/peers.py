@@ -6,7 +6,7 @@ population 300 x 200 generations, the paper's GA alone (jaxga's fleet descent of
 peers have none). Measured in one process:
 
 (a) the 160 runs as one ``jaxga.sweep`` call (every run timed);
-(b) the same runs one ``jaxga.solve(seeds=[seed], params=setting)`` call each, through the one
+(b) the same runs one ``jaxga.solve(seeds=[seed], overrides=setting)`` call each, through the one
     compiled B = 1 program (compile reported apart), for the first ``--alone-runs`` runs;
 (c) the same GA in plain NumPy (:mod:`numpy_ga`) for the first ``--numpy-runs`` runs;
 (d) the same GA in DEAP (:mod:`deap_ga`) for the first ``--deap-runs`` runs.
@@ -133,7 +133,7 @@ def one_by_one(scenario, fm, settings, runs, result) -> dict:
     per_run, compile_s, plans, same = [], 0.0, [], 0
     for k, seed in runs:
         clock = time.perf_counter()
-        r = jaxga.solve(scenario, seeds=[seed], params=settings[k], population=POPULATION,
+        r = jaxga.solve(scenario, seeds=[seed], overrides=settings[k], population=POPULATION,
                         generations=GENERATIONS, descend=False, flight_map=fm)
         per_run.append(time.perf_counter() - clock - r.compile_s)
         compile_s += r.compile_s

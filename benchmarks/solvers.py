@@ -250,7 +250,7 @@ def jaxga_records(scenario, fm, settings, policy: str, split: str, descend: bool
                   ) -> list[dict]:
     """Per setting: jaxga's best of 10 seeds (all settings in one batched call), scored, with
     the call's GA run time shared out per setting."""
-    result = jaxga.solve(scenario, seeds=SEEDS, params=settings, population=POPULATION,
+    result = jaxga.solve(scenario, seeds=SEEDS, overrides=settings, population=POPULATION,
                          generations=GENERATIONS, policy=policy, split=split, descend=descend,
                          flight_map=fm)
     base = params_from_scenario(scenario)

@@ -32,7 +32,7 @@ from .plan import Plan as Plan
 from .scenario import Scenario as Scenario
 from .scenario import load_scenario as load_scenario
 from .scenario import shipped_scenarios as shipped_scenarios
-from .solve import Result as Result
+from .result import Result as Result
 from .solve import repeat as repeat
 from .solve import solve as solve
 from .sweep import Sweep as Sweep

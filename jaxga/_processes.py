@@ -4,7 +4,7 @@ After ``jax.distributed.initialize``, ``jax.devices()`` spans every process and 
 makes the same :func:`jaxga.solve` call. The run axis is laid over all the devices; every
 process holds the whole batch's inputs and cuts the shards of its own devices from them
 (``jax.make_array_from_callback``), and the results are gathered back to every process
-(``process_allgather``), so each one returns the full :class:`~jaxga.solve.Result`. With one
+(``process_allgather``), so each one returns the full :class:`~jaxga.result.Result`. With one
 process these are plain ``jax.device_put`` and ``np.asarray``.
 """
 

@@ -29,7 +29,8 @@ from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
 from .scenario import load_scenario, shipped_scenarios
-from .solve import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check_arguments, repeat, solve
+from .request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check
+from .solve import repeat, solve
 from .sweep import sweep, sweep_settings
 
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
@@ -363,11 +364,11 @@ def _check(args, scenario, params, base=None) -> None:
     """Check the GA options and parameters before anything is printed or run."""
     if base is not None:
         with_overrides(params_from_scenario(scenario), base)
-    check_arguments(scenario, variant=getattr(args, "variant", "hybrid"), seeds=_seeds(args),
-                    seed_start=args.seed_start, params=params, population=args.population,
-                    generations=args.generations, split=args.split, policy=args.policy,
-                    time_limit=args.time_limit, patience=args.patience,
-                    descent_attempts=args.descent_attempts)
+    check(scenario, variant=getattr(args, "variant", "hybrid"), seeds=_seeds(args),
+          seed_start=args.seed_start, overrides=params, population=args.population,
+          generations=args.generations, split=args.split, policy=args.policy,
+          time_limit=args.time_limit, patience=args.patience,
+          descent_attempts=args.descent_attempts)
 
 
 def _solve_options(args, scenario, runs_per_seed: int = 1) -> dict:
@@ -429,7 +430,7 @@ def _solve(args) -> int:
         _check(args, scenario, overrides)
         options = _solve_options(args, scenario)
         _warn_findings(scenario, overrides, options["flight_map"])
-        result = solve(scenario, variant=args.variant, params=overrides, **options)
+        result = solve(scenario, variant=args.variant, overrides=overrides, **options)
     best = result.plan()
     if args.out:
         _write_solve_outputs(result, best, Path(args.out))
@@ -512,7 +513,7 @@ def _compare(args) -> int:
     _check(args, scenario, overrides)
     options = _solve_options(args, scenario)
     _warn_findings(scenario, overrides, options["flight_map"])
-    comparison = compare(scenario, params=overrides, **options)
+    comparison = compare(scenario, overrides=overrides, **options)
     if args.out:
         out = Path(args.out)
         write_json(out / "compare.json", comparison.to_json())

@@ -10,13 +10,14 @@ from typing import Any
 import numpy as np
 
 from .params import VARIANTS
-from .solve import Result, solve
+from .result import Result
+from .solve import solve
 from .stats import summarise
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Comparison:
-    """One :class:`~jaxga.solve.Result` per variant, same seeds and parameters."""
+    """One :class:`~jaxga.result.Result` per variant, same seeds and parameters."""
 
     results: dict[str, Result]
 
@@ -69,11 +70,13 @@ def compare(scenario, *, variants: Sequence[str] = VARIANTS, seeds: int | Sequen
         >>> [row["variant"] for row in c.rows()]
         ['hybrid', 'aga', 'sga']
     """
-    def own(variant):
-        if checkpoint is None:
-            return None
-        path = Path(checkpoint)
-        return path.with_name(f"{path.stem}-{variant}{path.suffix}")
-
-    return Comparison({v: solve(scenario, variant=v, seeds=seeds, checkpoint=own(v), **solve_options)
+    return Comparison({v: solve(scenario, variant=v, seeds=seeds,
+                                checkpoint=checkpoint and variant_checkpoint(checkpoint, v),
+                                **solve_options)
                        for v in variants})
+
+
+def variant_checkpoint(checkpoint: str | Path, variant: str) -> Path:
+    """The checkpoint file of one variant of a comparison checkpointed to ``checkpoint``."""
+    path = Path(checkpoint)
+    return path.with_name(f"{path.stem}-{variant}{path.suffix}")

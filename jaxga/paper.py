@@ -19,7 +19,7 @@ from .compare import compare
 from .evaluate import evaluate
 from .params import POLICIES
 from .scenario import load_scenario
-from .solve import lowering_count
+from .batch import lowering_count
 from .sweep import sweep
 
 # The paper's reported figures (section 4), for comparison only: never used for tuning.

@@ -106,7 +106,7 @@ def plan_report(plan: Plan) -> str:
 
 
 def runs_table(result) -> str:
-    """One line per run of a :class:`jaxga.solve.Result`: seed, setting, cost, UAVs, distance,
+    """One line per run of a :class:`jaxga.result.Result`: seed, setting, cost, UAVs, distance,
     violations, convergence generation."""
     names = list(dict.fromkeys(k for setting in result.settings for k in setting))
     rows = [[r["seed"], *[f"{r['params'][k]:g}" if k in r["params"] else "-" for k in names],

@@ -17,7 +17,8 @@ import numpy as np
 from .errors import ParameterError
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
 from .scenario import load_scenario
-from .solve import Result, solve
+from .result import Result
+from .solve import solve
 from .stats import summarise
 
 MODES = ("one-at-a-time", "grid")
@@ -72,7 +73,7 @@ class Sweep:
     """A sweep's runs and their summaries.
 
     Attributes:
-        result: the batched :class:`~jaxga.solve.Result` (batch shape (settings, seeds)).
+        result: the batched :class:`~jaxga.result.Result` (batch shape (settings, seeds)).
         values: parameter name -> the values tried.
         mode: ``one-at-a-time`` or ``grid``.
         varied: for each setting, the parameters it varies (SPEC 9's ``params``).
@@ -164,5 +165,5 @@ def sweep(scenario, values: Mapping[str, Sequence[float]], *, seeds: int | Seque
     with_overrides(params_from_scenario(scenario), base or {})
     settings = sweep_settings(values, mode, base)
     varied = [{k: v for k, v in s.items() if k in values} for s in settings]
-    result = solve(scenario, seeds=seeds, params=settings, **solve_options)
+    result = solve(scenario, seeds=seeds, overrides=settings, **solve_options)
     return Sweep(result=result, values=swept_values(values), mode=mode, varied=varied)

@@ -64,7 +64,7 @@ def test_a_checkpoint_of_another_run_is_refused(open20, tmp_path):
     with pytest.raises(CheckpointError, match="belongs to another run"):
         solve(open20, checkpoint=path, resume=True, **{**short, "descent_attempts": 2})
     with pytest.raises(CheckpointError, match=str(path)):
-        solve(open20, checkpoint=path, resume=True, params={"speed": 1.0}, **short)
+        solve(open20, checkpoint=path, resume=True, overrides={"speed": 1.0}, **short)
 
 
 def _outputs(folder):

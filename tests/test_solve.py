@@ -8,7 +8,8 @@ import pytest
 import jaxga
 from jaxga.errors import JaxgaError, ParameterError
 from jaxga.evaluate import penalised_cost
-from jaxga.solve import lowering_count, solve
+from jaxga.batch import lowering_count
+from jaxga.solve import solve
 
 SMALL = dict(population=30, generations=8, descend=False)  # the paper's GA: one stage
 
@@ -28,7 +29,7 @@ def test_same_seed_alone_or_in_a_batch(alone, batch, open20):
     np.testing.assert_array_equal(alone.tours[0], batch.tours[1])
     np.testing.assert_array_equal(alone.best_history[0], batch.best_history[1])
     np.testing.assert_array_equal(alone.mean_history[0], batch.mean_history[1])
-    within_settings = solve(open20, seeds=[5], params={"fixed": [100.0, 50.0, 200.0]}, **SMALL)
+    within_settings = solve(open20, seeds=[5], overrides={"fixed": [100.0, 50.0, 200.0]}, **SMALL)
     np.testing.assert_array_equal(alone.tours[0], within_settings.tours[0, 0])
     np.testing.assert_array_equal(alone.best_history[0], within_settings.best_history[0, 0])
 
@@ -54,9 +55,9 @@ def test_elitism_best_never_rises(batch):
 
 def test_new_parameter_values_do_not_recompile(open20):
     """A second call with other values of the same shapes reuses the compiled program."""
-    solve(open20, seeds=1, params={"speed": [0.5, 1.0, 2.0]}, **SMALL)
+    solve(open20, seeds=1, overrides={"speed": [0.5, 1.0, 2.0]}, **SMALL)
     before = lowering_count()
-    other = solve(open20, seeds=1, params={"speed": [0.7, 0.9, 1.1], "penalty_scale": 2.0}, **SMALL)
+    other = solve(open20, seeds=1, overrides={"speed": [0.7, 0.9, 1.1], "penalty_scale": 2.0}, **SMALL)
     assert lowering_count() == before
     assert other.compile_s < 0.5
     assert [s["speed"] for s in other.settings] == [0.7, 0.9, 1.1]
@@ -105,9 +106,9 @@ def test_other_variant_split_and_policy_run(open20, split, policy):
     (dict(population=1), "population"),
     (dict(variant="ga"), "variant"),
     (dict(split="best"), "split"),
-    (dict(params={"speeed": 1.0}), "speeed"),
-    (dict(params={"speed": [1.0, 2.0], "fixed": [1.0, 2.0, 3.0]}), "broadcast"),
-    (dict(params={"fleet": 2.5}), "fleet"),
+    (dict(overrides={"speeed": 1.0}), "speeed"),
+    (dict(overrides={"speed": [1.0, 2.0], "fixed": [1.0, 2.0, 3.0]}), "broadcast"),
+    (dict(overrides={"fleet": 2.5}), "fleet"),
 ])
 def test_bad_arguments_are_named(open20, kwargs, words):
     """Bad arguments raise the library's own error naming the argument."""
@@ -148,7 +149,7 @@ def test_stopping_rules(open20):
 def test_list_of_settings(open20):
     """A list of settings overrides only what each names: service=40 sets point 1's 60 s too,
     while a speed-only setting keeps it."""
-    r = solve(open20, seeds=1, params=[{"speed": 1.5}, {"service": 40.0}], **SMALL)
+    r = solve(open20, seeds=1, overrides=[{"speed": 1.5}, {"service": 40.0}], **SMALL)
     assert r.batch_shape == (2, 1)
     assert float(r.params[0].service[0]) == 60.0 and float(r.params[1].service[0]) == 40.0
     assert float(r.params[1].speed) == pytest.approx(0.8)
@@ -238,7 +239,7 @@ def test_extreme_parameters_stay_finite_and_agree_with_the_oracle(open20, settin
     oracle's penalised cost to float32 precision."""
     import json
 
-    r = solve(open20, seeds=1, population=20, generations=3, params=setting, descend=False)
+    r = solve(open20, seeds=1, population=20, generations=3, overrides=setting, descend=False)
     plan = r.plans[0]
     assert penalised_cost(plan, r.flight_map.distances, r.params[0]) == pytest.approx(
         float(r.fitness.reshape(-1)[0]), rel=1e-5)
@@ -249,4 +250,4 @@ def test_extreme_parameters_stay_finite_and_agree_with_the_oracle(open20, settin
 def test_values_beyond_float32_are_refused(open20):
     """A parameter beyond the engine's range is refused, named, before anything runs."""
     with pytest.raises(ParameterError, match="late_per_s.*float32"):
-        solve(open20, seeds=1, params={"late_per_s": 1e40}, **SMALL)
+        solve(open20, seeds=1, overrides={"late_per_s": 1e40}, **SMALL)

@@ -12,7 +12,7 @@ from jaxga.cli import main
 from jaxga.compare import compare
 from jaxga.errors import ParameterError
 from jaxga.progress import Progress, ProgressLine, wanted
-from jaxga.solve import lowering_count
+from jaxga.batch import lowering_count
 from jaxga.stats import mean_ci, success_rate, summarise
 from jaxga.sweep import sweep, sweep_settings
 

@@ -60,9 +60,11 @@ def _fitness(tours, inst: Instance, config: Config):
     return jax.lax.map(one, tours, batch_size=config.decode_tile)
 
 
-def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAState:
+def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
+         initial: jax.Array | None = None) -> GAState:
     """Generation 0: random tours; with ``ga.nnc_init``, the first ``config.seeded`` are NNC
-    tours instead (the first one the plain rule, the others randomised)."""
+    tours instead (the first one the plain rule, the others randomised); the warm-start tours
+    ``initial`` (M, n) int32, if any, take the last M places."""
     k_nnc, k_random, k_next = jax.random.split(key, 3)
     n, size = inst.n, config.population
     population = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
@@ -72,6 +74,8 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config) -> GAStat
             jax.random.split(k_nnc, config.seeded), jnp.arange(config.seeded) > 0)
         head = jnp.where(ga.nnc_init, seeded, population[: config.seeded])
         population = population.at[: config.seeded].set(head)
+    if initial is not None and initial.shape[0]:
+        population = population.at[size - initial.shape[0]:].set(initial)
     return GAState(population=population, cost=_fitness(population, inst, config), key=k_next)
 
 

@@ -1,0 +1,212 @@
+"""A batch of runs on the devices: compiled programs, device layout, chunks of generations.
+
+:class:`Batch` compiles the engine's start and advance programs once per static
+:class:`~jaxga.params.Config` and set of array shapes (cached for the process), lays the
+run axis over every device of every process (see :mod:`jaxga._processes`), and runs one GA
+stage of every run in chunks of generations (:meth:`Batch.run`): checks, stopping criteria,
+progress and checkpoints happen between chunks, on the host, and change no result.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._processes import agreed_seconds, fetch, put
+from .astar import FlightMap
+from .ga.engine import GAState, advance, best_so_far, init
+from .ga.instance import make_instance
+from .memory import check_fits, program_bytes
+from .params import Config, GAParams, Params
+from .penalty import violation_weight
+from .stop import Criterion, Status
+
+_compiled_programs: dict[Any, Any] = {}
+_lowerings = 0
+
+
+def lowering_count() -> int:
+    """How many batched GA programs this process has traced and compiled."""
+    return _lowerings
+
+
+def _start_batch(keys, distances, params, ga, initial, config: Config):
+    def one(key, p):
+        inst = make_instance(distances, p)
+        state = init(key, inst, ga, config, initial)
+        return state, (state.cost.min(), state.cost.mean(), *best_so_far(state, inst, config))
+
+    return jax.vmap(one)(keys, params)
+
+
+def _advance_batch(state, done, distances, params, ga, config: Config, length: int):
+    return jax.vmap(lambda s, p: advance(s, done, make_instance(distances, p), ga, config, length),
+                    in_axes=(0, 0))(state, params)
+
+
+def _program(function, static: dict, args):
+    """``function`` compiled for these static arguments and argument shapes, on first use;
+    with the bytes it needs on all local devices."""
+    global _lowerings
+    signature = (function.__name__, tuple(sorted(static.items())), jax.tree.structure(args),
+                 tuple((x.shape, str(x.dtype)) for x in jax.tree.leaves(args)))
+    if signature not in _compiled_programs:
+        _lowerings += 1
+        jitted = jax.jit(function, static_argnames=tuple(static))
+        compiled = jitted.lower(*args, **static).compile()
+        _compiled_programs[signature] = compiled, program_bytes(compiled, jax.local_device_count())
+    return _compiled_programs[signature]
+
+
+def layout(count: int):
+    """(padded batch size, sharding of the run axis, replicated sharding) over the devices
+    of every process; None shardings on a single device."""
+    devices = jax.devices()
+    if len(devices) == 1:
+        return count, None, None
+    mesh = jax.sharding.Mesh(np.array(devices), ("runs",))
+    padded = -(-count // len(devices)) * len(devices)
+    return (padded, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("runs")),
+            jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+    """One GA stage of every run of a batch (NumPy arrays, leading axis: runs)."""
+
+    tour: np.ndarray          # (R, n) best tour of each run
+    starts: np.ndarray        # (R, n) bool route starts of that tour
+    cost: np.ndarray          # (R,) penalised cost the GA saw, yuan
+    best_history: np.ndarray  # (R, G + 1) best penalised cost so far per generation
+    mean_history: np.ndarray  # (R, G + 1) mean penalised cost per generation
+    generations_done: int
+    run_s: float
+
+
+@dataclasses.dataclass
+class Batch:
+    """The compiled programs and device layout of a batch of ``runs`` runs."""
+
+    flight_map: FlightMap
+    distances: jax.Array  # (n+1, n+1) float32 metres, on the devices
+    ga: GAParams
+    initial: jax.Array  # (M, n) int32 warm-start tours of the first stage (M may be 0)
+    config: Config
+    runs: int
+    padded: int
+    across: Any
+    replicated: Any
+    chunk: int
+    compile_s: float = 0.0
+    memory_bytes: int = 0
+
+    @classmethod
+    def build(cls, fm: FlightMap, config: Config, ga: GAParams, initial: np.ndarray, runs: int,
+              chunk: int) -> Batch:
+        padded, across, replicated = layout(runs)
+        distances = jnp.asarray(fm.distances, jnp.float32)
+        ga = jax.tree.map(jnp.asarray, ga)
+        initial = jnp.asarray(initial, jnp.int32)
+        if across is not None:
+            distances, ga, initial = put((distances, ga, initial), replicated)
+        return cls(fm, distances, ga, initial, config, runs, padded, across, replicated,
+                   min(chunk, max(config.generations, 1)))
+
+    def _program(self, function, static: dict, args):
+        """The compiled program, refused when the machine lacks the memory it needs."""
+        clock = time.perf_counter()
+        program, needed = _program(function, static, args)
+        self.compile_s += time.perf_counter() - clock
+        if needed > self.memory_bytes and jax.default_backend() == "cpu":
+            # Host devices share the machine's memory; checked once per program, before it
+            # first runs (later, the batch's own buffers count as used).
+            check_fits(needed, self.runs, self.config.population)
+        self.memory_bytes = max(self.memory_bytes, needed)
+        return program
+
+    def _pad(self, rows) -> jax.Array:
+        """Rows of the real runs padded to the device multiple with copies of the last."""
+        rows = np.asarray(rows)
+        extra = self.padded - self.runs
+        return jnp.asarray(np.concatenate([rows, np.repeat(rows[-1:], extra, axis=0)]))
+
+    def _start(self, keys, batched, warm: bool):
+        """Generation 0 of every run: (state, best, mean, tour, starts, cost)."""
+        initial = self.initial if warm else self.initial[:0]
+        args = (keys, self.distances, batched, self.ga, initial)
+        start = self._program(_start_batch, {"config": self.config}, args)
+        clock = time.perf_counter()
+        state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
+        seconds = agreed_seconds(time.perf_counter() - clock)
+        rows = [fetch(x)[: self.runs] for x in (best0, mean0, tour, starts, cost)]
+        return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
+
+    def _resumed(self, saved: dict):
+        """The state of a checkpointed stage in progress, laid out as at its start."""
+        state = GAState(population=self._pad(saved["population"]),
+                        cost=self._pad(saved["population_cost"]),
+                        key=jax.random.wrap_key_data(self._pad(saved["key_data"])))
+        return state if self.across is None else put(state, self.across)
+
+    def run(self, keys, per_run: list[Params], stop: Criterion | None, run_s_before: float,
+            progress: Callable[[int, int, float], None] | None, *, warm: bool = False,
+            resume: dict | None = None,
+            snapshot: Callable[[dict], None] | None = None) -> Stage:
+        """One GA stage of every run (keys (R,), one Params each), in chunks of generations.
+
+        Args:
+            stop: checked after every chunk (``run_s_before``: GA seconds of earlier stages).
+            progress: called as ``progress(generations done, generations, best cost)``.
+            warm: start from the batch's warm-start tours.
+            resume: a snapshot to go on from; ``snapshot`` is called with one after every
+                chunk (see :class:`jaxga.checkpoint.Checkpoint`'s ``current``).
+        """
+        runs, generations = self.runs, self.config.generations
+        extra = self.padded - runs
+        batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32),
+                               *per_run, *[per_run[-1]] * extra)
+        keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
+        if self.across is not None:
+            keys, batched = put((keys, batched), self.across)
+        weight = np.array([violation_weight(np, self.flight_map.distances, p) for p in per_run])
+        if resume is None:
+            state, best, mean, tour, starts, cost, run_s = self._start(keys, batched, warm)
+            done, stopped = 0, False
+        else:
+            state = self._resumed(resume)
+            best, mean = resume["best"], resume["mean"]
+            tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
+            done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
+        while done < generations and not stopped:
+            counter = jnp.asarray(done, jnp.int32)
+            if self.replicated is not None:
+                counter = put(counter, self.replicated)
+            args = (state, counter, self.distances, batched, self.ga)
+            program = self._program(_advance_batch, {"config": self.config, "length": self.chunk},
+                                    args)
+            clock = time.perf_counter()
+            state, out = jax.block_until_ready(program(*args))
+            run_s += agreed_seconds(time.perf_counter() - clock)
+            steps = min(self.chunk, generations - done)
+            done += steps
+            best = np.concatenate([best, fetch(out.best)[:runs, :steps]], axis=1)
+            mean = np.concatenate([mean, fetch(out.mean)[:runs, :steps]], axis=1)
+            tour, starts, cost = (fetch(x)[:runs] for x in (out.tour, out.starts, out.cost))
+            stopped = stop is not None and stop.ends_stage(
+                Status(run_s_before + run_s, done, best, weight))
+            if snapshot is not None:
+                snapshot({"population": fetch(state.population)[:runs],
+                          "population_cost": fetch(state.cost)[:runs],
+                          "key_data": fetch(jax.random.key_data(state.key))[:runs],
+                          "best": best, "mean": mean, "tour": tour, "starts": starts,
+                          "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
+            if progress is not None:
+                progress(done, generations, float(best[:, -1].min()))
+        return Stage(tour=tour, starts=starts, cost=cost, best_history=best, mean_history=mean,
+                     generations_done=done, run_s=run_s)

@@ -1,0 +1,223 @@
+"""A solve request: the checked arguments of a :func:`jaxga.solve` call and their record.
+
+:func:`check` validates every argument once, at the boundary (one-line errors naming the
+argument and its value), and returns a :class:`Checked` request; :func:`record` writes the
+JSON-able record that results carry and :func:`jaxga.repeat` reads back
+(:func:`arguments_of`). :data:`RECORDED` is the one list of the arguments a record holds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from . import __version__
+from .checkpoint import fingerprint
+from .errors import JaxgaError, ParameterError
+from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
+from .scenario import Scenario, shipped_scenarios
+from .stop import Criterion
+
+MAX_SEED = 2**32 - 1
+DEFAULT_CHUNK = 10
+DESCENT_ATTEMPTS = 3
+RECORDED = ("variant", "seeds", "params", "population", "generations", "split", "policy",
+            "tournament", "generation_gap", "nnc_share", "descend", "descent_attempts",
+            "patience", "time_limit")
+"""The :func:`jaxga.solve` arguments a request record holds (besides the scenario, the GA
+parameters and the warm start), in the record's order."""
+
+Settings = Mapping[str, Any] | Sequence[Mapping[str, float]] | None
+
+
+class Checked(NamedTuple):
+    """A request whose arguments passed every check."""
+
+    seeds: np.ndarray                  # (S,) int64 seeds
+    settings_shape: tuple[int, ...]    # shape of the parameter settings
+    settings: list[dict[str, float]]   # one override mapping per setting, flat in C order
+    run_params: list[Params]           # the parameters of each setting (float64)
+    config: Config                     # the static choices (before solve() tunes the layout)
+
+
+def settings_list(overrides: Settings) -> tuple[tuple[int, ...], list[dict[str, float]]]:
+    """The parameter settings of a batch, as (settings shape, one override dict per setting in
+    C order).
+
+    ``overrides`` is either a mapping of names to numbers or arrays, broadcast together
+    (shape: the broadcast shape), or a sequence of override mappings, one per setting (shape
+    (S,)); a setting leaves every parameter it does not name at the scenario's value.
+    """
+    if overrides is None:
+        return (), [{}]
+    if isinstance(overrides, Mapping):
+        arrays = {}
+        for name, value in overrides.items():
+            try:
+                arrays[name] = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ParameterError(f"parameter {name!r}: expected numbers (got {value!r})") from None
+        try:
+            shape = np.broadcast_shapes(*(a.shape for a in arrays.values())) if arrays else ()
+        except ValueError:
+            shapes = ", ".join(f"{k}: {a.shape}" for k, a in arrays.items())
+            raise ParameterError(f"parameters: value shapes do not broadcast ({shapes})") from None
+        arrays = {k: np.broadcast_to(a, shape) for k, a in arrays.items()}
+        return shape, [{k: float(a[i]) for k, a in arrays.items()} for i in np.ndindex(shape)]
+    settings = [dict(s) for s in overrides]
+    if not settings:
+        raise ParameterError("parameters: the list of settings is empty")
+    return (len(settings),), settings
+
+
+def seed_list(seeds: int | Sequence[int], seed_start: int = 0) -> np.ndarray:
+    """The seeds of a request: ``seed_start .. seed_start + seeds - 1``, or the list given."""
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        if seeds < 1:
+            raise JaxgaError(f"seeds: must be at least 1 (got {seeds!r})")
+        values = np.arange(seed_start, seed_start + int(seeds))
+    else:
+        values = np.asarray(list(seeds))
+        if values.ndim != 1 or len(values) == 0 or not np.issubdtype(values.dtype, np.integer):
+            raise JaxgaError(f"seeds: expected a count or a list of whole numbers (got {seeds!r})")
+    values = values.astype(np.int64)
+    outside = values[(values < 0) | (values > MAX_SEED)]
+    if outside.size:
+        raise JaxgaError(f"seeds: must lie in 0 .. {MAX_SEED} (the PRNG folds in 32 bits; "
+                         f"got {int(outside[0])})")
+    return values
+
+
+def _positive_or_none(name: str, value: float | None) -> None:
+    if value is not None and not (isinstance(value, (int, float)) and value > 0):
+        raise JaxgaError(f"{name}: must be a positive number (got {value!r})")
+
+
+def check(scenario: Scenario, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
+          seed_start: int = 0, overrides: Settings = None, population: int = 300,
+          generations: int = 200, split: str = "optimal", policy: str | None = None,
+          tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
+          time_limit: float | None = None, patience: int | None = None,
+          descent_attempts: int = DESCENT_ATTEMPTS, chunk: int = DEFAULT_CHUNK,
+          stop: Criterion | None = None) -> Checked:
+    """Check :func:`jaxga.solve`'s arguments (cheaply: nothing is compiled or run).
+
+    Raises:
+        JaxgaError: naming the first bad argument and its value.
+    """
+    _positive_or_none("time_limit", time_limit)
+    _positive_or_none("patience", patience)
+    for name, value in (("chunk", chunk), ("descent_attempts", descent_attempts)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise JaxgaError(f"{name}: must be a whole number >= 1 (got {value!r})")
+    if stop is not None and not isinstance(stop, Criterion):
+        raise JaxgaError(f"stop: expected a criterion of jaxga.stop (got {stop!r})")
+    seed_values = seed_list(seeds, seed_start)
+    shape, settings = settings_list(overrides)
+    base = params_from_scenario(scenario)
+    run_params = [with_overrides(base, s) for s in settings]
+    variant_ga_params(variant)
+    # More routes than points never help: the fleet's static bound stops at n.
+    max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
+    config = Config(population=population, generations=generations,
+                    generation_gap=generation_gap, tournament=tournament, split=split,
+                    policy=policy or scenario.policy, max_routes=max_routes, nnc_share=nnc_share)
+    return Checked(seed_values, shape, settings, run_params, config)
+
+
+def scenario_source(scenario: Scenario) -> str:
+    """How to load ``scenario`` again: its shipped name, or its file's absolute path."""
+    if scenario.source in shipped_scenarios():
+        return scenario.source
+    return str(Path(scenario.source).resolve())
+
+
+def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settings,
+           initial: list[list[list[int]]], arguments: Mapping[str, Any]) -> dict[str, Any]:
+    """The JSON-able record of a request: the library version, the scenario's source and
+    fingerprint, every argument of :data:`RECORDED` (``arguments`` holds those not in
+    ``checked``), the GA parameters and, when there is one, the warm start (plans as routes
+    of point ids)."""
+    recorded_params = (checked.settings[0] if isinstance(overrides, Mapping)
+                       and not checked.settings_shape
+                       else None if overrides is None else checked.settings)
+    values = {**arguments, "seeds": checked.seeds.tolist(), "params": recorded_params,
+              "policy": checked.config.policy}
+    return {
+        "jaxga": __version__,
+        "scenario": {"source": scenario_source(scenario), "fingerprint": scenario.fingerprint()},
+        **{name: values[name] for name in RECORDED},
+        "ga_params": {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(ga).items()},
+        **({"initial": initial} if initial else {}),
+    }
+
+
+def identity(request: Mapping[str, Any], chunk: int) -> str:
+    """The fingerprint of everything that decides a request's results: its record without
+    the time limit, and the chunk size where patience makes it matter."""
+    return fingerprint({**{k: v for k, v in request.items() if k != "time_limit"},
+                        "chunk": chunk if request["patience"] else None})
+
+
+def arguments_of(request: Mapping[str, Any]) -> tuple[str, str, dict[str, Any]]:
+    """(scenario source, recorded fingerprint, :func:`jaxga.solve` keyword arguments) of a
+    request record.
+
+    Raises:
+        JaxgaError: the record is incomplete.
+    """
+    try:
+        source, recorded = request["scenario"]["source"], request["scenario"]["fingerprint"]
+        # Records from before descent attempts existed made one attempt; none had a warm start.
+        values = {"descent_attempts": 1, **request}
+        arguments = {name: values[name] for name in RECORDED}
+        arguments["overrides"] = arguments.pop("params")
+        arguments["ga_params"] = GAParams(**{k: np.asarray(v)
+                                             for k, v in request["ga_params"].items()})
+        if request.get("initial"):
+            arguments["initial"] = request["initial"]
+    except (KeyError, TypeError) as exc:
+        raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
+    return source, recorded, arguments
+
+
+Routes = Sequence[Sequence[int]]
+
+
+def warm_start(scenario: Scenario, initial) -> tuple[list[list[list[int]]], np.ndarray]:
+    """The warm start of a request: (its plans as routes of point ids, their giant tours
+    (M, n) int32 of point indices 0..n-1, the routes concatenated).
+
+    ``initial`` is None, a :class:`~jaxga.plan.Plan`, one route set (routes of point ids,
+    depot ends optional) or a sequence of those.
+
+    Raises:
+        JaxgaError: a plan misses a point, names one twice, or names an unknown id.
+    """
+    if initial is None:
+        return [], np.zeros((0, scenario.n), np.int32)
+    if hasattr(initial, "routes") or (len(initial) and _is_route(initial[0])):
+        initial = [initial]
+    index_of = {int(pid): k for k, pid in enumerate(scenario.ids)}
+    plans, tours = [], []
+    for m, plan in enumerate(initial):
+        routes = [[int(p) for p in r.points if p] for r in plan.routes] if hasattr(
+            plan, "routes") else [[int(p) for p in r if p] for r in plan]
+        ids = [p for r in routes for p in r]
+        unknown = [p for p in ids if p not in index_of]
+        if unknown or sorted(ids) != sorted(index_of):
+            what = (f"names point {unknown[0]}, which the scenario lacks" if unknown else
+                    "must visit every point of the scenario exactly once")
+            raise JaxgaError(f"initial: plan {m + 1} {what} (got routes {routes})")
+        plans.append(routes)
+        tours.append([index_of[p] for p in ids])
+    return plans, np.asarray(tours, np.int32)
+
+
+def _is_route(item) -> bool:
+    return isinstance(item, Sequence) and all(
+        isinstance(p, (int, np.integer)) and not isinstance(p, bool) for p in item)

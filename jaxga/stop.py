@@ -1,0 +1,137 @@
+"""Stopping criteria of a :func:`jaxga.solve` call, composable with ``|``.
+
+A criterion is checked on the host between chunks of generations (``solve(chunk=...)``), so
+it never touches the compiled program; it holds for a batch when it holds for every run.
+``MaxRuntime`` and ``TargetCost``/``FirstFeasible`` end the whole call; ``NoImprovement``
+ends the GA stage it fires in (a fleet-descent stage may follow; see docs/algorithm.md).
+
+Examples:
+    >>> from jaxga import stop
+    >>> rule = stop.MaxRuntime(60) | stop.TargetCost(302.2325)
+    >>> rule
+    MaxRuntime(60) | TargetCost(302.2325)
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import JaxgaError
+
+
+class Status(NamedTuple):
+    """Where a call stands after a chunk (host values)."""
+
+    run_s: float        # wall seconds of the compiled GA calls so far, all stages
+    generation: int     # generations done in the current stage
+    best: np.ndarray    # (R, g + 1) best penalised cost so far of each run, this stage, yuan
+    weight: np.ndarray  # (R,) each run's penalty per violation: a best below it is feasible
+
+
+class Criterion:
+    """A stopping criterion: ``ends_stage(status)`` and ``ends_call(status)``."""
+
+    def ends_stage(self, status: Status) -> bool:
+        """Whether the current GA stage stops after this chunk."""
+        return self.ends_call(status)
+
+    def ends_call(self, status: Status) -> bool:
+        """Whether the whole call stops after this chunk (no later stage starts)."""
+        return False
+
+    def __or__(self, other: Criterion) -> Criterion:
+        return AnyOf(self, other)
+
+
+class AnyOf(Criterion):
+    """Stops when any of its criteria does."""
+
+    def __init__(self, *criteria: Criterion):
+        for c in criteria:
+            if not isinstance(c, Criterion):
+                raise JaxgaError(f"stop: expected a criterion (got {c!r})")
+        self.criteria = tuple(x for c in criteria
+                              for x in (c.criteria if isinstance(c, AnyOf) else (c,)))
+
+    def ends_stage(self, status: Status) -> bool:
+        return any(c.ends_stage(status) for c in self.criteria)
+
+    def ends_call(self, status: Status) -> bool:
+        return any(c.ends_call(status) for c in self.criteria)
+
+    def __repr__(self) -> str:
+        return " | ".join(map(repr, self.criteria))
+
+
+def _positive(name: str, value, whole: bool = False):
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    ok = ok and value > 0 and (not whole or float(value).is_integer())
+    if not ok:
+        raise JaxgaError(f"{name}: must be a positive {'whole ' if whole else ''}number "
+                         f"(got {value!r})")
+    return value
+
+
+class MaxRuntime(Criterion):
+    """Stops the call after the chunk during which ``seconds`` of GA run time have passed."""
+
+    def __init__(self, seconds: float):
+        self.seconds = _positive("MaxRuntime.seconds", seconds)
+
+    def ends_call(self, status: Status) -> bool:
+        return status.run_s >= self.seconds
+
+    def __repr__(self) -> str:
+        return f"MaxRuntime({self.seconds!r})"
+
+
+class NoImprovement(Criterion):
+    """Stops a stage once no run's best improved during the last ``generations``."""
+
+    def __init__(self, generations: int):
+        self.generations = int(_positive("NoImprovement.generations", generations, whole=True))
+
+    def ends_stage(self, status: Status) -> bool:
+        best = status.best
+        if best.shape[1] <= self.generations:
+            return False
+        return bool((best[:, -1] >= best[:, -1 - self.generations]).all())
+
+    def __repr__(self) -> str:
+        return f"NoImprovement({self.generations})"
+
+
+class TargetCost(Criterion):
+    """Stops the call once every run's best costs at most ``cost`` yuan (within ``rtol``,
+    the float32 engine's rounding): e.g. a known optimum."""
+
+    def __init__(self, cost: float, rtol: float = 1e-5):
+        if not (isinstance(cost, (int, float, np.number)) and np.isfinite(cost)):
+            raise JaxgaError(f"TargetCost.cost: must be a finite number (got {cost!r})")
+        self.cost, self.rtol = float(cost), float(rtol)
+
+    def ends_call(self, status: Status) -> bool:
+        return bool((status.best[:, -1] <= self.cost + self.rtol * abs(self.cost)).all())
+
+    def __repr__(self) -> str:
+        return f"TargetCost({self.cost!r})"
+
+
+class FirstFeasible(Criterion):
+    """Stops the call once every run holds a feasible plan."""
+
+    def ends_call(self, status: Status) -> bool:
+        return bool((status.best[:, -1] < status.weight).all())
+
+    def __repr__(self) -> str:
+        return "FirstFeasible()"
+
+
+def from_options(time_limit: float | None, patience: int | None,
+                 stop: Criterion | None) -> Criterion | None:
+    """The criterion of :func:`jaxga.solve`'s ``time_limit``, ``patience`` and ``stop``."""
+    rules = [c for c in (time_limit and MaxRuntime(time_limit),
+                         patience and NoImprovement(patience), stop) if c]
+    return AnyOf(*rules) if rules else None
