@@ -13,6 +13,7 @@ from ._devices import request_host_devices
 
 request_host_devices()  # before the first import of jax below
 
+from . import stop as stop
 from ._devices import enable_compilation_cache as enable_compilation_cache
 from .astar import FlightMap as FlightMap
 from .compare import Comparison as Comparison
@@ -25,10 +26,19 @@ from .errors import RouteError as RouteError
 from .errors import ScenarioError as ScenarioError
 from .evaluate import evaluate as evaluate
 from .generate import generate as generate
+from .grid import Box as Box
+from .grid import Cylinder as Cylinder
+from .grid import Grid as Grid
+from .params import Config as Config
+from .params import GAParams as GAParams
 from .params import Params as Params
 from .params import params_from_scenario as params_from_scenario
 from .params import with_overrides as with_overrides
 from .plan import Plan as Plan
+from .plan import Route as Route
+from .plan import Violation as Violation
+from .plan import Visit as Visit
+from .progress import Progress as Progress
 from .scenario import Scenario as Scenario
 from .scenario import load_scenario as load_scenario
 from .scenario import shipped_scenarios as shipped_scenarios
@@ -41,17 +51,26 @@ from .versions import show_versions as show_versions
 
 
 __all__ = [
+    "Box",
     "Comparison",
+    "Config",
+    "Cylinder",
     "FlightMap",
+    "GAParams",
+    "Grid",
     "JaxgaError",
     "ParameterError",
     "Params",
     "Plan",
+    "Progress",
     "Result",
+    "Route",
     "RouteError",
     "Scenario",
     "ScenarioError",
     "Sweep",
+    "Violation",
+    "Visit",
     "check_scenario",
     "compare",
     "enable_compilation_cache",
@@ -64,6 +83,7 @@ __all__ = [
     "shipped_scenarios",
     "show_versions",
     "solve",
+    "stop",
     "sweep",
     "with_overrides",
 ]

@@ -86,3 +86,21 @@ def random_problem(rng, n, *, slack=1.0, fleet=3, hard_share=0.2, battery=3000.0
                     tolerance_start=f(np.maximum(start - margin[0], 0)),
                     tolerance_end=f(end + margin[1]), service=f(rng.choice([20.0, 40.0, 60.0], n)))
     return distances, params, np.arange(n + 1)
+
+
+def assert_chart(path, *, min_colours: int = 3) -> None:
+    """``path`` is a PNG chart that a person can read: it decodes, is at least 400 x 300
+    pixels, draws on a tenth of its area or more, and uses ``min_colours`` colours besides
+    the background (data series, not a blank or one-colour image)."""
+    import matplotlib.image
+
+    image = matplotlib.image.imread(path)
+    assert image.ndim == 3 and image.shape[0] >= 300 and image.shape[1] >= 400, image.shape
+    rgb = np.round(image[..., :3] * 15).astype(int).reshape(-1, 3)
+    colours, counts = np.unique(rgb, axis=0, return_counts=True)
+    background = colours[np.argmax(counts)]
+    drawn = (rgb != background).any(axis=1).mean()
+    assert drawn >= 0.1, f"{path}: only {drawn:.1%} of the image is drawn"
+    # colours covering at least 0.05 % of the image: lines and markers, not anti-aliasing
+    visible = (counts >= 5e-4 * len(rgb)).sum() - 1
+    assert visible >= min_colours, f"{path}: {visible} colours"

@@ -78,18 +78,21 @@ def _fewest_uavs(distances, params, ids, n: int = 5) -> int | None:
     return fewest
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_the_fleet_bound_holds_for_every_feasible_plan(seed):
+def test_the_fleet_bound_holds_for_every_feasible_plan():
     """On random small instances, no oracle-feasible partition of any tour uses fewer UAVs
-    than the bound, and an empty finding list goes with some feasible plan being possible."""
-    rng = np.random.default_rng(seed)
-    distances, params, ids = random_problem(rng, 5, slack=0.3, battery=400.0, fleet=5)
-    bound = fleet_lower_bound(params, distances)
-    fewest = _fewest_uavs(distances, params, ids)
-    if fewest is not None:
-        assert bound <= fewest
-    if any(f.point is not None for f in diagnose(params, distances, ids[1:])):
-        assert fewest is None
+    than the bound, and a point found impossible goes with no feasible plan at all; the
+    instances include both kinds (some with a feasible plan, some with an impossible point)."""
+    feasible = impossible = 0
+    for seed, battery in itertools.product(range(4), (400.0, 150.0)):
+        rng = np.random.default_rng(seed)
+        distances, params, ids = random_problem(rng, 5, slack=0.3, battery=battery, fleet=5)
+        fewest = _fewest_uavs(distances, params, ids)
+        found = any(f.point is not None for f in diagnose(params, distances, ids[1:]))
+        assert fewest is None or fleet_lower_bound(params, distances) <= fewest, seed
+        assert not (found and fewest is not None), seed
+        feasible += fewest is not None
+        impossible += found
+    assert feasible >= 4 and impossible >= 2, (feasible, impossible)
 
 
 def test_the_workload_bound_holds_and_binds():

@@ -679,12 +679,8 @@ def test_errors_come_alone(files, argv):
 
 
 def test_a_seed_beyond_32_bits_does_not_repeat_seed_0(files):
-    """Seed 2**32 is refused, or gets a run of its own: it does not silently repeat seed 0's run
-    (different seeds differ)."""
-    try:
-        result = solve(str(files / "eight.toml"), seeds=[0, 2**32], population=32, generations=0,
-                       variant="sga")
-    except JaxgaError as exc:
-        assert "seed" in str(exc)
-    else:
-        assert not np.array_equal(result.tours[0], result.tours[1])
+    """Seed 2**32 is refused by name (the PRNG folds in 32 bits, so it would silently repeat
+    seed 0's run)."""
+    with pytest.raises(JaxgaError, match=r"seeds: must lie in 0 \.\. 4294967295.*4294967296"):
+        solve(str(files / "eight.toml"), seeds=[0, 2**32], population=32, generations=0,
+              variant="sga")

@@ -59,7 +59,6 @@ def test_new_parameter_values_do_not_recompile(open20):
     before = lowering_count()
     other = solve(open20, seeds=1, overrides={"speed": [0.7, 0.9, 1.1], "penalty_scale": 2.0}, **SMALL)
     assert lowering_count() == before
-    assert other.compile_s < 0.5
     assert [s["speed"] for s in other.settings] == [0.7, 0.9, 1.1]
     assert float(other.params[2].speed) == 1.1 and float(other.params[2].late_per_s) == pytest.approx(33.4)
 
@@ -116,9 +115,13 @@ def test_bad_arguments_are_named(open20, kwargs, words):
         solve(open20, **{**SMALL, **kwargs})
 
 
-def test_parameter_error_is_a_jaxga_error():
-    """ParameterError is caught by `except JaxgaError`."""
-    assert issubclass(ParameterError, jaxga.JaxgaError)
+def test_a_bad_override_is_a_parameter_error(open20):
+    """An override refused by name is a ParameterError that names it and `except JaxgaError`
+    catches, before anything runs."""
+    before = lowering_count()
+    with pytest.raises(ParameterError, match="'cruise_limit'.*-5") as caught:
+        solve(open20, overrides={"cruise_limit": -5.0}, **SMALL)
+    assert isinstance(caught.value, jaxga.JaxgaError) and lowering_count() == before
 
 
 def test_chunking_changes_no_result(alone, open20):

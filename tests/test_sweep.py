@@ -16,6 +16,8 @@ from jaxga.batch import lowering_count
 from jaxga.stats import mean_ci, success_rate, summarise
 from jaxga.sweep import sweep, sweep_settings
 
+from tests.conftest import assert_chart
+
 SMALL = dict(population=30, generations=8)
 
 
@@ -76,7 +78,7 @@ def test_sweep_cli_writes_tables_and_charts(capsys, tmp_path):
     assert (tmp_path / "summary.csv").read_text().count("\n") == 9
     assert (tmp_path / "runs.csv").read_text().count("\n") == 17
     for name in ("speed", "energy_scale", "penalty_scale", "service"):
-        assert (tmp_path / f"sensitivity-{name}.png").stat().st_size > 20_000
+        assert_chart(tmp_path / f"sensitivity-{name}.png")
 
 
 def test_sweep_cli_bad_param(capsys):
@@ -95,8 +97,8 @@ def test_compare_three_variants(capsys, tmp_path, open20):
     code = main(["compare", "factory20-open", "--seeds", "3", "--population", "30",
                  "--generations", "8", "--out", str(tmp_path)])
     out = capsys.readouterr().out
-    assert code in (0, 3) and "hybrid" in out and "sga" in out and "best routes" in out
-    assert (tmp_path / "convergence.png").stat().st_size > 20_000
+    assert code == 0 and "hybrid" in out and "sga" in out and "best routes" in out
+    assert_chart(tmp_path / "convergence.png")
     assert set(json.loads((tmp_path / "compare.json").read_text())["variants"]) == {
         "hybrid", "aga", "sga"}
 

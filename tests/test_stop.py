@@ -1,0 +1,84 @@
+"""Stopping criteria (jaxga.stop) on their own and inside solve()."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jaxga import stop
+from jaxga.errors import JaxgaError
+from jaxga.solve import repeat, solve
+
+SMALL = dict(population=30, generations=40, chunk=4, descend=False)
+OPTIMUM = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
+
+
+def _status(best, run_s=1.0, weight=1000.0):
+    best = np.asarray(best, float)
+    return stop.Status(run_s, best.shape[1] - 1, best, np.full(best.shape[0], weight))
+
+
+def test_criteria_fire_only_when_every_run_meets_them():
+    """Each criterion holds for a batch only when it holds for every run, and `|` holds when
+    any of its parts does; a stage criterion ends the stage, not the call."""
+    target = stop.TargetCost(300.0)
+    assert target.ends_call(_status([[310, 300.001], [305, 299]]))
+    assert not target.ends_call(_status([[310, 300.01], [305, 299]]))
+    feasible = stop.FirstFeasible()
+    assert feasible.ends_call(_status([[2000, 999]], weight=1000))
+    assert not feasible.ends_call(_status([[999, 999], [2000, 1500]], weight=1000))
+    stalled = stop.NoImprovement(2)
+    assert stalled.ends_stage(_status([[5, 4, 4, 4]])) and not stalled.ends_call(_status([[5, 4, 4, 4]]))
+    assert not stalled.ends_stage(_status([[5, 4, 4, 4], [5, 5, 4, 3]]))
+    clock = stop.MaxRuntime(2.0)
+    assert clock.ends_call(_status([[1]], run_s=2.0)) and not clock.ends_call(_status([[1]], run_s=1.9))
+    either = clock | target
+    assert either.ends_call(_status([[299]], run_s=0.1)) and repr(either) == "MaxRuntime(2.0) | TargetCost(300.0)"
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda: stop.MaxRuntime(0), "MaxRuntime.seconds"),
+    (lambda: stop.NoImprovement(2.5), "NoImprovement.generations"),
+    (lambda: stop.TargetCost(float("nan")), "TargetCost.cost"),
+    (lambda: stop.MaxRuntime(1) | 5, "criterion"),
+])
+def test_bad_criteria_are_named(make, words):
+    """A criterion built from a bad value raises the library's error naming it."""
+    with pytest.raises(JaxgaError, match=words):
+        make()
+
+
+def test_solve_stops_at_the_target_cost(open20):
+    """With a target every run can meet at once, solve stops after the first chunk that meets
+    it; `stop` must be a criterion."""
+    loose = solve(open20, seeds=[0, 1], stop=stop.TargetCost(1e6), **SMALL)
+    assert loose.generations_done == 4
+    first = solve(open20, seeds=[0, 1], stop=stop.FirstFeasible(), **SMALL)
+    assert first.generations_done == 4 and first.feasible.all()
+    with pytest.raises(JaxgaError, match="stop"):
+        solve(open20, stop=60, **SMALL)
+
+
+def test_a_warm_start_enters_the_population(open20):
+    """A warm-start plan is in every run's initial population: generation 0's best is at most
+    its cost, the record holds it and repeat() reproduces the call."""
+    plan = solve(open20, seeds=[3], initial=OPTIMUM, population=30, generations=0, descend=False)
+    assert plan.best_history[0, 0] == pytest.approx(302.2325, rel=1e-5)
+    assert plan.cost[0] == pytest.approx(302.2325, abs=1e-3)
+    assert plan.request["initial"] == [OPTIMUM]
+    again = repeat(plan.request)
+    np.testing.assert_array_equal(again.tours, plan.tours)
+    cold = solve(open20, seeds=[3], population=30, generations=0, descend=False)
+    assert cold.best_history[0, 0] > plan.best_history[0, 0]
+    assert repr(plan) == ("Result('factory20-open', variant='hybrid', batch_shape=(1,), "
+                          "best=302.2325 yuan with 3 UAVs (feasible), 1/1 runs feasible)")
+
+
+@pytest.mark.parametrize("initial, words", [
+    ([[2, 16], [14, 5]], "every point"),
+    ([[99] + list(range(1, 21))], "point 99"),
+])
+def test_a_bad_warm_start_is_named(open20, initial, words):
+    """A warm start that misses a point or names an unknown one is refused by name."""
+    with pytest.raises(JaxgaError, match=f"initial: plan 1.*{words}"):
+        solve(open20, initial=initial, **SMALL)
