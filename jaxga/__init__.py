@@ -14,11 +14,11 @@ from ._devices import request_host_devices
 request_host_devices()  # before the first import of jax below
 
 from ._devices import enable_compilation_cache as enable_compilation_cache
-from .astar import FlightMap as FlightMap
+from .distances import FlightMap as FlightMap
 from .compare import Comparison as Comparison
 from .compare import compare as compare
 from .diagnose import check_scenario as check_scenario
-from .astar import flight_map as flight_map
+from .distances import flight_map as flight_map
 from .errors import JaxgaError as JaxgaError
 from .errors import ParameterError as ParameterError
 from .errors import RouteError as RouteError

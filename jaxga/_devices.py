@@ -31,7 +31,7 @@ def enable_compilation_cache(path: str | None = None) -> str:
     Returns the folder used."""
     import jax
 
-    from .astar import cache_dir
+    from .distances import cache_dir
 
     folder = path or str(cache_dir() / "xla")
     jax.config.update("jax_compilation_cache_dir", folder)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from . import __version__, paper, plots
 from ._devices import enable_compilation_cache
-from .astar import flight_map
+from .distances import flight_map
 from .diagnose import check_scenario, fleet_lower_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate

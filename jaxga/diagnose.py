@@ -171,7 +171,7 @@ def check_scenario(scenario, overrides=None, flight_map=None) -> list[Finding]:
         >>> print(check_scenario(load_scenario("factory20-open"), {"speed": 0.01})[0])
         point 1: its tolerance window closes at 888 s, before the earliest arrival at 10523.8 s (105.2 m from the depot)
     """
-    from .astar import flight_map as scenario_flight_map
+    from .distances import flight_map as scenario_flight_map
     from .params import params_from_scenario, with_overrides
 
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)

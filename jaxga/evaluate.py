@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .astar import flight_map as scenario_flight_map
+from .distances import flight_map as scenario_flight_map
 from .errors import RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
@@ -182,7 +182,7 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
         routes: each route's point indices in visiting order; empty routes are dropped.
         policy: ``"wait"`` or ``"no_wait"``.
         ids: (n + 1,) node ids (0 first).
-        flight_map: when given, each route carries its A* waypoints.
+        flight_map: when given, each route carries its waypoints.
     """
     p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
     built, violations = [], []
@@ -232,8 +232,8 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
             are allowed and ignored.
         params: parameters (default: the scenario's own).
         policy: timing policy (default: the scenario's).
-        flight_map: a precomputed :class:`jaxga.astar.FlightMap` (default: computed or cached).
-        with_paths: attach the A* waypoints to each route.
+        flight_map: a precomputed :class:`jaxga.distances.FlightMap` (default: computed or cached).
+        with_paths: attach the waypoints to each route.
 
     Raises:
         RouteError: a route names an unknown id or passes the depot in its middle.

@@ -41,7 +41,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .astar import flight_map
+from .distances import flight_map
 from .errors import ParameterError
 from .grid import Box, Cylinder, Grid, Obstacle, occupancy, reachable
 from .output import write_text

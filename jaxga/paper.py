@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from . import plots
-from .astar import flight_map
+from .distances import flight_map
 from .compare import compare
 from .evaluate import evaluate
 from .params import POLICIES

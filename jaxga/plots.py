@@ -37,7 +37,7 @@ LABELLED_POINTS = 50
 
 
 def route_map(plan: Plan, scenario, path: str | Path) -> Path:
-    """Top view and 3D view of the factory with each UAV's A* path in its own colour."""
+    """Top view and 3D view of the factory with each UAV's flight path in its own colour."""
     fig = Figure(figsize=(15, 7))
     top = fig.add_subplot(1, 2, 1)
     view = fig.add_subplot(1, 2, 2, projection="3d")

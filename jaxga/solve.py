@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import __version__
-from .astar import FlightMap, flight_map as scenario_flight_map
+from .distances import FlightMap, flight_map as scenario_flight_map
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate_indices
 from .ga.decode import routes_of, tile_size

@@ -1,4 +1,4 @@
-"""Shared fixtures: an isolated A* cache, the shipped scenarios and a tiny hand-made one."""
+"""Shared fixtures: an isolated distance cache, the shipped scenarios and a tiny hand-made one."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import jaxga
 
 @pytest.fixture(autouse=True, scope="session")
 def _isolated_cache(tmp_path_factory):
-    """Every test session gets its own A* cache directory."""
+    """Every test session gets its own distance cache directory."""
     mp = pytest.MonkeyPatch()
     mp.setenv("JAXGA_CACHE_DIR", str(tmp_path_factory.mktemp("jaxga-cache")))
     yield
@@ -70,7 +70,7 @@ def random_problem(rng, n, *, slack=1.0, fleet=3, hard_share=0.2, battery=3000.0
 
     ``slack`` scales the tolerance margins; small values make most tours infeasible.
     """
-    from jaxga.astar import octile
+    from jaxga.distances import octile
     from jaxga.params import Params
 
     pos = rng.integers(0, 60, size=(n + 1, 3)) * np.array([1, 1, 0.2])

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from jaxga import __version__
-from jaxga.astar import octile
+from jaxga.distances import octile
 from jaxga.cli import main
 
 PAPER = "0-2-16-6-3-4-13-0;0-14-5-11-19-7-18-8-10-17-0;0-15-12-9-20-1-0"

@@ -18,7 +18,7 @@ from jaxga.params import POLICIES
 from jaxga.scenario import load_scenario, scenario_from_document
 from jaxga.scenario_toml import to_toml
 
-SMALL = (40, 40, 20)  # cells: a small map keeps the A* part of each test well under a second
+SMALL = (40, 40, 20)  # cells: a small map keeps the shortest-path part of each test well under a second
 CASES = [(5, 0), (5, 1), (20, 2), (50, 3)]  # (points, seed)
 
 
@@ -174,7 +174,7 @@ def test_out_of_reach():
     ({"points": 2001, "shape": (20, 20, 5)}, "points"),
 ])
 def test_bad_options(options, field):
-    """A bad argument is refused, by name, before any A* work."""
+    """A bad argument is refused, by name, before any shortest-path work."""
     arguments = {"points": 5, "seed": 0, **options}
     with pytest.raises(ParameterError, match=f"generate: {field}:"):
         generate(arguments.pop("points"), arguments.pop("seed"), **arguments)

@@ -21,7 +21,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from jaxga.astar import compute_flight_map
+from jaxga.distances import compute_flight_map
 from jaxga.cli import main
 from jaxga.errors import JaxgaError, ScenarioError
 from jaxga.grid import Box, Cylinder, Grid, occupancy, reachable
@@ -149,7 +149,7 @@ def _assert_usable(scenario) -> None:
 @given(doc=documents())
 def test_valid_documents_load(doc, tmp_path_factory):
     """Every valid document loads, as a dictionary and as TOML text, to the same usable scenario
-    whose A* distances are finite and symmetric."""
+    whose shortest-path distances are finite and symmetric."""
     path = tmp_path_factory.getbasetemp() / "valid.toml"
     path.write_text(toml_text(doc), encoding="utf-8")
     s = scenario_from_document(doc, source=str(path))

@@ -57,7 +57,7 @@ def _check_against_oracle(tours, distances, params, ids, split, policy, max_rout
 def test_decoder_equals_oracle_on_factory20(open20, split, policy):
     """On 1000 random tours of factory20-open (and a relaxed copy) the decoder's fitness equals
     the oracle's penalised cost of the routes it decodes to; both feasible and infeasible occur."""
-    from jaxga.astar import flight_map
+    from jaxga.distances import flight_map
 
     rng = np.random.default_rng(7)
     distances = flight_map(open20).distances
@@ -120,7 +120,7 @@ def test_optimal_split_is_brute_force_minimum(policy, max_points):
 
 def test_infeasible_ranks_below_feasible(open20):
     """Every infeasible tour's fitness exceeds every feasible tour's, under extreme settings."""
-    from jaxga.astar import flight_map
+    from jaxga.distances import flight_map
 
     rng = np.random.default_rng(5)
     distances = flight_map(open20).distances

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxga.astar import flight_map
+from jaxga.distances import flight_map
 from jaxga.ga.adaptive import adaptive_rate
 from jaxga.ga.crossover import order_crossover
 from jaxga.ga.decode import decode

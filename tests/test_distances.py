@@ -10,8 +10,8 @@ import pytest
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from jaxga import astar
-from jaxga.astar import SQRT2, SQRT3, compute_flight_map, flight_map, octile
+from jaxga import distances
+from jaxga.distances import SQRT2, SQRT3, compute_flight_map, flight_map, octile
 from jaxga.grid import Box, Grid, occupancy
 
 
@@ -21,7 +21,7 @@ def _random_free_positions(rng, blocked, count):
 
 
 def test_open_grid_equals_octile(rng):
-    """On an empty grid every A* distance equals the closed-form 3D octile distance."""
+    """On an empty grid every shortest-path distance equals the closed-form 3D octile distance."""
     grid = Grid((40, 30, 12), 1.0)
     pos = rng.integers(0, [40, 30, 12], size=(12, 3)) + rng.uniform(0, 0.99, size=(12, 3))
     fm = compute_flight_map(grid, pos)
@@ -134,7 +134,7 @@ def test_search_box_keeps_shortest_paths(rng, connectivity):
     low = blocked.copy()
     low[:3, :, :] = low[12:, :, :] = low[:, :, 2:] = True  # nodes in x 3..11, z 0..1
     pos = _random_free_positions(rng, low, 8)
-    box = astar.search_box(blocked, np.floor(pos).astype(int))
+    box = distances.search_box(blocked, np.floor(pos).astype(int))
     assert np.prod([b.stop - b.start for b in box]) < blocked.size
     flat = np.ravel_multi_index(np.floor(pos).astype(int).T, shape)
     ref = dijkstra(_reference_graph(blocked, connectivity), indices=flat)[:, flat]
@@ -148,7 +148,7 @@ def test_search_box_of_factory20(factory20):
     the outermost nodes and buildings."""
     blocked = occupancy(factory20.grid)
     cells = np.floor(factory20.node_positions).astype(int)
-    assert astar.search_box(blocked, cells) == (slice(5, 91), slice(5, 96), slice(0, 41))
+    assert distances.search_box(blocked, cells) == (slice(5, 91), slice(5, 96), slice(0, 41))
 
 
 def test_paths_fly_around_obstacles(rng):
@@ -206,7 +206,7 @@ def test_cache_second_call_reads_file(tiny, tmp_path, monkeypatch):
     def fail(*args, **kwargs):
         raise AssertionError("searched again")
 
-    monkeypatch.setattr(astar, "compute_flight_map", fail)
+    monkeypatch.setattr(distances, "compute_flight_map", fail)
     second = flight_map(tiny)
     for field in ("distances", "cells", "path_cells", "path_offsets"):
         a, b = getattr(first, field), getattr(second, field)
@@ -222,12 +222,12 @@ def test_cache_key_tracks_what_changes_the_result():
     """Obstacles, resolution and connectivity change the key; a move within a cell does not."""
     pos = np.array([[1.2, 1.0, 0.0], [5.0, 5.0, 1.0]])
     base = Grid((10, 10, 5), 1.0)
-    key = astar.cache_key(base, pos)
-    assert astar.cache_key(base, pos + 0.3) == key
-    assert astar.cache_key(base, pos + 1.0) != key
-    assert astar.cache_key(Grid((10, 10, 5), 0.5), pos) != key
-    assert astar.cache_key(Grid((10, 10, 5), 1.0, connectivity=6), pos) != key
-    assert astar.cache_key(Grid((10, 10, 5), 1.0, (Box((3.0, 3.0, 0.0), (4.0, 4.0, 1.0)),)), pos) != key
+    key = distances.cache_key(base, pos)
+    assert distances.cache_key(base, pos + 0.3) == key
+    assert distances.cache_key(base, pos + 1.0) != key
+    assert distances.cache_key(Grid((10, 10, 5), 0.5), pos) != key
+    assert distances.cache_key(Grid((10, 10, 5), 1.0, connectivity=6), pos) != key
+    assert distances.cache_key(Grid((10, 10, 5), 1.0, (Box((3.0, 3.0, 0.0), (4.0, 4.0, 1.0)),)), pos) != key
 
 
 def test_corrupt_cache_is_recomputed(tiny, tmp_path, monkeypatch):

@@ -1,5 +1,5 @@
-"""Shortest flyable paths on the 3D grid: the distance matrix and the waypoint paths between
-depot and points (SPEC 2).
+"""Distances between the depot and the points: shortest flyable paths on the 3D grid (one
+Dijkstra search per source), with their waypoint paths and an on-disk cache (docs/model.md).
 
 Moves are 26-connected (steps of 1, sqrt 2 and sqrt 3 cells) with no corner cutting: a step
 is allowed only when every cell of the block its two cells span is free. A 6-connected grid
