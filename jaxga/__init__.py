@@ -30,8 +30,8 @@ from .params import params_from_scenario as params_from_scenario
 from .params import with_overrides as with_overrides
 from .plan import Plan as Plan
 from .scenario import Scenario as Scenario
-from .scenario import load_scenario as load_scenario
-from .scenario import shipped_scenarios as shipped_scenarios
+from .scenario_io import load_scenario as load_scenario
+from .scenario_io import shipped_scenarios as shipped_scenarios
 from .solve import Result as Result
 from .solve import repeat as repeat
 from .solve import solve as solve

@@ -28,7 +28,7 @@ from .output import write_csv, write_json, write_text
 from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
-from .scenario import load_scenario, shipped_scenarios
+from .scenario_io import load_scenario, shipped_scenarios
 from .solve import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check_arguments, repeat, solve
 from .sweep import sweep, sweep_settings
 

@@ -34,9 +34,9 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .errors import ScenarioError
-from .grid import Box, Grid, cell_of, occupancy, reachable
+from .grid import Grid, cell_of, obstacle_table, occupancy
 from .output import write_npz
+from .validate import check_placement
 
 logger = logging.getLogger(__name__)
 
@@ -52,28 +52,35 @@ SOURCES_PER_CALL = 8
 class FlightMap:
     """Shortest flyable distances and paths between the depot and the points.
 
+    A scenario without a grid (docs/scenarios.md: Euclidean or given distances) has no cells:
+    its flights are straight legs between ``positions``, or have no waypoints without them.
+
     Attributes:
         distances: (n + 1, n + 1) float64 metres; row/column 0 is the depot, then the points in
-            the scenario's order. Symmetric, zero diagonal.
-        cells: (n + 1, 3) int grid cells of the depot and the points.
-        resolution: metres per cell.
+            the scenario's order. Zero diagonal; symmetric on a grid.
+        cells: (n + 1, 3) int grid cells of the depot and the points; None without a grid.
+        resolution: metres per cell; None without a grid.
         path_cells: (P, 3) int16 (int32 on grids of 2**15 cells or more along an axis) turning
-            cells of all paths ``i -> j`` with ``i < j``, concatenated.
+            cells of all paths ``i -> j`` with ``i < j``, concatenated; None without a grid.
         path_offsets: (n + 1, n + 1, 2) int ``(start, length)`` of path ``i -> j`` (``i < j``)
-            in ``path_cells``.
+            in ``path_cells``; None without a grid.
+        positions: without a grid, the (n + 1, d) metres positions of the depot and the
+            points, or None; None on a grid.
     """
 
     distances: np.ndarray
-    cells: np.ndarray
-    resolution: float
-    path_cells: np.ndarray
-    path_offsets: np.ndarray
+    cells: np.ndarray | None = None
+    resolution: float | None = None
+    path_cells: np.ndarray | None = None
+    path_offsets: np.ndarray | None = None
+    positions: np.ndarray | None = None
 
     def path(self, i: int, j: int) -> np.ndarray:
-        """Waypoints of the flight from node ``i`` to node ``j``: cell centres in metres, shape
-        (k, 3), from ``i``'s cell to ``j``'s, listing only the cells where the direction turns."""
-        if i == j:
-            return (self.cells[[i]] + 0.5) * self.resolution
+        """Waypoints of the flight from node ``i`` to node ``j``, metres, shape (k, d): on a
+        grid, cell centres from ``i``'s cell to ``j``'s, listing only the cells where the
+        direction turns; without one, the two positions (none when there are no positions)."""
+        if i == j or self.cells is None:
+            return self._points([i] if i == j else [i, j])
         lo, hi = min(i, j), max(i, j)
         start, length = self.path_offsets[lo, hi]
         cells = self.path_cells[start:start + length]
@@ -82,11 +89,20 @@ class FlightMap:
         return (cells.astype(float) + 0.5) * self.resolution
 
     def route_path(self, nodes: list[int]) -> np.ndarray:
-        """Waypoints (metres, shape (k, 3)) of a whole route given as node indices."""
+        """Waypoints (metres, shape (k, d)) of a whole route given as node indices."""
         legs = [self.path(a, b) for a, b in zip(nodes[:-1], nodes[1:])]
         if not legs:
-            return (self.cells[nodes[:1]] + 0.5) * self.resolution
+            return self._points(nodes[:1])
         return np.vstack([legs[0]] + [leg[1:] for leg in legs[1:]])
+
+    def _points(self, nodes: list[int]) -> np.ndarray:
+        """Where the ``nodes`` are, metres, (len(nodes), d); (0, 3) with neither grid nor
+        positions."""
+        if self.cells is not None:
+            return (self.cells[nodes] + 0.5) * self.resolution
+        if self.positions is not None:
+            return self.positions[nodes]
+        return np.zeros((0, 3))
 
 
 def octile(delta: np.ndarray) -> np.ndarray:
@@ -179,13 +195,14 @@ def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | No
     """Shortest paths between every pair of ``positions`` (metres, shape (m, 3)) on ``grid``.
 
     Raises:
-        ScenarioError: a position is outside the grid, blocked, or unreachable from another;
-            the message names it by ``labels`` (default ``node k``).
+        ScenarioError: a position is outside the grid, blocked, or unreachable from the first
+            (:func:`jaxga.validate.check_placement`); the message names it by ``labels``
+            (default ``depot``, then ``node k``).
     """
     m = len(positions)
-    labels = labels or [f"node {k}" for k in range(m)]
+    labels = labels or ["depot"] + [f"node {k}" for k in range(1, m)]
     blocked = occupancy(grid)
-    cells = _node_cells(grid, blocked, positions, labels)
+    cells = check_placement(grid, positions, labels, blocked=blocked)
     box = search_box(blocked, cells)
     origin = np.array([axis.start for axis in box])
     searched = blocked[box]
@@ -211,27 +228,6 @@ def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | No
         path_cells=np.concatenate(pieces or [np.zeros((0, 3), dtype=cell_type)]),
         path_offsets=path_offsets,
     )
-
-
-def _node_cells(grid: Grid, blocked: np.ndarray, positions: np.ndarray, labels: list[str]
-                ) -> np.ndarray:
-    """The cells (m, 3) int of ``positions`` (metres, (m, 3)), checked free and connected.
-
-    Raises:
-        ScenarioError: naming the first node outside the grid or blocked, else the first node
-            that cannot be reached from node 0 (all nodes then share one connected region).
-    """
-    cells = []
-    for label, p in zip(labels, positions):
-        cell = cell_of(grid, p)
-        if cell is None or blocked[cell]:
-            raise ScenarioError(f"{label}: position {list(map(float, p))} is not a free grid cell")
-        cells.append(cell)
-    region = reachable(blocked, cells[0])
-    for label, cell in zip(labels[1:], cells[1:]):
-        if not region[cell]:
-            raise ScenarioError(f"{label} cannot be reached from {labels[0]}")
-    return np.asarray(cells, dtype=int)
 
 
 def _shortest_path_trees(graph: csr_matrix, sources: np.ndarray
@@ -296,10 +292,9 @@ def cache_key(grid: Grid, positions: np.ndarray) -> str:
     """Hash of everything that changes a flight map: the grid, its obstacles, the resolution,
     the connectivity and the cells of the nodes (positions within one cell share a result)."""
     cells = [cell_of(grid, p) for p in positions]
-    obstacles = [
-        ["box", ob.min, ob.max] if isinstance(ob, Box) else ["cylinder", ob.center, ob.radius, ob.z]
-        for ob in grid.obstacles
-    ]
+    # An obstacle's kind blocks the same cells, so it does not count.
+    obstacles = [{k: v for k, v in obstacle_table(ob).items() if k != "kind"}
+                 for ob in grid.obstacles]
     record = [CACHE_FORMAT, grid.shape, grid.resolution, grid.connectivity, obstacles, cells]
     return hashlib.sha256(json.dumps(record).encode()).hexdigest()[:40]
 
@@ -307,10 +302,15 @@ def cache_key(grid: Grid, positions: np.ndarray) -> str:
 def flight_map(scenario, *, use_cache: bool = True) -> FlightMap:
     """The :class:`FlightMap` of a scenario's depot and points, from the cache when possible.
 
+    A scenario without a grid needs no search and no cache: its matrix is the given one, or the
+    Euclidean distances between its positions (float64), and its legs are straight.
+
     Args:
-        scenario: a :class:`jaxga.scenario.Scenario`.
+        scenario: a :class:`jaxga.Scenario`.
         use_cache: read and write the on-disk cache (see :func:`cache_dir`).
     """
+    if scenario.grid is None:
+        return straight_flight_map(scenario.node_positions, scenario.distances)
     positions = scenario.node_positions
     path = cache_dir() / f"flightmap-{cache_key(scenario.grid, positions)}.npz"
     if use_cache and path.is_file():
@@ -325,11 +325,21 @@ def flight_map(scenario, *, use_cache: bool = True) -> FlightMap:
                 )
         except (OSError, KeyError, ValueError) as exc:
             logger.warning("ignoring unreadable cache file %s: %s", path, exc)
-    labels = ["depot"] + [f"point {int(i)}" for i in scenario.ids]
-    result = compute_flight_map(scenario.grid, positions, labels)
+    result = compute_flight_map(scenario.grid, positions, scenario.node_labels)
     if use_cache:
         _save_atomically(path, result)
     return result
+
+
+def straight_flight_map(positions: np.ndarray | None, distances: np.ndarray | None = None
+                        ) -> FlightMap:
+    """The :class:`FlightMap` of nodes without a grid: straight legs between ``positions``
+    ((m, d) metres, or None), at ``distances`` ((m, m) metres; default the Euclidean distances
+    between the positions)."""
+    if distances is None:
+        delta = positions[:, None, :] - positions[None, :, :]
+        distances = np.sqrt((delta**2).sum(axis=-1))
+    return FlightMap(distances=np.asarray(distances, dtype=np.float64), positions=positions)
 
 
 def _save_atomically(path: Path, result: FlightMap) -> None:

@@ -227,7 +227,7 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
     """Evaluate a route set of a scenario, routes given by point id.
 
     Args:
-        scenario: a :class:`jaxga.scenario.Scenario`.
+        scenario: a :class:`jaxga.Scenario`.
         routes: point ids in visiting order, one sequence per UAV; depot ids (0) at the ends
             are allowed and ignored.
         params: parameters (default: the scenario's own).
@@ -239,7 +239,7 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
         RouteError: a route names an unknown id or passes the depot in its middle.
 
     Examples:
-        >>> from jaxga.scenario import load_scenario
+        >>> from jaxga import load_scenario
         >>> plan = evaluate(load_scenario("factory20-open"),
         ...                 [[2, 16, 6, 3, 4, 13], [14, 5, 11, 19, 7, 18, 8, 10, 17], [15, 12, 9, 20, 1]])
         >>> round(plan.distance, 1), plan.uavs, plan.feasible

@@ -46,8 +46,8 @@ from .errors import ParameterError
 from .grid import Box, Cylinder, Grid, Obstacle, occupancy, reachable
 from .output import write_text
 from .params import POLICIES
-from .scenario import scenario_from_document
-from .scenario_toml import to_toml
+from .scenario_io import scenario_from_document
+from .scenario_io import to_toml
 
 # Table 3 of the paper, as in factory20.
 PAPER_COSTS = {"fixed": 100.0, "flight_per_m": 0.002, "hover_per_s": 0.001,
@@ -129,14 +129,14 @@ def generate(points: int, seed: int, **options: Any) -> Generated:
         **options: fields of :class:`Options` (``shape=(40, 40, 20)``, ``route_size=(3, 6)``).
 
     Returns:
-        ``(document, plan)``: the document loads with :func:`jaxga.scenario.scenario_from_document`;
+        ``(document, plan)``: the document loads with :func:`jaxga.scenario_io.scenario_from_document`;
         the plan is feasible under the policies ``wait``, ``no_wait`` and ``flexible``.
 
     Raises:
         ParameterError: an unknown option, a value out of range, or points that do not fit.
 
     Examples:
-        >>> from jaxga.scenario import scenario_from_document
+        >>> from jaxga.scenario_io import scenario_from_document
         >>> document, plan = generate(6, seed=1, shape=(30, 30, 10))
         >>> scenario = scenario_from_document(document)
         >>> scenario.n, sorted(i for route in plan for i in route) == list(range(1, 7))

@@ -1,4 +1,4 @@
-"""The factory map as a 3D occupancy grid (SPEC section 2).
+"""The factory map as a 3D occupancy grid (docs/model.md, docs/scenarios.md).
 
 A position ``p`` (metres) lies in cell ``floor(p / resolution)``. A box blocks every cell it
 overlaps (``floor(min / r) .. ceil(max / r) - 1`` on each axis); a vertical cylinder blocks every
@@ -35,6 +35,13 @@ class Cylinder:
 
 
 Obstacle = Box | Cylinder
+
+
+def obstacle_table(ob: Obstacle) -> dict:
+    """An obstacle as its table in a scenario document (``[[grid.obstacles]]``)."""
+    if isinstance(ob, Box):
+        return {"min": list(ob.min), "max": list(ob.max), "kind": ob.kind}
+    return {"center": list(ob.center), "radius": ob.radius, "z": list(ob.z), "kind": ob.kind}
 
 
 @dataclasses.dataclass(frozen=True)

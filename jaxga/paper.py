@@ -18,7 +18,7 @@ from .distances import flight_map
 from .compare import compare
 from .evaluate import evaluate
 from .params import POLICIES
-from .scenario import load_scenario
+from .scenario_io import load_scenario
 from .solve import lowering_count
 from .sweep import sweep
 

@@ -109,7 +109,7 @@ def with_overrides(params: Params, overrides: Mapping[str, float]) -> Params:
         ParameterError: an unknown name, or a value that is not a finite number in range.
 
     Examples:
-        >>> from jaxga.scenario import load_scenario
+        >>> from jaxga import load_scenario
         >>> p = with_overrides(params_from_scenario(load_scenario("factory20-open")),
         ...                    {"speed": 1.5, "penalty_scale": 2.0})
         >>> float(p.speed), float(p.late_per_s)

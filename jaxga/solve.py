@@ -36,7 +36,8 @@ from .checkpoint import fingerprint
 from .diagnose import fleet_lower_bound, route_points_bound
 from .memory import check_fits, program_bytes
 from .plan import Plan
-from .scenario import Scenario, load_scenario, shipped_scenarios
+from .scenario import Scenario
+from .scenario_io import load_scenario, shipped_scenarios
 
 BASE_SEED = 0
 MAX_SEED = 2**32 - 1

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
-from .scenario import load_scenario
+from .scenario_io import load_scenario
 from .solve import Result, solve
 from .stats import summarise
 

@@ -57,7 +57,7 @@ def tiny_document():
 @pytest.fixture
 def tiny():
     """A tiny scenario: 3 points on a 20 x 20 x 5 grid with one wall."""
-    return jaxga.scenario.scenario_from_document(copy.deepcopy(TINY), source="tiny")
+    return jaxga.scenario_io.scenario_from_document(copy.deepcopy(TINY), source="tiny")
 
 
 @pytest.fixture

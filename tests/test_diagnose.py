@@ -14,7 +14,7 @@ from jaxga.diagnose import (
     _workload_bound, check_scenario, diagnose, fleet_lower_bound, route_points_bound,
 )
 from jaxga.evaluate import evaluate_indices
-from jaxga.scenario import scenario_from_document
+from jaxga.scenario_io import scenario_from_document
 
 from tests.conftest import random_problem
 

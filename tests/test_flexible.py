@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import linprog
 
 from jaxga.evaluate import _flexible_starts, evaluate, window_penalty
-from jaxga.scenario import scenario_from_document
+from jaxga.scenario_io import scenario_from_document
 
 
 def _random_route(rng):

@@ -26,7 +26,7 @@ from jaxga.cli import main
 from jaxga.errors import JaxgaError, ScenarioError
 from jaxga.grid import Box, Cylinder, Grid, occupancy, reachable
 from jaxga.params import OVERRIDE_NAMES, params_from_scenario
-from jaxga.scenario import load_scenario, scenario_from_document
+from jaxga.scenario_io import load_scenario, scenario_from_document
 from jaxga.solve import solve
 from tests.conftest import TINY
 

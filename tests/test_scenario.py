@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.resources
+
 import pytest
 
 import jaxga
 from jaxga.errors import ScenarioError
-from jaxga.scenario import load_scenario, scenario_from_document
+from jaxga.scenario_io import load_scenario, scenario_from_document
 
 
 def test_shipped_scenarios_load():
@@ -25,7 +27,7 @@ def test_shipped_scenarios_load():
 
 def test_load_by_path(tmp_path):
     """A scenario can be named by its path."""
-    src = jaxga.scenario.importlib.resources.files("jaxga.scenarios") / "factory20-open.toml"
+    src = importlib.resources.files("jaxga.scenarios") / "factory20-open.toml"
     path = tmp_path / "mine.toml"
     path.write_text(src.read_text())
     assert load_scenario(path).name == "factory20-open"

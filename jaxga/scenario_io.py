@@ -1,0 +1,391 @@
+"""Scenario documents in and out: TOML files read and validated into a :class:`Scenario`, a
+scenario built from a distance matrix, and documents written back as TOML text.
+
+A scenario is named by path or by the name of a shipped scenario (``factory20``); its document
+is checked once, here, by :mod:`jaxga.validate`, and every error names the source, the field and
+the offending value. docs/scenarios.md describes the document.
+
+Scenario documents are plain: tables, arrays of tables, and key/value pairs whose values are
+strings, booleans, integers, floats or (nested) arrays of those. :func:`to_toml` writes exactly
+that subset, so that ``tomllib.loads(to_toml(document)) == document`` for every such document,
+and a scenario written and loaded again has the same fingerprint. No dependency: the standard
+library reads TOML but does not write it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.resources
+import math
+import re
+import tomllib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ScenarioError
+from .grid import Grid
+from .params import POLICIES
+from .scenario import Costs, Fleet, Scenario
+from .validate import MAX_ID, METRICS, DocumentChecks, check_placement, check_windows
+
+MATRIX_SOURCE = "scenario_from_matrices"
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenarios shipped with the package, sorted."""
+    root = importlib.resources.files("jaxga.scenarios")
+    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario.
+
+    Args:
+        name_or_path: a path to a TOML file, or the name of a shipped scenario
+            (see :func:`shipped_scenarios`), e.g. ``"factory20"``.
+
+    Returns:
+        The validated :class:`Scenario`.
+
+    Raises:
+        ScenarioError: the file is missing, not TOML, or any field is invalid.
+
+    Examples:
+        >>> s = load_scenario("factory20-open")
+        >>> s.n, s.fleet.size, s.policy
+        (20, 5, 'wait')
+    """
+    path = Path(name_or_path)
+    if not _is_file(path):
+        shipped = importlib.resources.files("jaxga.scenarios").joinpath(f"{name_or_path}.toml")
+        if _is_file(shipped):
+            path, source = shipped, str(name_or_path)
+        else:
+            raise ScenarioError(
+                f"scenario {str(name_or_path)!r}: no such file, and no shipped scenario of that "
+                f"name (shipped: {', '.join(shipped_scenarios())})"
+            )
+    else:
+        source = str(path)
+    try:
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{source}: not UTF-8 text (byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: not valid TOML: arrays or tables nested too deeply") from None
+    return scenario_from_document(document, source=source)
+
+
+def _is_file(path) -> bool:
+    """Whether ``path`` is a file; False also for a name the OS refuses to look up (too long)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
+def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>") -> Scenario:
+    """Validate a TOML-shaped dictionary (docs/scenarios.md) and build the :class:`Scenario`.
+
+    Raises:
+        ScenarioError: naming ``source``, the field and the value of the first problem found.
+    """
+    v = DocumentChecks(source)
+    top = v.table(document, "", required=("fleet", "costs", "points"),
+                  optional=("name", "timing", "grid", "depot", "distances"))
+    name = v.string(top.get("name", Path(source).stem), "name")
+    grid, metric = _read_map(v, top)
+    depot = _read_depot(v, top, metric)
+
+    fleet, costs = v.fleet(top["fleet"]), v.costs(top["costs"])
+    t = v.table(top.get("timing", {}), "timing", optional=("policy",))
+    policy = v.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
+
+    ids, positions, windows, tolerances, service = _read_points(v, top["points"], depot)
+    distances = (v.matrix(top["distances"], "distances", len(ids) + 1) if metric == "matrix"
+                 else None)
+    as_float = lambda x: None if depot is None else np.asarray(x, dtype=float)  # noqa: E731
+    scenario = Scenario(
+        name=name, grid=grid, depot=as_float(depot), fleet=fleet, costs=costs, policy=policy,
+        ids=np.asarray(ids, dtype=int), positions=as_float(positions),
+        windows=np.asarray(windows, dtype=float), tolerances=np.asarray(tolerances, dtype=float),
+        service=np.asarray(service, dtype=float), distances=distances, source=source,
+    )
+    if grid is not None:
+        check_placement(grid, scenario.node_positions, scenario.node_labels, source=source)
+    return scenario
+
+
+def _read_map(v: DocumentChecks, top: dict[str, Any]) -> tuple[Grid | None, str]:
+    """The grid (None without one) and where the distances come from: ``"grid"``,
+    ``"euclidean"`` (``[grid] metric = "euclidean"``) or ``"matrix"`` (``distances``)."""
+    if "distances" in top:
+        if "grid" in top:
+            raise ScenarioError(f"{v.source}: distances: a scenario with a [grid] takes its "
+                                "distances from it; give one or the other")
+        return None, "matrix"
+    if "grid" not in top:
+        raise ScenarioError(f"{v.source}: grid: missing required key (or give a distances "
+                            "matrix)")
+    raw = top["grid"]
+    metric = (v.choice(raw.get("metric", "grid"), "grid.metric", METRICS)
+              if isinstance(raw, dict) else "grid")
+    if metric == "euclidean":
+        v.table(raw, "grid", required=("metric",))
+        return None, metric
+    return v.grid(raw), metric
+
+
+def _read_depot(v: DocumentChecks, top: dict[str, Any], metric: str) -> list[float] | None:
+    """The depot's position: 3 numbers on a grid, 2 or 3 without one; None when a given matrix
+    comes without positions."""
+    if metric == "matrix":
+        d = v.table(top.get("depot", {}), "depot", optional=("position",))
+        if "position" not in d:
+            return None
+    else:
+        if "depot" not in top:
+            raise ScenarioError(f"{v.source}: depot: missing required key")
+        d = v.table(top["depot"], "depot", required=("position",))
+    return v.coordinates(d["position"], "depot.position", 3 if metric == "grid" else (2, 3))
+
+
+def _read_points(v: DocumentChecks, value: Any, depot: list[float] | None) -> tuple[list, ...]:
+    """``(ids, positions, windows, tolerances, service)`` of the points, in file order. Points
+    have positions of the depot's length exactly when the depot has one."""
+    raw_points = v.array(value, "points")
+    if not raw_points:
+        raise ScenarioError(f"{v.source}: points: at least one inspection point is needed")
+    ids, positions, windows, tolerances, service = [], [], [], [], []
+    seen: dict[int, int] = {}
+    for k, p in enumerate(raw_points):
+        field = f"points[{k}]"
+        if depot is None and isinstance(p, dict) and "position" in p:
+            raise ScenarioError(f"{v.source}: {field}.position: the depot has no position, so no "
+                                "point may have one (give every node a position, or none)")
+        p = v.table(p, field, required=("id", "window", "service")
+                    + (() if depot is None else ("position",)), optional=("tolerance",))
+        pid = int(v.number(p["id"], f"{field}.id", integer=True, minimum=1, maximum=MAX_ID))
+        if pid in seen:
+            raise ScenarioError(
+                f"{v.source}: {field}.id: duplicate id {pid} (also points[{seen[pid]}])"
+            )
+        seen[pid] = k
+        field = f"points[{k}] (id {pid})"
+        window = v.vector(p["window"], f"{field}.window", 2, minimum=0.0)
+        tolerance = v.vector(p.get("tolerance", window), f"{field}.tolerance", 2, minimum=0.0)
+        check_windows(v.source, field, window, tolerance)
+        ids.append(pid)
+        if depot is not None:
+            positions.append(v.coordinates(p["position"], f"{field}.position", len(depot)))
+        windows.append(window)
+        tolerances.append(tolerance)
+        service.append(v.number(p["service"], f"{field}.service", minimum=0.0))
+    return ids, positions, windows, tolerances, service
+
+
+def scenario_from_matrices(distances: Any, windows: Any, service: Any, *,
+                           fleet: Mapping[str, float] | Fleet, costs: Mapping[str, float] | Costs,
+                           tolerances: Any = None, positions: Any = None, ids: Any = None,
+                           policy: str = "wait", name: str = "matrices") -> Scenario:
+    """A scenario given by its distance matrix, without a grid (as PyVRP or OR-Tools take one).
+
+    Travel time is distance / ``fleet["speed"]``: a separate duration matrix is not supported.
+    The values, units and defaults are those of the scenario document (docs/scenarios.md); the
+    scenario solves and evaluates like any other, and :func:`jaxga.flight_map` returns the
+    matrix itself with straight legs between the positions.
+
+    Args:
+        distances: (n + 1, n + 1) metres; row and column 0 are the depot, then the points in
+            the order of ``windows``. Finite, >= 0, zero on the diagonal; it may be asymmetric.
+        windows: (n, 2) seconds, the agreed windows ``[s, e]``.
+        service: (n,) seconds of inspection.
+        fleet: the ``[fleet]`` keys ``size``, ``speed`` (m/s), ``cruise_limit`` and
+            ``hover_limit`` (seconds), as a mapping or a :class:`Fleet`.
+        costs: the ``[costs]`` keys ``fixed``, ``flight_per_m``, ``hover_per_s``,
+            ``early_per_s`` and ``late_per_s`` (yuan), as a mapping or a :class:`Costs`.
+        tolerances: (n, 2) seconds, the maximum tolerance windows; default ``windows``.
+        positions: (n + 1, 2) or (n + 1, 3) metres, the depot first; only for the route map.
+        ids: (n,) point ids >= 1; default 1..n.
+        policy: ``"wait"`` (default), ``"no_wait"`` or ``"flexible"``.
+        name: the scenario's name.
+
+    Raises:
+        ScenarioError: one line naming the argument or the entry (``distances[1][2]``,
+            ``fleet.speed``, ``points[0] (id 1).window``) and the value.
+
+    Examples:
+        >>> s = scenario_from_matrices(
+        ...     [[0, 30, 40], [30, 0, 50], [40, 50, 0]], windows=[[0, 100], [50, 200]],
+        ...     service=[10, 10], fleet={"size": 2, "speed": 1.0, "cruise_limit": 900,
+        ...     "hover_limit": 900}, costs={"fixed": 100, "flight_per_m": 0.002,
+        ...     "hover_per_s": 0.001, "early_per_s": 0.167, "late_per_s": 16.7})
+        >>> s.n, s.metric, float(s.distances[2, 1])
+        (2, 'matrix', 50.0)
+    """
+    windows = _argument("windows", windows, (None, 2))
+    n = len(windows)
+    distances = _argument("distances", distances, (n + 1, n + 1))
+    service = _argument("service", service, (n,))
+    tolerances = windows if tolerances is None else _argument("tolerances", tolerances, (n, 2))
+    ids = list(range(1, n + 1)) if ids is None else _argument("ids", ids, (n,))
+    if positions is not None:
+        positions = _argument("positions", positions, (n + 1, None))
+    document = {
+        "name": name,
+        "distances": distances,
+        **({} if positions is None else {"depot": {"position": positions[0]}}),
+        "fleet": _table(fleet),
+        "costs": _table(costs),
+        "timing": {"policy": policy},
+        "points": [
+            {"id": ids[k], **({} if positions is None else {"position": positions[k + 1]}),
+             "window": windows[k], "tolerance": tolerances[k], "service": service[k]}
+            for k in range(n)
+        ],
+    }
+    return scenario_from_document(document, source=MATRIX_SOURCE)
+
+
+def _argument(name: str, value: Any, shape: tuple[int | None, ...]) -> list:
+    """An argument of :func:`scenario_from_matrices` of the given shape (None: any length), as
+    nested lists of Python values for the document's checks."""
+    try:
+        array = np.asarray(value)
+    except ValueError:  # a ragged nested list
+        array = None
+    if (array is None or array.ndim != len(shape)
+            or any(want is not None and got != want for got, want in zip(array.shape, shape))):
+        wanted = ", ".join("n" if s is None else str(s) for s in shape)
+        got = "a ragged array" if array is None else f"shape {array.shape}"
+        raise ScenarioError(f"{MATRIX_SOURCE}: {name}: expected shape ({wanted}"
+                            f"{',' if len(shape) == 1 else ''}) (got {got})")
+    return array.tolist()
+
+
+def _table(value: Any) -> Any:
+    """A :class:`Fleet` or :class:`Costs` (or a mapping) as its document table."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    return dict(value) if isinstance(value, Mapping) else value
+
+
+# --- TOML text of a document ---------------------------------------------------------------
+
+BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+# Characters a TOML basic string must escape (control characters, DEL, the quote, backslash).
+SHORT_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
+                 "\r": "\\r"}
+
+
+def to_toml(document: Mapping[str, Any], *, comments: Sequence[str] = ()) -> str:
+    """TOML text of a document.
+
+    Key/value pairs come first in each table, then its sub-tables (``[grid]``) and arrays of
+    tables (``[[points]]``), each after a blank line. A non-empty list whose items are all
+    tables is written as an array of tables; every other list is an inline array.
+
+    Args:
+        document: a mapping of string keys to strings, booleans, integers, floats, lists of
+            those, tables (mappings) and lists of tables.
+        comments: lines written first, each as a ``# ...`` comment, then a blank line.
+
+    Returns:
+        The text, ending in a newline.
+
+    Raises:
+        TypeError: a value of another type (``None``, a set, a table inside an inline array).
+        ValueError: a comment holds a line break or another control character.
+
+    Examples:
+        >>> print(to_toml({"name": "x", "grid": {"shape": [2, 2, 1]}, "points": [{"id": 1}]}))
+        name = "x"
+        <BLANKLINE>
+        [grid]
+        shape = [2, 2, 1]
+        <BLANKLINE>
+        [[points]]
+        id = 1
+        <BLANKLINE>
+    """
+    body = _table_lines(document, ())
+    while body and not body[0]:
+        body.pop(0)
+    head = [_comment(c) for c in comments]
+    if head:
+        head.append("")
+    return "\n".join(head + body) + "\n"
+
+
+def _comment(text: str) -> str:
+    """One comment line ``# text``."""
+    if any(ord(ch) < 0x20 and ch != "\t" or ord(ch) == 0x7F for ch in text):
+        raise ValueError(f"a TOML comment must be one line without control characters: {text!r}")
+    return f"# {text}".rstrip()
+
+
+def _is_table_array(value: Any) -> bool:
+    return (isinstance(value, (list, tuple)) and bool(value)
+            and all(isinstance(v, Mapping) for v in value))
+
+
+def _table_lines(table: Mapping[str, Any], path: tuple[str, ...]) -> list[str]:
+    """Lines of one table's key/value pairs, then of its sub-tables and arrays of tables."""
+    lines = [f"{_key(k)} = {_value(v)}" for k, v in table.items()
+             if not isinstance(v, Mapping) and not _is_table_array(v)]
+    for k, v in table.items():
+        inner = (*path, _key(k))
+        if isinstance(v, Mapping):
+            lines += ["", f"[{'.'.join(inner)}]", *_table_lines(v, inner)]
+        elif _is_table_array(v):
+            for item in v:
+                lines += ["", f"[[{'.'.join(inner)}]]", *_table_lines(item, inner)]
+    return lines
+
+
+def _key(key: Any) -> str:
+    """A key, bare when TOML allows it, else quoted."""
+    if not isinstance(key, str):
+        raise TypeError(f"TOML keys are strings (got {key!r})")
+    return key if BARE_KEY.fullmatch(key) else _string(key)
+
+
+def _value(value: Any) -> str:
+    """An inline value: string, boolean, integer, float or array."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return int.__repr__(value)  # a subclass's own repr (an enum's, say) is not TOML
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        # The shortest text that reads back to the same float, valid TOML; float's own repr,
+        # as NumPy's float64 writes itself as np.float64(...).
+        return float.__repr__(value)
+    if isinstance(value, str):
+        return _string(str(value))
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {type(value).__name__} value {value!r}")
+
+
+def _string(text: str) -> str:
+    """A TOML basic string, with the characters it may not hold escaped."""
+    out = []
+    for ch in text:
+        if ch in SHORT_ESCAPES:
+            out.append(SHORT_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
