@@ -162,7 +162,7 @@ def diagnose(params: Params, distances: np.ndarray, ids) -> list[Finding]:
 
 
 def check_scenario(scenario, overrides=None, flight_map=None) -> list[Finding]:
-    """:func:`diagnose` for a scenario, with parameter overrides (SPEC 9 names) applied.
+    """:func:`diagnose` for a scenario, with parameter overrides (the names of docs/scenarios.md) applied.
 
     Examples:
         >>> from jaxga import load_scenario
