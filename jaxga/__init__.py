@@ -31,6 +31,7 @@ from .params import with_overrides as with_overrides
 from .plan import Plan as Plan
 from .scenario import Scenario as Scenario
 from .scenario_io import load_scenario as load_scenario
+from .scenario_io import scenario_from_matrices as scenario_from_matrices
 from .scenario_io import shipped_scenarios as shipped_scenarios
 from .solve import Result as Result
 from .solve import repeat as repeat
@@ -61,6 +62,7 @@ __all__ = [
     "load_scenario",
     "params_from_scenario",
     "repeat",
+    "scenario_from_matrices",
     "shipped_scenarios",
     "show_versions",
     "solve",

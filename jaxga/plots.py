@@ -13,6 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
+from .errors import ScenarioError
 from .grid import Box
 from .plan import Plan
 
@@ -37,13 +38,49 @@ LABELLED_POINTS = 50
 
 
 def route_map(plan: Plan, scenario, path: str | Path) -> Path:
-    """Top view and 3D view of the factory with each UAV's flight path in its own colour."""
-    fig = Figure(figsize=(15, 7))
-    top = fig.add_subplot(1, 2, 1)
-    view = fig.add_subplot(1, 2, 2, projection="3d")
-    ex, ey, ez = scenario.grid.extent
+    """Top view and 3D view of the factory with each UAV's flight path in its own colour.
 
-    for ob in scenario.grid.obstacles:
+    A scenario without a grid (docs/scenarios.md) is drawn without obstacles, as straight legs
+    between its positions: a top view, and a 3D view when the positions have heights.
+
+    Raises:
+        ScenarioError: the scenario has no positions (a distance matrix alone): nothing to draw.
+    """
+    nodes = scenario.node_positions
+    if nodes is None:
+        raise ScenarioError(f"route map: scenario {scenario.name!r} has distances but no "
+                            "positions, so there is nothing to draw (give positions to draw it)")
+    with_3d = nodes.shape[1] == 3
+    fig = Figure(figsize=(15, 7) if with_3d else (8.5, 7))
+    top = fig.add_subplot(1, 2, 1) if with_3d else fig.add_subplot()
+    view = fig.add_subplot(1, 2, 2, projection="3d") if with_3d else None
+    if scenario.grid is not None:
+        _draw_obstacles(top, view, scenario.grid.obstacles)
+        (x0, y0, z0), (x1, y1, z1) = (0, 0, 0), scenario.grid.extent
+        z1, min_arrow = min(z1, 40), 4.0
+    else:  # the points' bounding box, a little wider; the ground in 3D
+        lo, hi = nodes.min(axis=0), nodes.max(axis=0)
+        margin = 0.05 * max(float((hi - lo)[:2].max()), 1.0)
+        x0, y0, x1, y1 = lo[0] - margin, lo[1] - margin, hi[0] + margin, hi[1] + margin
+        z0, z1 = min(0.0, lo[-1]), max(hi[-1] + margin, 1.0)
+        min_arrow = 0.04 * max(x1 - x0, y1 - y0)
+    _draw_routes(top, view, plan, min_arrow)
+    _draw_points(top, view, scenario)
+
+    top.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x (m)", ylabel="y (m)", aspect="equal",
+            title=f"{scenario.name}: {plan.uavs} UAVs, {plan.distance:.1f} m, "
+                  f"cost {plan.cost:.2f} yuan" + ("" if plan.feasible else "  (INFEASIBLE)"))
+    top.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    if view is not None:
+        view.set(xlim=(x0, x1), ylim=(y0, y1), zlim=(z0, z1), xlabel="x (m)", ylabel="y (m)",
+                 zlabel="z (m)", title="3D view")
+        view.view_init(elev=35, azim=-60)
+    return _save(fig, path)
+
+
+def _draw_obstacles(top, view, obstacles) -> None:
+    """Each obstacle in its kind's style: filled on the top view, outlined in 3D."""
+    for ob in obstacles:
         style = OBSTACLE_STYLE[ob.kind]
         if isinstance(ob, Box):
             top.add_patch(Rectangle(ob.min[:2], ob.max[0] - ob.min[0], ob.max[1] - ob.min[1],
@@ -57,6 +94,10 @@ def route_map(plan: Plan, scenario, path: str | Path) -> Path:
                           ob.center[1] + ob.radius * np.sin(theta), z, color=style["edgecolor"],
                           lw=0.8)
 
+
+def _draw_routes(top, view, plan: Plan, min_arrow: float) -> None:
+    """Each UAV's waypoints in its own colour, with an arrow on each leg longer than
+    ``min_arrow`` metres on the top view."""
     for k, route in enumerate(plan.routes):
         colour = COLOURS[k % len(COLOURS)]
         waypoints = route.path if route.path is not None else np.zeros((0, 3))
@@ -64,31 +105,27 @@ def route_map(plan: Plan, scenario, path: str | Path) -> Path:
                  if plan.uavs <= LEGEND_ROUTES else None)
         top.plot(waypoints[:, 0], waypoints[:, 1], color=colour, lw=2, label=label)
         for a, b in zip(waypoints[:-1], waypoints[1:]):
-            if np.hypot(*(b - a)[:2]) > 4:
+            if np.hypot(*(b - a)[:2]) > min_arrow:
                 mid = (a + b) / 2
                 top.annotate("", xy=mid[:2] + (b - a)[:2] * 0.01, xytext=mid[:2],
                              arrowprops=dict(arrowstyle="->", color=colour, lw=1.5))
-        view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color=colour, lw=2)
+        if view is not None and waypoints.shape[1] == 3:
+            view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color=colour, lw=2)
 
+
+def _draw_points(top, view, scenario) -> None:
+    """The inspection points (labelled by id when few) and the depot."""
     pts = scenario.positions
     labelled = len(pts) <= LABELLED_POINTS
     top.scatter(pts[:, 0], pts[:, 1], s=60 if labelled else 15, c="white", edgecolors="black",
                 zorder=5)
-    for pid, (x, y, _) in zip(scenario.ids, pts) if labelled else ():
+    for pid, (x, y) in zip(scenario.ids, pts[:, :2]) if labelled else ():
         top.annotate(str(pid), (x, y), xytext=(5, 5), textcoords="offset points", fontsize=9,
                      zorder=6)
     top.scatter(*scenario.depot[:2], marker="s", s=120, c="black", zorder=6, label="depot")
-    view.scatter(pts[:, 0], pts[:, 1], pts[:, 2], c="black", s=15)
-    view.scatter(*scenario.depot, marker="s", c="black", s=50)
-
-    top.set(xlim=(0, ex), ylim=(0, ey), xlabel="x (m)", ylabel="y (m)", aspect="equal",
-            title=f"{scenario.name}: {plan.uavs} UAVs, {plan.distance:.1f} m, "
-                  f"cost {plan.cost:.2f} yuan" + ("" if plan.feasible else "  (INFEASIBLE)"))
-    top.legend(loc="upper left", fontsize=8, framealpha=0.9)
-    view.set(xlim=(0, ex), ylim=(0, ey), zlim=(0, min(ez, 40)), xlabel="x (m)", ylabel="y (m)",
-             zlabel="z (m)", title="3D view")
-    view.view_init(elev=35, azim=-60)
-    return _save(fig, path)
+    if view is not None:
+        view.scatter(pts[:, 0], pts[:, 1], pts[:, 2], c="black", s=15)
+        view.scatter(*scenario.depot, marker="s", c="black", s=50)
 
 
 def _box_3d(ax, lo, hi, colour):

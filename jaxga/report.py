@@ -40,13 +40,20 @@ def _cell(x: object) -> str:
 def scenario_summary(scenario) -> str:
     """The scenario's map, fleet, costs and points as text."""
     g, f, c = scenario.grid, scenario.fleet, scenario.costs
-    kinds = [ob.kind for ob in g.obstacles]
+    if g is not None:
+        kinds = [ob.kind for ob in g.obstacles]
+        where = (f"grid       {g.shape[0]} x {g.shape[1]} x {g.shape[2]} cells of "
+                 f"{g.resolution:g} m, {g.connectivity}-connected; "
+                 f"{kinds.count('building')} building(s), {kinds.count('no_fly')} no-fly zone(s)")
+    else:
+        where = ("map        none: straight-line distances between the positions"
+                 if scenario.metric == "euclidean" else "map        none: a given distance matrix")
+    depot = "-" if scenario.depot is None else scenario.depot.tolist()
+    positions = scenario.positions if scenario.positions is not None else [()] * scenario.n
     lines = [
         f"scenario   {scenario.name}  ({scenario.source})",
-        f"grid       {g.shape[0]} x {g.shape[1]} x {g.shape[2]} cells of {g.resolution:g} m, "
-        f"{g.connectivity}-connected; {kinds.count('building')} building(s), "
-        f"{kinds.count('no_fly')} no-fly zone(s)",
-        f"depot      {scenario.depot.tolist()}",
+        where,
+        f"depot      {depot}",
         f"fleet      {f.size} UAVs at {f.speed:g} m/s; battery: {f.cruise_limit:g} s flight, "
         f"{f.hover_limit:g} s hover",
         f"costs      {c.fixed:g} yuan/UAV, {c.flight_per_m:g} yuan/m, {c.hover_per_s:g} yuan/s "
@@ -55,9 +62,9 @@ def scenario_summary(scenario) -> str:
         "",
     ]
     rows = [
-        [int(i), ", ".join(f"{x:g}" for x in p), f"[{w[0]:g}, {w[1]:g}]", f"[{t[0]:g}, {t[1]:g}]",
-         float(a)]
-        for i, p, w, t, a in zip(scenario.ids, scenario.positions, scenario.windows,
+        [int(i), ", ".join(f"{x:g}" for x in p) or "-", f"[{w[0]:g}, {w[1]:g}]",
+         f"[{t[0]:g}, {t[1]:g}]", float(a)]
+        for i, p, w, t, a in zip(scenario.ids, positions, scenario.windows,
                                  scenario.tolerances, scenario.service)
     ]
     table = format_table(["id", "position (m)", "window (s)", "tolerance (s)", "service (s)"],
