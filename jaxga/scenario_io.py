@@ -97,24 +97,26 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     Raises:
         ScenarioError: naming ``source``, the field and the value of the first problem found.
     """
-    v = DocumentChecks(source)
-    top = v.table(document, "", required=("fleet", "costs", "points"),
-                  optional=("name", "timing", "grid", "depot", "distances"))
-    name = v.string(top.get("name", Path(source).stem), "name")
-    grid, metric = _read_map(v, top)
-    depot = _read_depot(v, top, metric)
+    check = DocumentChecks(source)
+    top = check.table(document, "", required=("fleet", "costs", "points"),
+                      optional=("name", "timing", "grid", "depot", "distances"))
+    name = check.string(top.get("name", Path(source).stem), "name")
+    grid, metric = _read_map(check, top)
+    depot = _read_depot(check, top, metric)
 
-    fleet, costs = v.fleet(top["fleet"]), v.costs(top["costs"])
-    t = v.table(top.get("timing", {}), "timing", optional=("policy",))
-    policy = v.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
+    fleet, costs = check.fleet(top["fleet"]), check.costs(top["costs"])
+    t = check.table(top.get("timing", {}), "timing", optional=("policy",))
+    policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
 
-    ids, positions, windows, tolerances, service = _read_points(v, top["points"], depot)
-    distances = (v.matrix(top["distances"], "distances", len(ids) + 1) if metric == "matrix"
+    ids, positions, windows, tolerances, service = _read_points(check, top["points"], depot)
+    distances = (check.matrix(top["distances"], "distances", len(ids) + 1) if metric == "matrix"
                  else None)
-    as_float = lambda x: None if depot is None else np.asarray(x, dtype=float)  # noqa: E731
+    def located(values):  # positions exist exactly when the depot has one
+        return None if depot is None else np.asarray(values, dtype=float)
+
     scenario = Scenario(
-        name=name, grid=grid, depot=as_float(depot), fleet=fleet, costs=costs, policy=policy,
-        ids=np.asarray(ids, dtype=int), positions=as_float(positions),
+        name=name, grid=grid, depot=located(depot), fleet=fleet, costs=costs, policy=policy,
+        ids=np.asarray(ids, dtype=int), positions=located(positions),
         windows=np.asarray(windows, dtype=float), tolerances=np.asarray(tolerances, dtype=float),
         service=np.asarray(service, dtype=float), distances=distances, source=source,
     )
@@ -123,71 +125,71 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     return scenario
 
 
-def _read_map(v: DocumentChecks, top: dict[str, Any]) -> tuple[Grid | None, str]:
+def _read_map(check: DocumentChecks, top: dict[str, Any]) -> tuple[Grid | None, str]:
     """The grid (None without one) and where the distances come from: ``"grid"``,
     ``"euclidean"`` (``[grid] metric = "euclidean"``) or ``"matrix"`` (``distances``)."""
     if "distances" in top:
         if "grid" in top:
-            raise ScenarioError(f"{v.source}: distances: a scenario with a [grid] takes its "
+            raise ScenarioError(f"{check.source}: distances: a scenario with a [grid] takes its "
                                 "distances from it; give one or the other")
         return None, "matrix"
     if "grid" not in top:
-        raise ScenarioError(f"{v.source}: grid: missing required key (or give a distances "
+        raise ScenarioError(f"{check.source}: grid: missing required key (or give a distances "
                             "matrix)")
     raw = top["grid"]
-    metric = (v.choice(raw.get("metric", "grid"), "grid.metric", METRICS)
+    metric = (check.choice(raw.get("metric", "grid"), "grid.metric", METRICS)
               if isinstance(raw, dict) else "grid")
     if metric == "euclidean":
-        v.table(raw, "grid", required=("metric",))
+        check.table(raw, "grid", required=("metric",))
         return None, metric
-    return v.grid(raw), metric
+    return check.grid(raw), metric
 
 
-def _read_depot(v: DocumentChecks, top: dict[str, Any], metric: str) -> list[float] | None:
+def _read_depot(check: DocumentChecks, top: dict[str, Any], metric: str) -> list[float] | None:
     """The depot's position: 3 numbers on a grid, 2 or 3 without one; None when a given matrix
     comes without positions."""
     if metric == "matrix":
-        d = v.table(top.get("depot", {}), "depot", optional=("position",))
+        d = check.table(top.get("depot", {}), "depot", optional=("position",))
         if "position" not in d:
             return None
     else:
         if "depot" not in top:
-            raise ScenarioError(f"{v.source}: depot: missing required key")
-        d = v.table(top["depot"], "depot", required=("position",))
-    return v.coordinates(d["position"], "depot.position", 3 if metric == "grid" else (2, 3))
+            raise ScenarioError(f"{check.source}: depot: missing required key")
+        d = check.table(top["depot"], "depot", required=("position",))
+    return check.coordinates(d["position"], "depot.position", 3 if metric == "grid" else (2, 3))
 
 
-def _read_points(v: DocumentChecks, value: Any, depot: list[float] | None) -> tuple[list, ...]:
+def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -> tuple[list, ...]:
     """``(ids, positions, windows, tolerances, service)`` of the points, in file order. Points
     have positions of the depot's length exactly when the depot has one."""
-    raw_points = v.array(value, "points")
+    raw_points = check.array(value, "points")
     if not raw_points:
-        raise ScenarioError(f"{v.source}: points: at least one inspection point is needed")
+        raise ScenarioError(f"{check.source}: points: at least one inspection point is needed")
     ids, positions, windows, tolerances, service = [], [], [], [], []
     seen: dict[int, int] = {}
     for k, p in enumerate(raw_points):
         field = f"points[{k}]"
         if depot is None and isinstance(p, dict) and "position" in p:
-            raise ScenarioError(f"{v.source}: {field}.position: the depot has no position, so no "
-                                "point may have one (give every node a position, or none)")
-        p = v.table(p, field, required=("id", "window", "service")
-                    + (() if depot is None else ("position",)), optional=("tolerance",))
-        pid = int(v.number(p["id"], f"{field}.id", integer=True, minimum=1, maximum=MAX_ID))
+            raise ScenarioError(f"{check.source}: {field}.position: the depot has no position, "
+                                "so no point may have one (give every node a position, or none)")
+        p = check.table(p, field, required=("id", "window", "service")
+                        + (() if depot is None else ("position",)), optional=("tolerance",))
+        pid = int(check.number(p["id"], f"{field}.id", integer=True, minimum=1, maximum=MAX_ID))
         if pid in seen:
             raise ScenarioError(
-                f"{v.source}: {field}.id: duplicate id {pid} (also points[{seen[pid]}])"
+                f"{check.source}: {field}.id: duplicate id {pid} (also points[{seen[pid]}])"
             )
         seen[pid] = k
         field = f"points[{k}] (id {pid})"
-        window = v.vector(p["window"], f"{field}.window", 2, minimum=0.0)
-        tolerance = v.vector(p.get("tolerance", window), f"{field}.tolerance", 2, minimum=0.0)
-        check_windows(v.source, field, window, tolerance)
+        window = check.vector(p["window"], f"{field}.window", 2, minimum=0.0)
+        tolerance = check.vector(p.get("tolerance", window), f"{field}.tolerance", 2, minimum=0.0)
+        check_windows(check.source, field, window, tolerance)
         ids.append(pid)
         if depot is not None:
-            positions.append(v.coordinates(p["position"], f"{field}.position", len(depot)))
+            positions.append(check.coordinates(p["position"], f"{field}.position", len(depot)))
         windows.append(window)
         tolerances.append(tolerance)
-        service.append(v.number(p["service"], f"{field}.service", minimum=0.0))
+        service.append(check.number(p["service"], f"{field}.service", minimum=0.0))
     return ids, positions, windows, tolerances, service
 
 
