@@ -15,11 +15,11 @@ request_host_devices()  # before the first import of jax below
 
 from . import stop as stop
 from ._devices import enable_compilation_cache as enable_compilation_cache
-from .astar import FlightMap as FlightMap
+from .distances import FlightMap as FlightMap
 from .compare import Comparison as Comparison
 from .compare import compare as compare
 from .diagnose import check_scenario as check_scenario
-from .astar import flight_map as flight_map
+from .distances import flight_map as flight_map
 from .errors import JaxgaError as JaxgaError
 from .errors import ParameterError as ParameterError
 from .errors import RouteError as RouteError
@@ -40,8 +40,9 @@ from .plan import Violation as Violation
 from .plan import Visit as Visit
 from .progress import Progress as Progress
 from .scenario import Scenario as Scenario
-from .scenario import load_scenario as load_scenario
-from .scenario import shipped_scenarios as shipped_scenarios
+from .scenario_io import load_scenario as load_scenario
+from .scenario_io import scenario_from_matrices as scenario_from_matrices
+from .scenario_io import shipped_scenarios as shipped_scenarios
 from .result import Result as Result
 from .solve import repeat as repeat
 from .solve import solve as solve
@@ -80,6 +81,7 @@ __all__ = [
     "load_scenario",
     "params_from_scenario",
     "repeat",
+    "scenario_from_matrices",
     "shipped_scenarios",
     "show_versions",
     "solve",

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._processes import agreed_seconds, fetch, put
-from .astar import FlightMap
+from .distances import FlightMap
 from .ga.engine import GAState, advance, best_so_far, init
 from .ga.instance import make_instance
 from .memory import check_fits, program_bytes

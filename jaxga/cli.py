@@ -16,7 +16,7 @@ from pathlib import Path
 
 from . import __version__, paper, plots
 from ._devices import enable_compilation_cache
-from .astar import flight_map
+from .distances import flight_map
 from .diagnose import check_scenario, fleet_lower_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate
@@ -28,7 +28,7 @@ from .output import write_csv, write_json, write_text
 from .progress import ProgressLine
 from .progress import wanted as progress_wanted
 from .report import compare_table, distance_table, plan_report, runs_table, scenario_summary, sweep_table
-from .scenario import load_scenario, shipped_scenarios
+from .scenario_io import load_scenario, shipped_scenarios
 from .request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check
 from .solve import repeat, solve
 from .sweep import sweep, sweep_settings

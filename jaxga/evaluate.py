@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .astar import flight_map as scenario_flight_map
+from .distances import flight_map as scenario_flight_map
 from .errors import RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
@@ -182,7 +182,7 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
         routes: each route's point indices in visiting order; empty routes are dropped.
         policy: ``"wait"`` or ``"no_wait"``.
         ids: (n + 1,) node ids (0 first).
-        flight_map: when given, each route carries its A* waypoints.
+        flight_map: when given, each route carries its waypoints.
     """
     p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
     built, violations = [], []
@@ -227,19 +227,19 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
     """Evaluate a route set of a scenario, routes given by point id.
 
     Args:
-        scenario: a :class:`jaxga.scenario.Scenario`.
+        scenario: a :class:`jaxga.Scenario`.
         routes: point ids in visiting order, one sequence per UAV; depot ids (0) at the ends
             are allowed and ignored.
         params: parameters (default: the scenario's own).
         policy: timing policy (default: the scenario's).
-        flight_map: a precomputed :class:`jaxga.astar.FlightMap` (default: computed or cached).
-        with_paths: attach the A* waypoints to each route.
+        flight_map: a precomputed :class:`jaxga.distances.FlightMap` (default: computed or cached).
+        with_paths: attach the waypoints to each route.
 
     Raises:
         RouteError: a route names an unknown id or passes the depot in its middle.
 
     Examples:
-        >>> from jaxga.scenario import load_scenario
+        >>> from jaxga import load_scenario
         >>> plan = evaluate(load_scenario("factory20-open"),
         ...                 [[2, 16, 6, 3, 4, 13], [14, 5, 11, 19, 7, 18, 8, 10, 17], [15, 12, 9, 20, 1]])
         >>> round(plan.distance, 1), plan.uavs, plan.feasible

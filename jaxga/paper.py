@@ -14,11 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from . import plots
-from .astar import flight_map
+from .distances import flight_map
 from .compare import compare
 from .evaluate import evaluate
 from .params import POLICIES
-from .scenario import load_scenario
+from .scenario_io import load_scenario
 from .batch import lowering_count
 from .sweep import sweep
 

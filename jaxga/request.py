@@ -19,7 +19,8 @@ from . import __version__
 from .checkpoint import fingerprint
 from .errors import JaxgaError, ParameterError
 from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
-from .scenario import Scenario, shipped_scenarios
+from .scenario import Scenario
+from .scenario_io import shipped_scenarios
 from .stop import Criterion
 
 MAX_SEED = 2**32 - 1

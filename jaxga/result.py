@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .astar import FlightMap
+from .distances import FlightMap
 from .evaluate import evaluate_indices
 from .ga.decode import routes_of
 from .params import Config, Params

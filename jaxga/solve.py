@@ -20,7 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import request as requests
-from .astar import FlightMap, flight_map as scenario_flight_map
+from .distances import FlightMap, flight_map as scenario_flight_map
 from .batch import Batch, Stage
 from .descent import run_stages
 from .diagnose import route_points_bound
@@ -33,7 +33,8 @@ from .plan import Plan
 from .progress import Progress
 from .request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, Settings
 from .result import Result
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario
+from .scenario_io import load_scenario
 from .stop import Criterion, from_options
 
 BASE_SEED = 0

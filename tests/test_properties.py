@@ -21,12 +21,12 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from jaxga.astar import compute_flight_map
+from jaxga.distances import compute_flight_map
 from jaxga.cli import main
 from jaxga.errors import JaxgaError, ScenarioError
 from jaxga.grid import Box, Cylinder, Grid, occupancy, reachable
 from jaxga.params import OVERRIDE_NAMES, params_from_scenario
-from jaxga.scenario import load_scenario, scenario_from_document
+from jaxga.scenario_io import load_scenario, scenario_from_document
 from jaxga.solve import solve
 from tests.conftest import TINY
 
@@ -149,7 +149,7 @@ def _assert_usable(scenario) -> None:
 @given(doc=documents())
 def test_valid_documents_load(doc, tmp_path_factory):
     """Every valid document loads, as a dictionary and as TOML text, to the same usable scenario
-    whose A* distances are finite and symmetric."""
+    whose shortest-path distances are finite and symmetric."""
     path = tmp_path_factory.getbasetemp() / "valid.toml"
     path.write_text(toml_text(doc), encoding="utf-8")
     s = scenario_from_document(doc, source=str(path))
