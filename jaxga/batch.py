@@ -98,6 +98,7 @@ class Batch:
     ga: GAParams
     initial: jax.Array  # (M, n) int32 warm-start tours of the first stage (M may be 0)
     config: Config
+    batch_shape: tuple[int, ...]  # the runs as settings_shape + (seeds,)
     runs: int
     padded: int
     across: Any
@@ -107,15 +108,16 @@ class Batch:
     memory_bytes: int = 0
 
     @classmethod
-    def build(cls, fm: FlightMap, config: Config, ga: GAParams, initial: np.ndarray, runs: int,
-              chunk: int) -> Batch:
+    def build(cls, fm: FlightMap, config: Config, ga: GAParams, initial: np.ndarray,
+              batch_shape: tuple[int, ...], chunk: int) -> Batch:
+        runs = int(np.prod(batch_shape))
         padded, across, replicated = layout(runs)
         distances = jnp.asarray(fm.distances, jnp.float32)
         ga = jax.tree.map(jnp.asarray, ga)
         initial = jnp.asarray(initial, jnp.int32)
         if across is not None:
             distances, ga, initial = put((distances, ga, initial), replicated)
-        return cls(fm, distances, ga, initial, config, runs, padded, across, replicated,
+        return cls(fm, distances, ga, initial, config, batch_shape, runs, padded, across, replicated,
                    min(chunk, max(config.generations, 1)))
 
     def _program(self, function, static: dict, args):
@@ -199,7 +201,7 @@ class Batch:
             mean = np.concatenate([mean, fetch(out.mean)[:runs, :steps]], axis=1)
             tour, starts, cost = (fetch(x)[:runs] for x in (out.tour, out.starts, out.cost))
             stopped = stop is not None and stop.ends_stage(
-                Status(run_s_before + run_s, done, best, weight))
+                Status(run_s_before + run_s, done, best, weight, self.batch_shape))
             if snapshot is not None:
                 snapshot({"population": fetch(state.population)[:runs],
                           "population_cost": fetch(state.cost)[:runs],

@@ -92,7 +92,7 @@ def run_stages(batch: Batch, keys: jax.Array, per_run: list[Params], *, attempts
         stage = stages[-1]
         weight = np.array([violation_weight(np, distances, p) for p in per_run])
         status = Status(sum(s.run_s for s in stages), stage.generations_done,
-                        stage.best_history, weight)
+                        stage.best_history, weight, batch.batch_shape)
         return stop is not None and stop.ends_call(status)
 
     while not stages or (attempts_left.any() and not call_ended()):

@@ -138,7 +138,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         "split": split, "tournament": tournament, "generation_gap": generation_gap,
         "nnc_share": nnc_share, "descend": descend, "descent_attempts": descent_attempts,
         "patience": patience, "time_limit": time_limit})
-    batch = Batch.build(fm, config, ga, warm_tours, len(per_run), chunk)
+    batch = Batch.build(fm, config, ga, warm_tours,
+                        checked.settings_shape + (len(checked.seeds),), chunk)
     keys = jax.vmap(run_key)(jnp.asarray(np.tile(checked.seeds, len(checked.run_params))
                                          .astype(np.uint32)))
 

@@ -28,6 +28,7 @@ class Status(NamedTuple):
     generation: int     # generations done in the current stage
     best: np.ndarray    # (R, g + 1) best penalised cost so far of each run, this stage, yuan
     weight: np.ndarray  # (R,) each run's penalty per violation: a best below it is feasible
+    batch_shape: tuple[int, ...] = ()  # the runs as (settings..., seeds); () means (R,)
 
 
 class Criterion:
@@ -105,18 +106,31 @@ class NoImprovement(Criterion):
 
 class TargetCost(Criterion):
     """Stops the call once every run's best costs at most ``cost`` yuan (within ``rtol``,
-    the float32 engine's rounding): e.g. a known optimum."""
+    the float32 engine's rounding): e.g. a known optimum. ``cost`` is a number, or an array
+    that broadcasts to the batch shape ``settings_shape + (seeds,)`` (one target per
+    setting: shape ``settings_shape + (1,)``)."""
 
-    def __init__(self, cost: float, rtol: float = 1e-5):
-        if not (isinstance(cost, (int, float, np.number)) and np.isfinite(cost)):
-            raise JaxgaError(f"TargetCost.cost: must be a finite number (got {cost!r})")
-        self.cost, self.rtol = float(cost), float(rtol)
+    def __init__(self, cost, rtol: float = 1e-5):
+        try:
+            self.cost = np.asarray(cost, dtype=float)
+        except (TypeError, ValueError):
+            self.cost = np.asarray(np.nan)
+        if not np.isfinite(self.cost).all():
+            raise JaxgaError(f"TargetCost.cost: must be finite numbers (got {cost!r})")
+        self.rtol = float(rtol)
 
     def ends_call(self, status: Status) -> bool:
-        return bool((status.best[:, -1] <= self.cost + self.rtol * abs(self.cost)).all())
+        shape = status.batch_shape or status.best.shape[:1]
+        try:
+            target = np.broadcast_to(self.cost, shape).reshape(-1)
+        except ValueError:
+            raise JaxgaError(f"TargetCost.cost: shape {self.cost.shape} does not broadcast to "
+                             f"the batch shape {shape}") from None
+        return bool((status.best[:, -1] <= target + self.rtol * np.abs(target)).all())
 
     def __repr__(self) -> str:
-        return f"TargetCost({self.cost!r})"
+        value = self.cost.item() if self.cost.ndim == 0 else self.cost.tolist()
+        return f"TargetCost({value!r})"
 
 
 class FirstFeasible(Criterion):

@@ -32,6 +32,12 @@ def test_criteria_fire_only_when_every_run_meets_them():
     assert not stalled.ends_stage(_status([[5, 4, 4, 4], [5, 5, 4, 3]]))
     clock = stop.MaxRuntime(2.0)
     assert clock.ends_call(_status([[1]], run_s=2.0)) and not clock.ends_call(_status([[1]], run_s=1.9))
+    per_setting = stop.TargetCost([[300.0], [200.0]])
+    shaped = _status([[301, 300], [300, 299], [250, 200], [205, 199]])._replace(batch_shape=(2, 2))
+    assert per_setting.ends_call(shaped)
+    assert not per_setting.ends_call(shaped._replace(best=shaped.best[[0, 1, 0, 1]]))
+    with pytest.raises(JaxgaError, match="broadcast"):
+        stop.TargetCost([1.0, 2.0, 3.0]).ends_call(shaped)
     either = clock | target
     assert either.ends_call(_status([[299]], run_s=0.1)) and repr(either) == "MaxRuntime(2.0) | TargetCost(300.0)"
 
