@@ -1,4 +1,4 @@
-"""Distance matrix and paths for large point sets on the factory20 map (issue 8).
+"""Distance matrix and paths for large point sets on the factory20 map (scaling to many points).
 
 For 20, 100, 200, 500 and 1000 random points on free cells of factory20's grid reachable from its
 depot (one seeded draw, so each set contains the smaller ones), times ``jaxga.flight_map``: the

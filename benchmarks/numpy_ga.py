@@ -1,6 +1,6 @@
 """The paper's hybrid GA written plainly in NumPy: the peer that ``peers.py`` times.
 
-The same algorithm as jaxga's engine (SPEC 5), policy ``wait`` and the optimal split only:
+The same algorithm as jaxga's engine (docs/algorithm.md), policy ``wait`` and the optimal split only:
 NNC initial solutions for a share of the population (the first one the plain rule, the others
 with a random first point and the runner-up taken at a step with probability ``noise``),
 tournament selection with replacement, Davis' order crossover (OX), one swap mutation per

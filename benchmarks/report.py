@@ -401,7 +401,7 @@ def profile_step_section(doc: dict) -> list[str]:
 
 
 def targets_section(docs: dict[str, dict]) -> list[str]:
-    """The engine's speed targets (issue 6) against the figures measured, and what bounds them."""
+    """The engine's speed targets against the figures measured, and what bounds them."""
     if not {"throughput", "peers", "profile_step"} <= docs.keys():
         return []
     cases = docs["throughput"]["cases"]

@@ -78,7 +78,8 @@ def _horizon(distances: np.ndarray, p) -> int:
                           + 2 * distances.max() / float(p.speed)) * TIME_UNITS))
 
 
-def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool
+def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
+                 trace: list | None = None
                  ) -> tuple[list[list[int]] | None, float, float | None]:
     """Solve one instance with OR-Tools routing (the model of the module docstring).
 
@@ -87,6 +88,8 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool
         p: a :class:`jaxga.Params`.
         time_limit: seconds of search (guided local search after path-cheapest-arc).
         fuzzy: soft lower bound s_i at theta1 (else a hard lower bound s_i).
+        trace: if given, receives (seconds since the solve began, routes) for every solution
+            the search finds.
 
     Returns:
         (routes as node indices 1..n or None when no solution was found, wall seconds of the
@@ -136,19 +139,25 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool
     search.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
     search.time_limit.FromMilliseconds(int(time_limit * 1000))
+    def routes_of(value):
+        routes = []
+        for v in range(fleet):
+            index, route = value(routing.NextVar(routing.Start(v))), []
+            while not routing.IsEnd(index):
+                route.append(node(index))
+                index = value(routing.NextVar(index))
+            routes.append(route)
+        return [r for r in routes if r]
+
     started = time.perf_counter()
+    if trace is not None:
+        routing.AddAtSolutionCallback(lambda: trace.append(
+            (time.perf_counter() - started, routes_of(lambda var: var.Value()))))
     solution = routing.SolveWithParameters(search)
     wall = time.perf_counter() - started
     if solution is None:
         return None, wall, None
-    routes = []
-    for v in range(fleet):
-        index, route = solution.Value(routing.NextVar(routing.Start(v))), []
-        while not routing.IsEnd(index):
-            route.append(node(index))
-            index = solution.Value(routing.NextVar(index))
-        routes.append(route)
-    return [r for r in routes if r], wall, solution.ObjectiveValue() / ORTOOLS_COST_UNITS
+    return routes_of(solution.Value), wall, solution.ObjectiveValue() / ORTOOLS_COST_UNITS
 
 
 def pyvrp_plan(distances: np.ndarray, p, positions: np.ndarray, time_limit: float

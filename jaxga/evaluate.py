@@ -1,4 +1,4 @@
-"""The NumPy reference evaluator: the oracle every faster path is tested against (SPEC 3).
+"""The NumPy reference evaluator: the oracle every faster path is tested against (docs/model.md).
 
 Given distances, parameters and a route set, it computes in float64 the full schedule, the
 cost split of formula (4) and every violated constraint. It is written for clarity, one route

@@ -1,4 +1,4 @@
-"""Numeric parameters of a problem: the knobs a sweep varies (SPEC 6, 9).
+"""Numeric parameters of a problem: the knobs a sweep varies (docs/cli.md names them).
 
 :class:`Params` is a pytree of arrays. The NumPy oracle reads it in float64; the JAX engine
 traces it, so that a sweep over any field vmaps instead of recompiling. Static choices (timing
@@ -100,7 +100,7 @@ OVERRIDE_NAMES = tuple(_OVERRIDES)
 
 
 def with_overrides(params: Params, overrides: Mapping[str, float]) -> Params:
-    """Parameters with named overrides applied (SPEC 9's names).
+    """Parameters with named overrides applied (the names of docs/cli.md).
 
     ``energy_scale`` multiplies C_d and C_h, ``penalty_scale`` theta1 and theta2 (0.5 is
     -50 %); ``service`` sets every point's inspection time; the other names set their field.

@@ -1,4 +1,4 @@
-"""The infeasibility penalty that lets the GA rank plans that may not be flown (SPEC 3).
+"""The infeasibility penalty that lets the GA rank plans that may not be flown (docs/algorithm.md).
 
 A violation (a start outside its tolerance window, a route over its battery, a fleet over
 its size) adds ``weight`` plus ``weight`` times its size: seconds outside the window divided

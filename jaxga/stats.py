@@ -33,7 +33,7 @@ def success_rate(costs: Sequence[float], target: float, *, rel: float = 1e-3) ->
 
 def summarise(costs: Sequence[float], uavs: Sequence[int], feasible: Sequence[bool] | None = None
               ) -> dict:
-    """SPEC 9's summary of a setting: mean, std, best and worst cost, and UAV counts (as a
+    """The summary of a setting (docs/cli.md): mean, std, best and worst cost, and UAV counts (as a
     mapping of the count to the number of runs that used it), plus the feasible share."""
     x = np.asarray(costs, dtype=float)
     mean, lo, hi = mean_ci(x)

@@ -1,4 +1,4 @@
-"""Sensitivity sweeps: many parameter settings x many seeds in one batched call (SPEC 6, 9).
+"""Sensitivity sweeps: many parameter settings x many seeds in one batched call (docs/cli.md).
 
 ``one-at-a-time`` varies each parameter alone around the scenario's values, as the paper's
 Tables 6-9 do; ``grid`` runs the full product. Either way every run of the sweep goes through
@@ -76,7 +76,7 @@ class Sweep:
         result: the batched :class:`~jaxga.result.Result` (batch shape (settings, seeds)).
         values: parameter name -> the values tried.
         mode: ``one-at-a-time`` or ``grid``.
-        varied: for each setting, the parameters it varies (SPEC 9's ``params``).
+        varied: for each setting, the parameters it varies (the document's ``params``).
     """
 
     result: Result
@@ -93,7 +93,7 @@ class Sweep:
         return rows
 
     def settings(self) -> list[dict[str, Any]]:
-        """Per setting: the parameters it varies, its runs and its summary (SPEC 9)."""
+        """Per setting: the parameters it varies, its runs and its summary (docs/cli.md)."""
         out = []
         seeds = len(self.result.seeds)
         records = self.result.runs()
@@ -110,7 +110,7 @@ class Sweep:
         return out
 
     def to_json(self) -> dict[str, Any]:
-        """SPEC 9's sweep document."""
+        """The sweep document of docs/cli.md."""
         r = self.result
         return {
             "scenario": r.scenario.name,

@@ -80,7 +80,7 @@ def test_result_is_scored_by_the_oracle(batch, open20):
 
 
 def test_json_document(batch):
-    """to_json() has SPEC 9's keys; runs carry a violation count."""
+    """to_json() has the keys of docs/cli.md; runs carry a violation count."""
     doc = batch.to_json()
     assert set(doc) >= {"best", "runs", "timing"}
     assert set(doc["timing"]) == {"compile_s", "run_s"}

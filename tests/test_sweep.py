@@ -66,7 +66,7 @@ def test_sweep_is_one_program_and_summarises(paper_like, open20):
 
 
 def test_sweep_cli_writes_tables_and_charts(capsys, tmp_path):
-    """jaxga sweep prints SPEC 9's document and writes CSV, JSON and one chart per parameter."""
+    """jaxga sweep prints the document of docs/cli.md and writes CSV, JSON and one chart per parameter."""
     code = main(["sweep", "factory20-open", "--param", "speed=0.5,3", "--param",
                  "energy_scale=0.5,3", "--param", "penalty_scale=0.5,3", "--param",
                  "service=30,60", "--seeds", "2", "--population", "30", "--generations", "8",

@@ -1,1 +1,1 @@
-"""The batched JAX genetic algorithm: decoding, operators and the run loop (SPEC 4, 5)."""
+"""The batched JAX genetic algorithm: decoding, operators and the run loop (docs/algorithm.md)."""

@@ -1,4 +1,4 @@
-"""Davis' order crossover, OX (SPEC 5).
+"""Davis' order crossover, OX (docs/algorithm.md).
 
 A random segment of parent 1 stays in place; the other positions are filled, starting right
 after the segment and wrapping around, with parent 2's genes in parent 2's order starting

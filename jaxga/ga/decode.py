@@ -1,11 +1,11 @@
-"""Route splitting: a giant tour (a permutation of the points) into at most T routes (SPEC 4).
+"""Route splitting: a giant tour (a permutation of the points) into at most T routes (docs/algorithm.md).
 
 - ``optimal``: Prins' split, a shortest path over the tour's prefixes layered by the number of
   routes. One scan runs over the tour's end position ``j``: every route start ``i <= j``
   appends point ``j`` at once (the same point for all, so no per-start gathers), which gives
   the cost of every segment ``i..j`` as one route, and the layers of the shortest path
   advance in the same step. Layers run up to the static ``max_routes``; only partitions into
-  at most the run's fleet size T routes are candidates (SPEC 4: "under the fleet limit"), so
+  at most the run's fleet size T routes are candidates (the minimum-cost partition under the fleet limit), so
   the split is exact for every T <= max_routes and never exceeds the fleet. Optionally only
   the last ``max_points`` starts are kept (routes of bounded length, O(n max_points)); should
   no partition into T routes of that length exist, more routes pay the fleet penalty.

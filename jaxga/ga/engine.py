@@ -1,4 +1,4 @@
-"""The GA of one run: initial population, generation step, and the run loop (SPEC 5).
+"""The GA of one run: initial population, generation step, and the run loop (docs/algorithm.md).
 
 Each generation: tournament selection of parent pairs, OX crossover with rate pc, one swap
 mutation per child with rate pm (both adaptive by formula (15), or fixed for ``sga``), the

@@ -1,4 +1,4 @@
-"""Swap mutation: exchange the genes at two distinct random positions (SPEC 5)."""
+"""Swap mutation: exchange the genes at two distinct random positions (docs/algorithm.md)."""
 
 from __future__ import annotations
 

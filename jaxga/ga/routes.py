@@ -1,4 +1,4 @@
-"""One route's timing in JAX, point by point, for the timing policies of SPEC 3.
+"""One route's timing in JAX, point by point, for the timing policies of docs/model.md.
 
 A route grows one point at a time (:func:`extend`), fed a :class:`Stop` (the point's legs and
 windows, gathered once per tour); its penalised cost is read off when it is closed

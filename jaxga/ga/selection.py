@@ -1,4 +1,4 @@
-"""Tournament selection with replacement (SPEC 5)."""
+"""Tournament selection with replacement (docs/algorithm.md)."""
 
 from __future__ import annotations
 

@@ -42,7 +42,7 @@ def _check_against_oracle(tours, distances, params, ids, split, policy, max_rout
         plan = evaluate_indices(distances, params, routes_of(tour, start), policy=policy, ids=ids)
         reference = penalised_cost(plan, distances, params)
         # float32 start times near 1000 s carry ~1e-4 s of rounding, which theta2 = 16.7
-        # yuan/s turns into ~2e-3 yuan per late point; issue 7 asks for 1e-4 relative.
+        # yuan/s turns into ~2e-3 yuan per late point; docs/reliability.md promises 1e-4 relative.
         assert cost == pytest.approx(reference, rel=3e-5, abs=1e-3), routes_of(tour, start)
         feasible += plan.feasible
         if split == "optimal":

@@ -1,0 +1,172 @@
+"""Time to target: how long until every seed holds the best known plan, on the paper study.
+
+The paper study on factory20-open (16 settings, one parameter moved at a time,
+``jaxga.paper.PAPER_SWEEPS``) with the best known plan of each setting under policies
+``wait`` and ``flexible`` (``reference/factory20-open-best-known.json``, most proven
+optimal). Per policy and planner:
+
+- ``memetic``, ``hybrid + descent`` (the paper's GA, then the fleet descent) and ``hybrid``
+  (the paper's GA alone): one batched ``jaxga.sweep`` call of the 16 settings x 10 seeds,
+  stopped once every run holds its setting's best known cost (``stop.TargetCost`` per
+  setting, rtol 1e-5) or at the call's time cap. The time to target of a setting is the
+  call's wall time (GA run time, after compilation) at the generation when the last of its
+  seeds reached the target, generations timed evenly over the call; the 16 settings share
+  that call, so the times are of the whole study, not of one setting alone.
+- ``OR-Tools`` (the fuzzy-window model of ``solvers.py``): one solve per setting, every
+  solution it finds scored by jaxga's oracle; its time to target is the first solution within
+  1e-5 of the best known cost.
+
+For a chart per policy (drawn by ``report.py``), the best plan's cost against wall time on
+the base setting: 10 seeds alone in one call per planner (median and range over seeds) and
+OR-Tools' trace.
+Run: ``python benchmarks/time_to_target.py [--cap SECONDS] [--ortools-limit SECONDS]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import jaxga  # first: it sets up the host devices before JAX starts
+import numpy as np
+from jaxga import stop
+from jaxga.evaluate import evaluate_indices
+from jaxga.paper import PAPER_SWEEPS
+from jaxga.params import params_from_scenario, with_overrides
+from jaxga.sweep import sweep_settings
+
+from common import write_result
+from solvers import ortools_plan
+
+SCENARIO = "factory20-open"
+REFERENCE = Path(__file__).parent / "reference" / "factory20-open-best-known.json"
+POLICIES = ("wait", "flexible")
+SEEDS = 10
+RTOL = 1e-5
+PLANNERS = {  # name: solve options
+    "memetic": {"variant": "memetic"},
+    "hybrid + descent": {"variant": "hybrid", "descend": True},
+    "hybrid": {"variant": "hybrid", "descend": False},
+}
+
+
+def setting_key(setting: dict[str, float], base) -> str:
+    """The reference file's key of a setting: ``base`` where it moves nothing."""
+    (name, value), = setting.items()
+    scenario_value = {"speed": float(base.speed), "energy_scale": 1.0,
+                      "penalty_scale": 1.0}.get(name)
+    if scenario_value is not None and value == scenario_value:
+        return "base"
+    return f"{name}={value:g}" if name != "speed" else f"{name}={value:.1f}"
+
+
+def reached_at(best_history: np.ndarray, target: np.ndarray, run_s: float) -> list[float | None]:
+    """Per setting, the seconds until every seed's best was within RTOL of its target.
+
+    Args:
+        best_history: (settings, seeds, G + 1) best penalised cost per generation.
+        target: (settings,) yuan. run_s: the call's GA seconds, shared out per generation.
+    """
+    per_generation = run_s / max(best_history.shape[-1] - 1, 1)
+    hit = best_history <= (target * (1 + RTOL))[:, None, None]
+    times = []
+    for runs in hit:
+        if not runs.any(axis=-1).all():
+            times.append(None)
+        else:
+            times.append(float(np.argmax(runs, axis=-1).max()) * per_generation)
+    return times
+
+
+def study(planner: str, policy: str, settings, targets, cap: float) -> dict:
+    """One batched sweep call of every setting and seed for one planner and policy."""
+    options = PLANNERS[planner]
+    s = jaxga.sweep(SCENARIO, {k: v[1] for k, v in PAPER_SWEEPS.items()}, seeds=SEEDS,
+                    policy=policy, stop=stop.TargetCost(targets[:, None]) | stop.MaxRuntime(cap),
+                    **options)
+    r = s.result
+    cost = r.cost
+    times = reached_at(r.best_history, targets, r.run_s)
+    print(f"{policy:8} {planner:17} run {r.run_s:6.1f} s, compile {r.compile_s:5.1f} s, "
+          f"settings at target {sum(t is not None for t in times)}/16")
+    return {"run_s": r.run_s, "compile_s": r.compile_s, "generations_done": r.generations_done,
+            "time_to_target_s": times,
+            "at_target": (cost <= targets[:, None] * (1 + RTOL)).sum(axis=1).tolist(),
+            "best_cost": cost.min(axis=1).tolist(), "mean_cost": cost.mean(axis=1).tolist()}
+
+
+def ortools_times(policy: str, settings, targets, limit: float, scenario, fm) -> dict:
+    """OR-Tools per setting: time to the target and its best plan, scored by the oracle."""
+    base = params_from_scenario(scenario)
+    times, best = [], []
+    for setting, target in zip(settings, targets):
+        p = with_overrides(base, setting)
+        trace: list = []
+        ortools_plan(fm.distances, p, limit, fuzzy=policy == "flexible", trace=trace)
+        scored = [(t, evaluate_indices(fm.distances, p, routes, policy=policy,
+                                       ids=scenario.node_ids)) for t, routes in trace]
+        costs = [(t, plan.cost) for t, plan in scored if plan.feasible]
+        best.append(min((c for _, c in costs), default=None))
+        times.append(next((t for t, c in costs if c <= target * (1 + RTOL)), None))
+    print(f"{policy:8} {'OR-Tools':17} settings at target "
+          f"{sum(t is not None for t in times)}/16 within {limit:g} s each")
+    return {"time_to_target_s": times, "best_cost": best, "time_limit_s": limit}
+
+
+def convergence(policy: str, target: float, cap: float, limit: float, scenario, fm) -> dict:
+    """Best cost against wall time on the base setting: per planner, 10 seeds in one call."""
+    curves = {}
+    for planner, options in PLANNERS.items():
+        r = jaxga.solve(scenario, seeds=SEEDS, policy=policy, flight_map=fm,
+                        stop=stop.MaxRuntime(cap), **options)
+        history = np.where(r.best_history < 1e4, r.best_history, np.nan)  # feasible only
+        seconds = np.arange(history.shape[-1]) * r.run_s / max(history.shape[-1] - 1, 1)
+        curves[planner] = {"seconds": seconds.tolist(), "median": np.nanmedian(history, 0).tolist(),
+                           "low": np.nanmin(history, 0).tolist(),
+                           "high": np.nanmax(history, 0).tolist()}
+    trace: list = []
+    p = params_from_scenario(scenario)
+    ortools_plan(fm.distances, p, limit, fuzzy=policy == "flexible", trace=trace)
+    points = [(t, evaluate_indices(fm.distances, p, routes, policy=policy, ids=scenario.node_ids))
+              for t, routes in trace]
+    points = [(t, plan.cost) for t, plan in points if plan.feasible]
+    curves["OR-Tools"] = {"seconds": [t for t, _ in points],
+                          "best": np.minimum.accumulate([c for _, c in points]).tolist()}
+    return {"target": target, "curves": curves}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cap", type=float, default=300.0,
+                        help="GA seconds at most per batched call (default 300)")
+    parser.add_argument("--ortools-limit", type=float, default=10.0,
+                        help="OR-Tools seconds per setting (default 10)")
+    parser.add_argument("--chart-cap", type=float, default=60.0,
+                        help="GA seconds at most per call of the convergence chart (default 60)")
+    parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--policies", default=",".join(POLICIES))
+    args = parser.parse_args()
+    scenario = jaxga.load_scenario(SCENARIO)
+    fm = jaxga.flight_map(scenario)
+    base = params_from_scenario(scenario)
+    reference = json.loads(REFERENCE.read_text())["policies"]
+    settings = sweep_settings({k: v[1] for k, v in PAPER_SWEEPS.items()}, "one-at-a-time", None)
+    keys = [setting_key(s, base) for s in settings]
+    out = {"scenario": SCENARIO, "seeds": SEEDS, "settings": keys, "rtol": RTOL,
+           "cap_s": args.cap, "policies": {}}
+    for policy in args.policies.split(","):
+        targets = np.array([reference[policy][k]["cost"] for k in keys])
+        rows = {planner: study(planner, policy, settings, targets, args.cap)
+                for planner in args.planners.split(",")}
+        rows["OR-Tools"] = ortools_times(policy, settings, targets, args.ortools_limit,
+                                         scenario, fm)
+        curves = convergence(policy, float(reference[policy]["base"]["cost"]), args.chart_cap,
+                             args.ortools_limit, scenario, fm)
+        out["policies"][policy] = {"targets": targets.tolist(), "planners": rows,
+                                   "convergence": curves}
+    print(write_result("time_to_target", out))
+
+
+if __name__ == "__main__":
+    main()
