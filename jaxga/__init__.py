@@ -29,6 +29,8 @@ from .params import Params as Params
 from .params import params_from_scenario as params_from_scenario
 from .params import with_overrides as with_overrides
 from .plan import Plan as Plan
+from .plan import read_routes as read_routes
+from .plan import routes_from_plan as routes_from_plan
 from .scenario import Scenario as Scenario
 from .scenario import load_scenario as load_scenario
 from .scenario import shipped_scenarios as shipped_scenarios
@@ -60,7 +62,9 @@ __all__ = [
     "generate",
     "load_scenario",
     "params_from_scenario",
+    "read_routes",
     "repeat",
+    "routes_from_plan",
     "shipped_scenarios",
     "show_versions",
     "solve",

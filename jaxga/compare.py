@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .params import VARIANTS
+from .progress import Progress
 from .solve import Result, solve
 from .stats import summarise
 
@@ -57,23 +58,36 @@ class Comparison:
         }
 
 
+def variant_checkpoint(checkpoint: str | Path, variant: str) -> Path:
+    """The checkpoint file of one variant of a comparison: ``-VARIANT`` added to the name.
+
+    Examples:
+        >>> variant_checkpoint("out/checkpoint.npz", "sga").as_posix()
+        'out/checkpoint-sga.npz'
+    """
+    path = Path(checkpoint)
+    return path.with_name(f"{path.stem}-{variant}{path.suffix}")
+
+
 def compare(scenario, *, variants: Sequence[str] = VARIANTS, seeds: int | Sequence[int] = 10,
-            checkpoint: str | Path | None = None, **solve_options) -> Comparison:
+            checkpoint: str | Path | None = None,
+            progress: Callable[[str], Callable[[Progress], None] | None] | None = None,
+            **solve_options) -> Comparison:
     """Solve ``scenario`` with each variant on the same seeds (one batched call per variant).
 
-    ``checkpoint``: a ``.npz`` path; each variant checkpoints to it with ``-VARIANT`` added to
-    the file name (see :func:`~jaxga.solve.solve`).
+    ``checkpoint``: a ``.npz`` path; each variant checkpoints to its
+    :func:`variant_checkpoint` (see :func:`~jaxga.solve.solve`). ``progress``: given a
+    variant's name, returns the ``progress`` callback of its :func:`~jaxga.solve.solve` (or
+    None).
 
     Examples:
         >>> c = compare("factory20-open", seeds=4, population=20, generations=4)
         >>> [row["variant"] for row in c.rows()]
         ['hybrid', 'aga', 'sga']
     """
-    def own(variant):
-        if checkpoint is None:
-            return None
-        path = Path(checkpoint)
-        return path.with_name(f"{path.stem}-{variant}{path.suffix}")
+    def run(variant):
+        own = None if checkpoint is None else variant_checkpoint(checkpoint, variant)
+        return solve(scenario, variant=variant, seeds=seeds, checkpoint=own,
+                     progress=None if progress is None else progress(variant), **solve_options)
 
-    return Comparison({v: solve(scenario, variant=v, seeds=seeds, checkpoint=own(v), **solve_options)
-                       for v in variants})
+    return Comparison({v: run(v) for v in variants})

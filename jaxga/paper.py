@@ -17,10 +17,11 @@ from . import plots
 from .astar import flight_map
 from .compare import compare
 from .evaluate import evaluate
-from .params import POLICIES
+from .params import POLICIES, VARIANTS
+from .progress import Progress, Task
 from .scenario import load_scenario
 from .solve import lowering_count
-from .sweep import sweep
+from .sweep import sweep, sweep_settings
 
 # The paper's reported figures (section 4), for comparison only: never used for tuning.
 PAPER_TABLE5 = {  # variant: (converged at, UAVs, distance m, cost yuan, violations)
@@ -39,17 +40,50 @@ PAPER_SWEEPS = {  # parameter: (table, values, what the values mean, paper costs
                 [301.9, 302.3, 402.6, 402.6], [3, 3, 4, 4]),
 }
 SCENARIOS = ("factory20", "factory20-open")
+SWEEP_VALUES = {name: spec[1] for name, spec in PAPER_SWEEPS.items()}  # Tables 6-9's values
+SWEEP_SETTINGS = len(sweep_settings(SWEEP_VALUES))  # one setting per value of each parameter
+
+ProgressFactory = Callable[[str], Callable[[Progress], None] | None]
+
+
+def _table5_label(scenario: str, variant: str) -> str:
+    return f"Table 5, {scenario}, {variant}"
+
+
+def _sweep_label(scenario: str) -> str:
+    return f"Tables 6-9, {scenario}"
+
+
+def _policy_label(scenario: str, policy: str) -> str:
+    return f"{scenario}, {policy}"
+
+
+def reproduce_tasks(*, scenarios=SCENARIOS, seeds: int = 10, generations: int = 200) -> list[Task]:
+    """The batched calls :func:`reproduce` makes, in order, labelled as it labels them for its
+    ``progress`` factory."""
+    tasks = []
+    for name in scenarios:
+        tasks += [Task(_table5_label(name, v), seeds, generations) for v in VARIANTS]
+        tasks.append(Task(_sweep_label(name), SWEEP_SETTINGS * seeds, generations))
+    return tasks
+
+
+def policy_tasks(*, scenarios=SCENARIOS, policies=POLICIES, seeds: int = 2,
+                 generations: int = 100) -> list[Task]:
+    """The batched calls :func:`policy_study` makes, in order, labelled as it labels them."""
+    return [Task(_policy_label(name, policy), SWEEP_SETTINGS * seeds, generations)
+            for name in scenarios for policy in policies]
 
 
 def reproduce(*, scenarios=SCENARIOS, seeds: int = 10, population: int = 300,
               generations: int = 200, figures: str | Path | None = None,
-              progress: Callable[[str], Callable[[int, int], None] | None] | None = None
-              ) -> dict[str, Any]:
+              progress: ProgressFactory | None = None) -> dict[str, Any]:
     """Run Tables 5-9 on each scenario.
 
     Args:
         figures: folder for the charts (sensitivity per parameter, variant convergence).
-        progress: given a label, returns a progress callback for :func:`jaxga.solve` (or None).
+        progress: given a label (those of :func:`reproduce_tasks`), returns a progress
+            callback for :func:`jaxga.solve` (or None).
 
     Returns:
         Per scenario: ``compare`` (a Comparison), ``sweep`` (a Sweep), ``paper_plan`` (the
@@ -57,17 +91,18 @@ def reproduce(*, scenarios=SCENARIOS, seeds: int = 10, population: int = 300,
     """
     started, programs = time.perf_counter(), lowering_count()
     out: dict[str, Any] = {"scenarios": {}}
-    values = {name: spec[1] for name, spec in PAPER_SWEEPS.items()}
+    values = SWEEP_VALUES
     for name in scenarios:
         scenario = load_scenario(name)
         fm = flight_map(scenario)
         options = dict(seeds=seeds, population=population, generations=generations,
                        flight_map=fm, descend=False)  # the paper's GA, as it is
         tables = {
-            "compare": compare(scenario, **options,
-                               progress=progress(f"Table 5, {name}") if progress else None),
+            "compare": compare(scenario, **options, progress=(
+                (lambda variant, name=name: progress(_table5_label(name, variant)))
+                if progress else None)),
             "sweep": sweep(scenario, values, **options,
-                           progress=progress(f"Tables 6-9, {name}") if progress else None),
+                           progress=progress(_sweep_label(name)) if progress else None),
             "paper_plan": evaluate(scenario, PAPER_ROUTES, flight_map=fm, with_paths=False),
         }
         out["scenarios"][name] = tables
@@ -104,8 +139,8 @@ def render(study: dict[str, Any], figures_link: str = "figures") -> str:
         f"The whole study (both maps, Tables 5-9) took {study['wall_s']:.0f} s of wall time and "
         f"compiled {study['programs']} programs: one start and one generation-chunk program per "
         f"batch shape, for two shapes (a variant's {cfg['seeds']} runs; the sweep's "
-        f"{16 * cfg['seeds']} runs), shared by both maps, all three variants (which differ in "
-        "data only) and all 16 settings, so the count does not grow with the number of "
+        f"{SWEEP_SETTINGS * cfg['seeds']} runs), shared by both maps, all three variants (which "
+        f"differ in data only) and all {SWEEP_SETTINGS} settings, so the count does not grow with the number of "
         "settings.",
         "",
     ]
@@ -222,12 +257,12 @@ POLICY_NOTES = """\
 
 def policy_study(*, scenarios=SCENARIOS, policies=POLICIES, seeds: int = 2,
                  population: int = 300, generations: int = 100, split: str = "optimal",
-                 progress: Callable[[str], Callable[[int, int], None] | None] | None = None
-                 ) -> dict[str, Any]:
+                 progress: ProgressFactory | None = None) -> dict[str, Any]:
     """The sensitivity settings of Tables 6-9 under each policy, per scenario (one sweep per
-    scenario and policy)."""
+    scenario and policy); ``progress`` as :func:`reproduce`'s, with the labels of
+    :func:`policy_tasks`."""
     started = time.perf_counter()
-    values = {name: spec[1] for name, spec in PAPER_SWEEPS.items()}
+    values = SWEEP_VALUES
     sweeps = {}
     for name in scenarios:
         scenario = load_scenario(name)
@@ -236,7 +271,7 @@ def policy_study(*, scenarios=SCENARIOS, policies=POLICIES, seeds: int = 2,
             sweeps[name, policy] = sweep(
                 scenario, values, seeds=seeds, population=population, generations=generations,
                 split=split, policy=policy, flight_map=fm,
-                progress=progress(f"{name}, {policy}") if progress else None)
+                progress=progress(_policy_label(name, policy)) if progress else None)
     return {"sweeps": sweeps, "wall_s": time.perf_counter() - started,
             "config": dict(seeds=seeds, population=population, generations=generations,
                            split=split, scenarios=list(scenarios), policies=list(policies))}

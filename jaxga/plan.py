@@ -7,6 +7,9 @@ data and its JSON form, which scripts rely on (SPEC 9's plan document).
 from __future__ import annotations
 
 import dataclasses
+import json
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -203,3 +206,46 @@ def parse_routes(text: str) -> list[list[int]]:
             raise RouteError(f"routes: route {k + 1} {part!r} is not a list of ids like 0-2-16-0") from None
         routes.append(strip_depot(nodes, k + 1))
     return routes
+
+
+def routes_from_plan(document: Any, source: str = "the document") -> list[list[int]]:
+    """The routes of a plan document (:meth:`Plan.to_dict`, as ``plan.json`` holds it), or of
+    the ``best`` plan of a solve document (``solve.json``), as point ids without the depot.
+
+    Raises:
+        RouteError: naming ``source`` and what it lacks.
+
+    Examples:
+        >>> routes_from_plan({"routes": [{"points": [0, 2, 16, 0]}, {"points": [0, 5, 0]}]})
+        [[2, 16], [5]]
+        >>> routes_from_plan({"best": {"routes": [{"points": [0, 3, 0]}]}})
+        [[3]]
+    """
+    plan = document.get("best", document) if isinstance(document, Mapping) else None
+    routes = plan.get("routes") if isinstance(plan, Mapping) else None
+    if not isinstance(routes, list) or not routes:
+        raise RouteError(f"{source}: not a plan: no 'routes' list (nor a 'best' plan holding "
+                         "one), as jaxga solve --out writes in plan.json")
+    out = []
+    for k, route in enumerate(routes):
+        points = route.get("points") if isinstance(route, Mapping) else None
+        if (not isinstance(points, list)
+                or not all(isinstance(p, int) and not isinstance(p, bool) for p in points)):
+            raise RouteError(f"{source}: route {k + 1} has no 'points' list of point ids")
+        out.append(strip_depot(points, k + 1))
+    return out
+
+
+def read_routes(path: str | Path) -> list[list[int]]:
+    """The routes of the plan document in the JSON file ``path`` (see :func:`routes_from_plan`).
+
+    Raises:
+        RouteError: the file cannot be read, is not JSON, or holds no plan.
+    """
+    try:
+        document = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise RouteError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise RouteError(f"{path}: not JSON ({exc})") from None
+    return routes_from_plan(document, str(path))

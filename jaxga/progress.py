@@ -1,14 +1,28 @@
-"""A progress line for long runs: generations done, runs, elapsed time and ETA.
+"""The progress line of a long command: one terminal line, redrawn in place after each chunk.
 
-It is a callback for :func:`jaxga.solve` (called between chunks of generations), so it never
-touches the compiled program, its batching or its results.
+A command plans its batched calls as :class:`Task` records (a compare: one per variant; the
+paper: every table of both maps) and hands :meth:`ProgressDisplay.task` to the library as
+the ``progress`` callback of each call, so the display never touches the compiled program,
+its batching or its results. The line fits the terminal's width: fields are shortened, then
+dropped, the least needed first (docs/cli.md, "The progress line"). Its ETA covers the GA
+stages known ahead; fleet-descent stages, whose count no one knows ahead, are marked
+``+T/descent``: each takes at most about T, one GA stage of the current call at the rate
+measured so far.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
+from collections.abc import Callable, Sequence
 from typing import NamedTuple, TextIO
+
+from tqdm import tqdm
+
+SEPARATOR = " | "
+MIN_BAR = 10      # columns below which the bar is left out
+FALLBACK_WIDTH = 80
 
 
 class Progress(NamedTuple):
@@ -23,45 +37,190 @@ class Progress(NamedTuple):
     elapsed_s: float    # wall seconds since the call began (compilation included)
 
 
-class ProgressLine:
-    """Rewrites one terminal line on ``stream`` after each chunk, and ends it when done.
+class Task(NamedTuple):
+    """One batched call a command will make, for the display's plan and ETA."""
+
+    label: str          # what the line shows for it ("hybrid", "Tables 6-9, factory20"); may be ""
+    runs: int           # runs in the batch
+    generations: int    # generations of its GA stage
+
+
+class Field(NamedTuple):
+    """A part of the line: its full and short text, and how much it is needed (0 most)."""
+
+    text: str
+    short: str
+    rank: int
+
+
+def fit(fields: Sequence[Field], width: int) -> str:
+    """The fields joined into a line of at most ``width`` columns: short forms replace the
+    full ones, then fields are dropped, the least needed (highest rank) first.
+
+    Examples:
+        >>> fit([Field("solve f20", "solve f20", 0), Field("best 1.00 yuan", "1.00", 1)], 16)
+        'solve f20 | 1.00'
+    """
+    texts = [f.text for f in fields]
+    kept = list(range(len(fields)))
+
+    def line():
+        return SEPARATOR.join(texts[i] for i in kept)
+
+    for i in sorted(kept, key=lambda i: -fields[i].rank):
+        if len(line()) <= width:
+            break
+        texts[i] = fields[i].short
+    while len(line()) > width and len(kept) > 1:
+        kept.remove(max(kept, key=lambda i: fields[i].rank))
+    return line()[:width]
+
+
+def clock(seconds: float) -> str:
+    """Seconds as ``mm:ss`` (or ``h:mm:ss``)."""
+    return tqdm.format_interval(max(seconds, 0.0))
+
+
+class ProgressDisplay:
+    """The progress line of one command: a title, its planned tasks, the current record.
 
     Args:
-        runs: runs in the batch, for the display.
-        label: what is running, e.g. ``"solve factory20"``.
-        stream: where to write (default stderr).
+        title: the command and scenario, e.g. ``"compare factory20-open"``.
+        tasks: the batched calls the command makes, in order.
+        descent: whether fleet-descent stages may follow a task's GA stage.
+        stream: where to draw (default stderr).
+        width: columns of the line (default: the terminal's width less one, read at each
+            update so that a resized window is followed).
+
+    Examples:
+        >>> import io
+        >>> stream = io.StringIO()
+        >>> with ProgressDisplay("solve f20", [Task("", 2, 20)], stream=stream, width=60) as d:
+        ...     d.task("")(Progress(1, 20, 20, 302.3, 2, 1.0))
+        >>> "GA 20/20" in stream.getvalue() and stream.getvalue().endswith("\\n")
+        True
     """
 
-    def __init__(self, runs: int, label: str = "", stream: TextIO | None = None):
-        self.runs = runs
-        self.label = label
+    def __init__(self, title: str, tasks: Sequence[Task], *, descent: bool = False,
+                 stream: TextIO | None = None, width: int | None = None,
+                 clock: Callable[[], float] = time.perf_counter):
+        self.title, self.tasks, self.descent = title, list(tasks), descent
         self.stream = stream or sys.stderr
-        self.started = time.perf_counter()
-        self.stage = 1
-        self.last = 0
+        self.width = width
+        self._clock = clock
+        self._started = clock()
+        self._started_tasks: list[int] = []
+        self._last: tuple[int, Progress, float] | None = None  # task index, record, time
+        self._best: dict[int, float] = {}
+        self._done = 0.0                   # run-generations done
+        self._rate = [0.0, 0.0]            # run-generations and seconds within stages
+        self._bar = tqdm(total=1.0, file=self.stream, bar_format="{desc}", leave=True,
+                         mininterval=0, dynamic_ncols=False, ncols=self._columns())
+        self._draw([Field(title, title, 0), Field("starting", "starting", 1)])
 
-    def __call__(self, update: Progress) -> None:
-        done, total = update.generation, update.generations
-        if update.stage != self.stage:  # the next GA stage of a fleet descent began
-            self.stage = update.stage
-            self.started = time.perf_counter()
-        elapsed = time.perf_counter() - self.started
-        eta = elapsed / done * (total - done) if done else float("nan")
-        width = 24
-        filled = int(width * done / max(total, 1))
-        bar = "#" * filled + "." * (width - filled)
-        stage = f" (descent stage {self.stage})" if self.stage > 1 else ""
-        text = (f"\r{self.label}{stage} [{bar}] generation {done}/{total}, {self.runs} run(s), "
-                f"{elapsed:.1f} s elapsed, ETA {eta:.1f} s ")
-        self.stream.write(text)
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
+    def task(self, label: str = "") -> Callable[[Progress], None]:
+        """The ``progress`` callback of the batched call planned as ``label`` (the next
+        unstarted task of that label; an unplanned label is shown all the same)."""
+        index = next((i for i, t in enumerate(self.tasks)
+                      if t.label == label and i not in self._started_tasks), None)
+        if index is None:
+            self.tasks.append(Task(label, 0, 0))
+            index = len(self.tasks) - 1
+        self._started_tasks.append(index)
+        return lambda record: self.update(index, record)
+
+    def update(self, index: int, record: Progress) -> None:
+        """Take the record of task ``index`` and redraw the line."""
+        now = self._clock()
+        same_stage = (self._last is not None and self._last[0] == index
+                      and self._last[1].stage == record.stage)
+        before = self._last[1].generation if same_stage else 0
+        units = (record.generation - before) * record.runs
+        self._done += units
+        if same_stage:  # between two chunks of one stage: no compilation, no scoring
+            self._rate[0] += units
+            self._rate[1] += now - self._last[2]
+        self._last = (index, record, now)
+        self._best[index] = min(self._best.get(index, record.best_cost), record.best_cost)
+        self._draw(self._fields(index, record, now))
+
+    def _fields(self, index: int, record: Progress, now: float) -> list[Field]:
+        task = self.tasks[index]
+        stage = "GA" if record.stage == 1 else f"descent {record.stage}"
+        fields = [Field(self.title, self.title, 0),
+                  Field(f"{stage} {record.generation}/{record.generations}",
+                        f"{stage} {record.generation}/{record.generations}", 0)]
+        if task.label or len(self.tasks) > 1:
+            name = f"{task.label} {index + 1}/{len(self.tasks)}".strip()
+            fields.append(Field(name, name, 1))
+        best = self._best[index]
+        fields += [Field(f"best {best:.2f} yuan", f"best {best:.2f}", 2),
+                   Field(self._eta(index, record), self._eta(index, record, short=True), 3),
+                   Field(f"elapsed {clock(now - self._started)}", clock(now - self._started), 4),
+                   Field(f"{record.runs} runs", f"{record.runs}r", 5)]
+        return fields
+
+    def _eta(self, index: int, record: Progress, short: bool = False) -> str:
+        """The time left for the known GA stages, and what a descent stage may add."""
+        units, seconds = self._rate
+        if not units or not seconds:
+            return "ETA ?"
+        rate = units / seconds
+        text = f"ETA {clock(self._left(index, record) / rate)}"
+        if not self.descent:
+            return text
+        per_stage = record.generations * record.runs / rate
+        return text + ("+" if short else f" +{clock(per_stage)}/descent")
+
+    def _left(self, index: int, record: Progress) -> float:
+        """Run-generations left in the known GA stages: this stage's rest, later tasks'."""
+        return (record.generations - record.generation) * record.runs + sum(
+            t.runs * t.generations for i, t in enumerate(self.tasks)
+            if i > index and i not in self._started_tasks)
+
+    def _fraction(self, index: int, record: Progress) -> float:
+        left = self._left(index, record)
+        return self._done / (self._done + left) if self._done + left else 1.0
+
+    def _columns(self) -> int:
+        if self.width is not None:
+            return self.width
+        try:
+            return os.get_terminal_size(self.stream.fileno()).columns - 1
+        except (AttributeError, OSError, ValueError):
+            return FALLBACK_WIDTH - 1
+
+    def _draw(self, fields: list[Field]) -> None:
+        width = self._columns()
+        text = fit(fields, width)
+        room = width - len(text) - 3  # " |" before the bar, "|" after it
+        self._bar.ncols = width
+        if room >= MIN_BAR and self._last is not None:
+            self._bar.bar_format = "{desc} |{bar}|"
+            self._bar.n = self._fraction(self._last[0], self._last[1])
+        else:
+            self._bar.bar_format = "{desc}"
+        self._bar.set_description_str(text, refresh=False)
+        self._bar.refresh()
 
     def close(self) -> None:
-        """End the line (after an early stop)."""
-        self.stream.write("\n")
-        self.stream.flush()
+        """Draw the final line (the total time) and end it."""
+        if self._bar.disable:
+            return
+        elapsed = clock(self._clock() - self._started)
+        fields = [Field(self.title, self.title, 0), Field(f"done in {elapsed}", elapsed, 0)]
+        if self._best:
+            best = min(self._best.values())
+            fields.append(Field(f"best {best:.2f} yuan", f"best {best:.2f}", 1))
+        self._last = None
+        self._draw(fields)
+        self._bar.close()
+
+    def __enter__(self) -> "ProgressDisplay":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def wanted(quiet: bool, stream: TextIO | None = None) -> bool:

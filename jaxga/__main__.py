@@ -1,0 +1,7 @@
+"""``python -m jaxga``: the ``jaxga`` command (docs/cli.md)."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,7 @@
+"""``python -m jaxga.cli``: the ``jaxga`` command (docs/cli.md)."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

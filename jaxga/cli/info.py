@@ -1,0 +1,43 @@
+"""``jaxga info``: a scenario, its A* distance matrix and its feasibility checks."""
+
+from __future__ import annotations
+
+import json
+
+from ..diagnose import check_scenario, fleet_lower_bound
+from ..params import params_from_scenario
+from ..report import distance_table, scenario_summary
+from ..scenario import load_scenario
+from .options import scenario_map, scenario_parent
+
+
+def add(sub) -> None:
+    """The ``info`` parser."""
+    parser = sub.add_parser(
+        "info", parents=[scenario_parent()], help="show a scenario and its A* distance matrix",
+        description="Show the scenario's map, fleet, costs and points, and the A* distance "
+                    "matrix between the depot and the points (metres).",
+    )
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    """Print the scenario, its distances and the feasibility checks (or their document)."""
+    scenario = load_scenario(args.scenario)
+    fm = scenario_map(args, scenario)
+    params = params_from_scenario(scenario)
+    findings = check_scenario(scenario, flight_map=fm)
+    bound = fleet_lower_bound(params, fm.distances)
+    if args.json:
+        print(json.dumps({**scenario.to_document(), "ids": scenario.node_ids.tolist(),
+                          "distances": fm.distances.tolist(), "fleet_lower_bound": bound,
+                          "findings": [{"point": f.point, "reason": f.reason} for f in findings]}))
+        return 0
+    print(scenario_summary(scenario))
+    print()
+    print(distance_table(scenario.node_ids, fm.distances))
+    print(f"\nfeasibility checks: any plan needs at least {bound} UAV(s) "
+          f"({int(params.fleet)} available); "
+          + ("no point is impossible to serve" if not findings else
+             f"{len(findings)} finding(s):\n" + "\n".join(f"  {f}" for f in findings)))
+    return 0
