@@ -77,8 +77,15 @@ def fit(fields: Sequence[Field], width: int) -> str:
 
 
 def clock(seconds: float) -> str:
-    """Seconds as ``mm:ss`` (or ``h:mm:ss``)."""
-    return tqdm.format_interval(max(seconds, 0.0))
+    """Seconds as ``m:ss``, or ``h:mm:ss`` from an hour on.
+
+    Examples:
+        >>> clock(75.4), clock(3725)
+        ('1:15', '1:02:05')
+    """
+    hours, rest = divmod(round(max(seconds, 0.0)), 3600)
+    minutes, secs = divmod(rest, 60)
+    return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
 
 
 class ProgressDisplay:
@@ -147,17 +154,18 @@ class ProgressDisplay:
     def _fields(self, index: int, record: Progress, now: float) -> list[Field]:
         task = self.tasks[index]
         stage = "GA" if record.stage == 1 else f"descent {record.stage}"
-        fields = [Field(self.title, self.title, 0),
-                  Field(f"{stage} {record.generation}/{record.generations}",
-                        f"{stage} {record.generation}/{record.generations}", 0)]
+        fields = [Field(self.title, self.title, 0)]
         if task.label or len(self.tasks) > 1:
             name = f"{task.label} {index + 1}/{len(self.tasks)}".strip()
             fields.append(Field(name, name, 1))
+        generation = f"{stage} {record.generation}/{record.generations}"
         best = self._best[index]
-        fields += [Field(f"best {best:.2f} yuan", f"best {best:.2f}", 2),
+        elapsed = clock(now - self._started)
+        fields += [Field(generation, generation, 0),
+                   Field(f"best {best:.2f} yuan", f"best {best:.2f}", 2),
                    Field(self._eta(index, record), self._eta(index, record, short=True), 3),
-                   Field(f"elapsed {clock(now - self._started)}", clock(now - self._started), 4),
-                   Field(f"{record.runs} runs", f"{record.runs}r", 5)]
+                   Field(f"elapsed {elapsed}", elapsed, 4),
+                   Field(f"{record.runs} runs", f"{record.runs} runs", 5)]
         return fields
 
     def _eta(self, index: int, record: Progress, short: bool = False) -> str:
@@ -203,15 +211,14 @@ class ProgressDisplay:
         self._bar.set_description_str(text, refresh=False)
         self._bar.refresh()
 
-    def close(self) -> None:
-        """Draw the final line (the total time) and end it."""
+    def close(self, done: bool = True) -> None:
+        """Draw the final line (the total time; ``done`` False: the command stopped) and end
+        it, so that what the command prints next starts on a line of its own."""
         if self._bar.disable:
             return
         elapsed = clock(self._clock() - self._started)
-        fields = [Field(self.title, self.title, 0), Field(f"done in {elapsed}", elapsed, 0)]
-        if self._best:
-            best = min(self._best.values())
-            fields.append(Field(f"best {best:.2f} yuan", f"best {best:.2f}", 1))
+        end = f"done in {elapsed}" if done else f"stopped after {elapsed}"
+        fields = [Field(self.title, self.title, 0), Field(end, end, 0)]
         self._last = None
         self._draw(fields)
         self._bar.close()
@@ -219,8 +226,8 @@ class ProgressDisplay:
     def __enter__(self) -> "ProgressDisplay":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, value, traceback) -> None:
+        self.close(done=kind is None)
 
 
 def wanted(quiet: bool, stream: TextIO | None = None) -> bool:

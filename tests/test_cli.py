@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.resources
+import io
 import json
 import subprocess
 import sys
@@ -10,9 +11,14 @@ import sys
 import numpy as np
 import pytest
 
+import jaxga.paper
 from jaxga import __version__
 from jaxga.astar import octile
+from jaxga.cli import compare as compare_command
+from jaxga.cli import generate as generate_command
 from jaxga.cli import main
+from jaxga.cli import solve as solve_command
+from jaxga.cli import sweep as sweep_command
 
 PAPER = "0-2-16-6-3-4-13-0;0-14-5-11-19-7-18-8-10-17-0;0-15-12-9-20-1-0"
 
@@ -81,6 +87,11 @@ def test_infeasible_plan_exits_3_with_warning(capsys):
     (["evaluate", "factory20-open"], ["--routes"]),
     (["info", "no-such-factory"], ["no-such-factory"]),
     (["evaluate", "factory20-open", "--routes", "0-1-0", "--policy", "late"], ["--policy", "late"]),
+    (["evaluate", "factory20-open", "--routes", "0-1-0", "--plan", "plan.json"],
+     ["--plan", "--routes"]),
+    (["compare", "factory20-open", "--variants", "hybrid,foo"],
+     ["--variants", "'foo'", "hybrid, aga, sga"]),
+    (["compare", "factory20-open", "--variants", "sga,sga"], ["--variants", "sga", "twice"]),
 ])
 def test_errors_are_one_line(capsys, argv, words):
     """Bad input gives exit 2 and a single 'error:' line naming the culprit."""
@@ -177,3 +188,112 @@ def test_generate_writes_a_scenario_that_solves(capsys, tmp_path):
     code, out, _ = run(capsys, "solve", str(path), "--seeds", "2", *SOLVE_SMALL, "--json",
                        "--quiet")
     assert code == 0 and json.loads(out)["best"]["feasible"]
+
+
+def test_python_dash_m_jaxga_is_the_command():
+    """`python -m jaxga` is the jaxga command: its version, and evaluate's --plan in its help."""
+    out = subprocess.run([sys.executable, "-m", "jaxga", "--version"], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == f"jaxga {__version__}"
+    help_text = subprocess.run([sys.executable, "-m", "jaxga", "evaluate", "--help"],
+                               capture_output=True, text=True, check=True).stdout
+    assert "--plan FILE" in help_text
+
+
+def _no_run(*args, **kwargs):
+    raise AssertionError("a run started before --out was checked")
+
+
+@pytest.mark.parametrize("argv", [
+    ["solve", "factory20-open", "--out", "{file}"],
+    ["solve", "factory20-open", "--out", "{file}/run"],
+    ["sweep", "factory20-open", "--param", "speed=1,2", "--out", "{file}"],
+    ["compare", "factory20-open", "--out", "{file}/run"],
+    ["paper", "--out", "{file}/report.md"],
+    ["policies", "--out", "{file}/policies.md"],
+    ["generate", "--points", "5", "--out", "{file}/plant.toml"],
+    ["generate", "--points", "5", "--out", "{folder}"],
+])
+def test_unusable_out_is_one_error_before_any_run(capsys, monkeypatch, tmp_path, argv):
+    """An --out that is a file where a folder is needed (or a folder where a file is), or
+    that cannot be made, is one error line naming --out and the path, exit 2, and no run."""
+    for module, name in ((solve_command, "solve"), (sweep_command, "sweep"),
+                         (compare_command, "compare"), (generate_command, "generate"),
+                         (jaxga.paper, "reproduce"), (jaxga.paper, "policy_study")):
+        monkeypatch.setattr(module, name, _no_run)
+    taken = tmp_path / "taken.md"
+    taken.write_text("a file\n")
+    argv = [a.format(file=taken, folder=tmp_path) for a in argv]
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.startswith(f"error: --out {argv[-1]}") and err.count("\n") == 1
+    assert str(taken) in err or str(tmp_path) in err
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """The --out folder of a small solve on factory20-open."""
+    out = tmp_path_factory.mktemp("solved")
+    main(["solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL, "--out", str(out), "--quiet",
+          "--json"])
+    return out
+
+
+@pytest.mark.parametrize("name", ["plan.json", "solve.json"])
+def test_evaluate_plan_scores_the_routes_of_a_plan_file(capsys, solved, name):
+    """evaluate --plan FILE scores the best routes that solve --out wrote, as --routes would."""
+    best = json.loads((solved / "plan.json").read_text())
+    routes = ";".join("-".join(map(str, r["points"])) for r in best["routes"])
+    code, by_routes, _ = run(capsys, "evaluate", "factory20-open", "--routes", routes, "--json")
+    code_plan, by_plan, _ = run(capsys, "evaluate", "factory20-open", "--plan",
+                                str(solved / name), "--json")
+    assert code_plan == code == (0 if best["feasible"] else 3)
+    assert json.loads(by_plan) == json.loads(by_routes)
+    assert json.loads(by_plan)["cost"] == pytest.approx(best["cost"])
+
+
+@pytest.mark.parametrize("content,words", [
+    ('{"cost": 302.3}', ["'routes'", "not a plan"]),
+    ('{"best": {"routes": [{"stops": [0, 1, 0]}]}}', ["route 1", "'points'"]),
+    ("[1, 2", ["not JSON"]),
+])
+def test_evaluate_plan_refuses_a_file_that_is_no_plan(capsys, tmp_path, content, words):
+    """A --plan file that is not a plan document is one error line naming the file and what
+    it lacks, exit 2."""
+    path = tmp_path / "notes.json"
+    path.write_text(content)
+    code, out, err = run(capsys, "evaluate", "factory20-open", "--plan", str(path))
+    assert code == 2 and out == ""
+    assert err.startswith(f"error: {path}: ") and err.count("\n") == 1
+    for word in words:
+        assert word in err
+
+
+def test_compare_variants_runs_those_in_order(capsys):
+    """compare --variants sga,hybrid runs only those two, in that order (one UAV: no plan is
+    feasible, exit 3)."""
+    code, out, err = run(capsys, "compare", "factory20-open", "--variants", "sga,hybrid",
+                         "--seeds", "2", *SOLVE_SMALL, "--set", "fleet=1", "--json")
+    assert code == 3 and "warning: sga found no feasible plan" in err
+    assert list(json.loads(out)["variants"]) == ["sga", "hybrid"]
+
+
+class Terminal(io.StringIO):
+    """A stream that says it is a terminal."""
+
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("extra,shown", [([], True), (["--json"], False), (["--quiet"], False)])
+def test_progress_line_only_on_a_terminal_and_never_with_json(capsys, monkeypatch, extra, shown):
+    """On a terminal, solve redraws one progress line on stderr (stage, generations, best
+    cost, then the total time) before anything else it writes there; --json and --quiet draw
+    none."""
+    terminal = Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    main(["solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL, *extra])
+    line, _, rest = terminal.getvalue().partition("\n")
+    assert ("\rsolve factory20-open | GA 8/8 | best " in line) is shown
+    assert ("\rsolve factory20-open | done in " in line) is shown
+    assert "solve factory20-open" not in rest

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import json
 
 import numpy as np
@@ -11,7 +10,6 @@ import pytest
 from jaxga.cli import main
 from jaxga.compare import compare
 from jaxga.errors import ParameterError
-from jaxga.progress import Progress, ProgressLine, wanted
 from jaxga.solve import lowering_count
 from jaxga.stats import mean_ci, success_rate, summarise
 from jaxga.sweep import sweep, sweep_settings
@@ -108,15 +106,3 @@ def test_statistics():
     assert success_rate([302.3, 302.5, 402.4], 302.3) == pytest.approx(2 / 3)
     s = summarise([1.0, 3.0], [3, 4], [True, False])
     assert s["uavs"] == {"3": 1, "4": 1} and s["feasible_share"] == 0.5 and s["std_cost"] > 0
-
-
-def test_progress_line():
-    """The progress line shows generations, runs and an ETA, and ends with a newline."""
-    stream = io.StringIO()
-    line = ProgressLine(160, "sweep f20", stream)
-    line(Progress(1, 100, 200, 310.0, 160, 5.0))
-    line(Progress(1, 200, 200, 302.5, 160, 10.0))
-    text = stream.getvalue()
-    assert "generation 100/200" in text and "160 run(s)" in text and "ETA" in text
-    assert text.endswith("\n")
-    assert not wanted(False, io.StringIO()) and not wanted(True)
