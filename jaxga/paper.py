@@ -140,8 +140,8 @@ def render(study: dict[str, Any], figures_link: str = "figures") -> str:
         f"compiled {study['programs']} programs: one start and one generation-chunk program per "
         f"batch shape, for two shapes (a variant's {cfg['seeds']} runs; the sweep's "
         f"{SWEEP_SETTINGS * cfg['seeds']} runs), shared by both maps, all three variants (which "
-        f"differ in data only) and all {SWEEP_SETTINGS} settings, so the count does not grow with the number of "
-        "settings.",
+        f"differ in data only) and all {SWEEP_SETTINGS} settings, so the count does not grow "
+        "with the number of settings.",
         "",
     ]
     for name, tables in study["scenarios"].items():

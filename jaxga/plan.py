@@ -1,7 +1,7 @@
-"""A plan: routes with their schedules, cost split and violations (SPEC 7, 9).
+"""A plan: routes with their schedules, cost split and violations (docs/model.md, docs/cli.md).
 
 Plans are produced by the reference evaluator (:mod:`jaxga.evaluate`); this module holds the
-data and its JSON form, which scripts rely on (SPEC 9's plan document).
+data and its JSON form, which scripts rely on (docs/cli.md, "The plan document").
 """
 
 from __future__ import annotations
@@ -142,7 +142,7 @@ class Plan:
         return not self.violations
 
     def to_dict(self) -> dict[str, Any]:
-        """The plan document of SPEC 9 (plain JSON types)."""
+        """The plan document of docs/cli.md (plain JSON types)."""
         return {
             "cost": self.cost,
             "costs": dict(self.costs),

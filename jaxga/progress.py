@@ -5,9 +5,9 @@ paper: every table of both maps) and hands :meth:`ProgressDisplay.task` to the l
 the ``progress`` callback of each call, so the display never touches the compiled program,
 its batching or its results. The line fits the terminal's width: fields are shortened, then
 dropped, the least needed first (docs/cli.md, "The progress line"). Its ETA covers the GA
-stages known ahead; fleet-descent stages, whose count no one knows ahead, are marked
-``+T/descent``: each takes at most about T, one GA stage of the current call at the rate
-measured so far.
+stages known ahead, at the rate measured between chunks for each batch size; fleet-descent
+stages, whose count no one knows ahead, are marked ``+T/descent``: each takes at most about
+T, one GA stage of the current call.
 """
 
 from __future__ import annotations
@@ -120,7 +120,7 @@ class ProgressDisplay:
         self._last: tuple[int, Progress, float] | None = None  # task index, record, time
         self._best: dict[int, float] = {}
         self._done = 0.0                   # run-generations done
-        self._rate = [0.0, 0.0]            # run-generations and seconds within stages
+        self._rates: dict[int, list[float]] = {}  # runs -> [run-generations, seconds]
         self._bar = tqdm(total=1.0, file=self.stream, bar_format="{desc}", leave=True,
                          mininterval=0, dynamic_ncols=False, ncols=self._columns())
         self._draw([Field(title, title, 0), Field("starting", "starting", 1)])
@@ -145,8 +145,9 @@ class ProgressDisplay:
         units = (record.generation - before) * record.runs
         self._done += units
         if same_stage:  # between two chunks of one stage: no compilation, no scoring
-            self._rate[0] += units
-            self._rate[1] += now - self._last[2]
+            measured = self._rates.setdefault(record.runs, [0.0, 0.0])
+            measured[0] += units
+            measured[1] += now - self._last[2]
         self._last = (index, record, now)
         self._best[index] = min(self._best.get(index, record.best_cost), record.best_cost)
         self._draw(self._fields(index, record, now))
@@ -168,26 +169,38 @@ class ProgressDisplay:
                    Field(f"{record.runs} runs", f"{record.runs} runs", 5)]
         return fields
 
+    def _seconds(self, generations: float, runs: int) -> float:
+        """How long ``generations`` of a batch of ``runs`` take at the rate measured for that
+        batch size (or, for a size not run yet, the nearest one's rate per run-generation)."""
+        rates = self._measured()
+        size = runs if runs in rates else min(rates, key=lambda r: abs(r - runs))
+        return generations * runs / rates[size]
+
+    def _measured(self) -> dict[int, float]:
+        """Run-generations per second by batch size, where measured."""
+        return {runs: units / seconds for runs, (units, seconds) in self._rates.items()
+                if units > 0 and seconds > 0}
+
     def _eta(self, index: int, record: Progress, short: bool = False) -> str:
         """The time left for the known GA stages, and what a descent stage may add."""
-        units, seconds = self._rate
-        if not units or not seconds:
+        if not self._measured():
             return "ETA ?"
-        rate = units / seconds
-        text = f"ETA {clock(self._left(index, record) / rate)}"
+        left = self._seconds(record.generations - record.generation, record.runs) + sum(
+            self._seconds(t.generations, t.runs) for t in self._later(index))
+        text = f"ETA {clock(left)}"
         if not self.descent:
             return text
-        per_stage = record.generations * record.runs / rate
+        per_stage = self._seconds(record.generations, record.runs)
         return text + ("+" if short else f" +{clock(per_stage)}/descent")
 
-    def _left(self, index: int, record: Progress) -> float:
-        """Run-generations left in the known GA stages: this stage's rest, later tasks'."""
-        return (record.generations - record.generation) * record.runs + sum(
-            t.runs * t.generations for i, t in enumerate(self.tasks)
-            if i > index and i not in self._started_tasks)
+    def _later(self, index: int) -> list[Task]:
+        """The planned tasks after task ``index`` that have not started."""
+        return [t for i, t in enumerate(self.tasks) if i > index and i not in self._started_tasks]
 
     def _fraction(self, index: int, record: Progress) -> float:
-        left = self._left(index, record)
+        """The share of the known work (run-generations) done."""
+        left = (record.generations - record.generation) * record.runs + sum(
+            t.runs * t.generations for t in self._later(index))
         return self._done / (self._done + left) if self._done + left else 1.0
 
     def _columns(self) -> int:

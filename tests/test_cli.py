@@ -48,7 +48,7 @@ def test_info_table(capsys):
 
 
 def test_evaluate_json_is_the_plan_document(capsys):
-    """evaluate --json prints SPEC 9's plan document."""
+    """evaluate --json prints the plan document of docs/cli.md."""
     code, out, _ = run(capsys, "evaluate", "factory20-open", "--routes", PAPER, "--json")
     plan = json.loads(out)
     assert code == 0
@@ -120,7 +120,7 @@ SOLVE_SMALL = ["--population", "30", "--generations", "8"]
 
 
 def test_solve_json_and_outputs(capsys, tmp_path):
-    """solve --json prints SPEC 9's document; --out writes the plan, runs and three PNG charts."""
+    """solve --json prints its docs/cli.md document; --out writes the plan, runs and three PNGs."""
     out = tmp_path / "out"
     code, stdout, _ = run(capsys, "solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL,
                           "--json", "--out", str(out))
@@ -264,7 +264,7 @@ def test_evaluate_plan_refuses_a_file_that_is_no_plan(capsys, tmp_path, content,
     path.write_text(content)
     code, out, err = run(capsys, "evaluate", "factory20-open", "--plan", str(path))
     assert code == 2 and out == ""
-    assert err.startswith(f"error: {path}: ") and err.count("\n") == 1
+    assert err.startswith(f"error: --plan {path}: ") and err.count("\n") == 1
     for word in words:
         assert word in err
 

@@ -88,6 +88,23 @@ def test_eta_covers_the_whole_command_and_marks_descent():
     display.close()
 
 
+def test_eta_takes_each_batch_size_at_its_own_rate():
+    """A batch size not run yet is estimated at the nearest size's rate per run-generation;
+    once it has run two chunks, at its own rate."""
+    stream, clock = io.StringIO(), Clock()
+    tasks = [Task("Table 5", 2, 20), Task("Tables 6-9", 20, 30)]
+    display = ProgressDisplay("paper", tasks, stream=stream, width=200, clock=clock)
+    variant = display.task("Table 5")
+    for clock.now, generation in ((30.0, 10), (31.0, 20)):  # 20 run-generations in 1 s
+        variant(Progress(1, generation, 20, 400.0, 2, clock.now))
+    assert "ETA 0:30" in draws(stream)[-1]  # the sweep's 600 run-generations at 20 per s
+    sweep = display.task("Tables 6-9")
+    for clock.now, generation in ((40.0, 10), (42.0, 20)):  # 200 run-generations in 2 s
+        sweep(Progress(1, generation, 30, 400.0, 20, clock.now))
+    assert "ETA 0:02" in draws(stream)[-1]  # its last 10 generations at 100 per s
+    display.close()
+
+
 def test_eta_without_descent_has_no_mark():
     """With the fleet descent off (the paper's GA) the ETA carries no descent mark."""
     text, _ = feed(200, descent=False)
@@ -101,7 +118,8 @@ def test_an_interrupted_command_says_it_stopped():
         with ProgressDisplay("solve f", [Task("", 1, 10)], stream=stream, width=80) as display:
             display.task("")(Progress(1, 5, 10, 300.0, 1, 1.0))
             raise KeyboardInterrupt
-    assert draws(stream)[-1].startswith("solve f | stopped after") and stream.getvalue().endswith("\n")
+    assert draws(stream)[-1].startswith("solve f | stopped after")
+    assert stream.getvalue().endswith("\n")
 
 
 def test_fit_shortens_before_it_drops():

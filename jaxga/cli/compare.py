@@ -10,10 +10,9 @@ from ..compare import compare
 from ..params import VARIANTS
 from ..progress import Task
 from ..report import compare_table
-from ..scenario import load_scenario
 from . import outputs
-from .options import (EXIT_INFEASIBLE, VARIANT_HELP, check_ga, ga_parent, parse_sets, progress,
-                      scenario_map, scenario_parent, seeds, solve_options, warn_findings)
+from .options import (EXIT_INFEASIBLE, VARIANT_HELP, ga_parent, prepare_run, progress,
+                      scenario_parent, seeds)
 
 
 def variant_list(text: str) -> tuple[str, ...]:
@@ -48,16 +47,11 @@ def add(sub) -> None:
 
 def run(args) -> int:
     """Compare, write --out, print Table 5; exit 3 when some variant found no feasible plan."""
-    scenario = load_scenario(args.scenario)
-    overrides = parse_sets(args.set)
-    check_ga(args, scenario, overrides)
-    checkpoint = outputs.prepare(args)
-    fm = scenario_map(args, scenario)
-    warn_findings(scenario, overrides, fm)
+    checked = prepare_run(args)
     tasks = [Task(v, seeds(args), args.generations) for v in args.variants]
-    with progress(args, f"compare {scenario.name}", tasks, descent=args.descend) as task:
-        comparison = compare(scenario, variants=args.variants, params=overrides, progress=task,
-                             **solve_options(args, checkpoint, fm))
+    with progress(args, f"compare {checked.scenario.name}", tasks, descent=args.descend) as task:
+        comparison = compare(checked.scenario, variants=args.variants, params=checked.overrides,
+                             progress=task, **checked.options)
     written = outputs.write(args.out, outputs.write_compare, comparison)
     infeasible = [r["variant"] for r in comparison.rows() if r["violations"]]
     for name in infeasible:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
+from ..errors import RouteError
 from ..evaluate import evaluate
 from ..params import OVERRIDE_NAMES, POLICIES, params_from_scenario, with_overrides
 from ..plan import Plan, parse_routes, read_routes
@@ -32,7 +33,8 @@ def add(sub) -> None:
                         help="read the routes from a plan document: a plan.json written by "
                              "solve --out, or the best plan of a solve.json (only its routes "
                              "are read)")
-    parser.add_argument("--policy", choices=POLICIES, help="timing policy (default: the scenario's)")
+    parser.add_argument("--policy", choices=POLICIES,
+                        help="timing policy (default: the scenario's)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=str,
                         help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)}")
     parser.set_defaults(run=run)
@@ -42,10 +44,18 @@ def run(args) -> int:
     """Evaluate the routes and print the plan (exit 3 when it may not be flown)."""
     scenario = load_scenario(args.scenario)
     params = with_overrides(params_from_scenario(scenario), parse_sets(args.set))
-    routes = parse_routes(args.routes) if args.routes is not None else read_routes(args.plan)
+    routes = parse_routes(args.routes) if args.routes is not None else _plan_routes(args.plan)
     plan = evaluate(scenario, routes, params=params, policy=args.policy,
                     flight_map=scenario_map(args, scenario))
     return print_plan(plan, args.json)
+
+
+def _plan_routes(path: str) -> list[list[int]]:
+    """The routes of the plan file of --plan; its errors name the option."""
+    try:
+        return read_routes(path)
+    except RouteError as exc:
+        raise RouteError(f"--plan {exc}") from None
 
 
 def print_plan(plan: Plan, as_json: bool) -> int:

@@ -16,14 +16,17 @@ from typing import Any, NamedTuple
 from ..astar import flight_map
 from ..diagnose import check_scenario
 from ..errors import ParameterError
-from ..params import OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_scenario, with_overrides
+from ..params import (OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_scenario,
+                      with_overrides)
 from ..progress import Progress, ProgressDisplay, Task, wanted
-from ..scenario import shipped_scenarios
+from ..scenario import Scenario, shipped_scenarios
+from ..scenario import load_scenario
 from ..solve import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check_arguments
+from . import outputs
+from .outputs import CHECKPOINT
 
 EXIT_ERROR = 2
 EXIT_INFEASIBLE = 3
-CHECKPOINT = "checkpoint.npz"
 VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
 
 ProgressFactory = Callable[[str], Callable[[Progress], None] | None]
@@ -208,6 +211,26 @@ def solve_options(args, checkpoint, fm) -> dict[str, Any]:
                 generations=args.generations, split=args.split, policy=args.policy,
                 time_limit=args.time_limit, patience=args.patience, descend=args.descend,
                 descent_attempts=args.descent_attempts, flight_map=fm)
+
+
+class Run(NamedTuple):
+    """A checked run of SCENARIO with the GA options."""
+
+    scenario: Scenario
+    overrides: dict[str, float]   # --set
+    options: dict[str, Any]       # solve()'s keyword arguments from the GA options
+
+
+def prepare_run(args) -> Run:
+    """Load SCENARIO and check the GA options, --set and --out, before any run; warn about
+    what no plan can satisfy."""
+    scenario = load_scenario(args.scenario)
+    overrides = parse_sets(args.set)
+    check_ga(args, scenario, overrides)
+    checkpoint = outputs.prepare(args)
+    fm = scenario_map(args, scenario)
+    warn_findings(scenario, overrides, fm)
+    return Run(scenario, overrides, solve_options(args, checkpoint, fm))
 
 
 @contextlib.contextmanager

@@ -13,7 +13,8 @@ from ..compare import variant_checkpoint
 from ..errors import ParameterError
 from ..output import write_csv, write_json
 from ..params import VARIANTS
-from .options import CHECKPOINT
+
+CHECKPOINT = "checkpoint.npz"  # in --out while a command runs (docs/cli.md, --resume)
 
 
 def _unmakeable(folder: Path) -> str | None:

@@ -13,9 +13,8 @@ from ..report import plan_report, runs_table
 from ..scenario import load_scenario
 from ..solve import repeat, solve
 from . import outputs
-from .options import (EXIT_INFEASIBLE, check_ga, flag, ga_parent, output_parent, parse_sets,
-                      progress, recorded_defaults, scenario_help, scenario_map, seeds,
-                      solve_options, variant_parent, warn_findings)
+from .options import (EXIT_INFEASIBLE, flag, ga_parent, output_parent, prepare_run, progress,
+                      recorded_defaults, scenario_help, scenario_map, seeds, variant_parent)
 
 
 def add(sub) -> None:
@@ -51,7 +50,8 @@ def recorded_request(args) -> dict:
     try:
         document = json.loads(Path(args.repeat).read_text())
     except OSError as exc:
-        raise ParameterError(f"--from {args.repeat}: cannot be read: {exc.strerror or exc}") from None
+        raise ParameterError(
+            f"--from {args.repeat}: cannot be read: {exc.strerror or exc}") from None
     except ValueError as exc:
         raise ParameterError(f"--from {args.repeat}: not JSON ({exc})") from None
     if not isinstance(document, dict) or "request" not in document:
@@ -80,17 +80,13 @@ def _repeat(args):
 def _solve(args):
     """Check the arguments, then run the GA on SCENARIO."""
     if args.scenario is None:
-        raise ParameterError("solve: give a SCENARIO (a TOML file or a shipped name) or --from FILE")
-    scenario = load_scenario(args.scenario)
-    overrides = parse_sets(args.set)
-    check_ga(args, scenario, overrides)
-    checkpoint = outputs.prepare(args)
-    fm = scenario_map(args, scenario)
-    warn_findings(scenario, overrides, fm)
-    with progress(args, f"solve {scenario.name}", [Task("", seeds(args), args.generations)],
-                  descent=args.descend) as task:
-        return solve(scenario, variant=args.variant, params=overrides,
-                     progress=task(""), **solve_options(args, checkpoint, fm))
+        raise ParameterError(
+            "solve: give a SCENARIO (a TOML file or a shipped name) or --from FILE")
+    checked = prepare_run(args)
+    tasks = [Task("", seeds(args), args.generations)]
+    with progress(args, f"solve {checked.scenario.name}", tasks, descent=args.descend) as task:
+        return solve(checked.scenario, variant=args.variant, params=checked.overrides,
+                     progress=task(""), **checked.options)
 
 
 def run(args) -> int:
