@@ -39,6 +39,8 @@ from .plan import Route as Route
 from .plan import Violation as Violation
 from .plan import Visit as Visit
 from .progress import Progress as Progress
+from .plan import read_routes as read_routes
+from .plan import routes_from_plan as routes_from_plan
 from .scenario import Scenario as Scenario
 from .scenario_io import load_scenario as load_scenario
 from .scenario_io import scenario_from_matrices as scenario_from_matrices
@@ -80,8 +82,10 @@ __all__ = [
     "generate",
     "load_scenario",
     "params_from_scenario",
+    "read_routes",
     "repeat",
     "scenario_from_matrices",
+    "routes_from_plan",
     "shipped_scenarios",
     "show_versions",
     "solve",

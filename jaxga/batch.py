@@ -157,14 +157,15 @@ class Batch:
         return state if self.across is None else put(state, self.across)
 
     def run(self, keys, per_run: list[Params], stop: Criterion | None, run_s_before: float,
-            progress: Callable[[int, int, float], None] | None, *, warm: bool = False,
+            progress: Callable[[int, int, np.ndarray], None] | None, *, warm: bool = False,
             resume: dict | None = None,
             snapshot: Callable[[dict], None] | None = None) -> Stage:
         """One GA stage of every run (keys (R,), one Params each), in chunks of generations.
 
         Args:
             stop: checked after every chunk (``run_s_before``: GA seconds of earlier stages).
-            progress: called as ``progress(generations done, generations, best cost)``.
+            progress: called as ``progress(generations done, generations, best)`` with
+                ``best`` (R,) each run's best penalised cost so far.
             warm: start from the batch's warm-start tours.
             resume: a snapshot to go on from; ``snapshot`` is called with one after every
                 chunk (see :class:`jaxga.checkpoint.Checkpoint`'s ``current``).
@@ -209,6 +210,6 @@ class Batch:
                           "best": best, "mean": mean, "tour": tour, "starts": starts,
                           "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
-                progress(done, generations, float(best[:, -1].min()))
+                progress(done, generations, best[:, -1])
         return Stage(tour=tour, starts=starts, cost=cost, best_history=best, mean_history=mean,
                      generations_done=done, run_s=run_s)

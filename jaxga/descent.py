@@ -56,6 +56,21 @@ def adopt(kept: Stage, trial: Stage, better: np.ndarray, tried: np.ndarray) -> S
         mean_history=pick(tried, trial.mean_history, kept.mean_history[:, -1:]))
 
 
+def _best_of(report: Callable[[int, int, float], None] | None, tried: np.ndarray,
+             kept: np.ndarray | None) -> Callable[[int, int, np.ndarray], None] | None:
+    """A stage's chunk callback for :meth:`Batch.run`: ``report`` fed the best penalised cost
+    of the call so far, over the runs that take part in the stage and the plans kept from
+    earlier stages (the other runs' stage results are dropped)."""
+    if report is None:
+        return None
+
+    def chunk(done: int, total: int, best: np.ndarray) -> None:
+        least = best[tried].min()
+        report(done, total, float(least if kept is None else min(least, kept.min())))
+
+    return chunk
+
+
 def run_stages(batch: Batch, keys: jax.Array, per_run: list[Params], *, attempts: int,
                stop: Criterion | None, score: Callable[[Stage], list[Plan]],
                progress: Callable[[int], Callable[[int, int, float], None] | None],
@@ -68,7 +83,8 @@ def run_stages(batch: Batch, keys: jax.Array, per_run: list[Params], *, attempts
         attempts: descent attempts per fleet size (0: the first stage only).
         stop: checked after every chunk; a criterion that ends the call starts no new stage.
         score: a stage's best plans, scored by the oracle.
-        progress: given a stage number (1 = first), its chunk callback for :meth:`Batch.run`.
+        progress: given a stage number (1 = first), a callback of (generations done,
+            generations, best penalised cost of the call so far).
         checkpoint, identity, resume: where and under which request fingerprint to save the
             stages after every chunk, and whether to go on from a saved checkpoint.
 
@@ -106,10 +122,11 @@ def run_stages(batch: Batch, keys: jax.Array, per_run: list[Params], *, attempts
                             for p, cap in zip(per_run, caps)]
             stage_keys = jax.vmap(jax.random.fold_in, in_axes=(0, None))(keys, len(stages))
         else:
-            stage_params, stage_keys = per_run, keys
+            stage_params, stage_keys, tried = per_run, keys, np.ones(len(per_run), bool)
         trial = batch.run(stage_keys, stage_params, stop, sum(s.run_s for s in stages),
-                          progress(len(stages) + 1), warm=not stages, resume=current,
-                          snapshot=save)
+                          _best_of(progress(len(stages) + 1), tried,
+                                   stages[-1].best_history[:, -1] if stages else None),
+                          warm=not stages, resume=current, snapshot=save)
         current = None
         trial_plans = score(trial)
         if stages:

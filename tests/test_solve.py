@@ -254,3 +254,13 @@ def test_values_beyond_float32_are_refused(open20):
     """A parameter beyond the engine's range is refused, named, before anything runs."""
     with pytest.raises(ParameterError, match="late_per_s.*float32"):
         solve(open20, seeds=1, overrides={"late_per_s": 1e40}, **SMALL)
+
+
+def test_progress_reports_only_kept_or_trying_runs(open20):
+    """During fleet-descent stages, the best cost reported never drops below what the
+    result ends with: runs sitting a stage out are not counted."""
+    seen = []
+    r = solve(open20, seeds=[0, 1], population=30, generations=8, chunk=4, progress=seen.append)
+    assert r.stages >= 2 and {u.stage for u in seen} == set(range(1, r.stages + 1))
+    final = r.best_history[..., -1].min()
+    assert min(u.best_cost for u in seen) >= final - 1e-3 * abs(final)
