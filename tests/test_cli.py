@@ -14,6 +14,7 @@ import pytest
 import jaxga.paper
 from jaxga import __version__
 from jaxga.distances import octile
+from tests.conftest import assert_chart
 from jaxga.cli import compare as compare_command
 from jaxga.cli import generate as generate_command
 from jaxga.cli import main
@@ -125,14 +126,13 @@ def test_solve_json_and_outputs(capsys, tmp_path):
     code, stdout, _ = run(capsys, "solve", "factory20-open", "--seeds", "3", *SOLVE_SMALL,
                           "--json", "--out", str(out))
     doc = json.loads(stdout)
-    assert code in (0, 3)
+    assert code == (0 if doc["best"]["feasible"] else 3)
     assert set(doc) >= {"best", "runs", "timing"} and len(doc["runs"]) == 3
     assert [r["seed"] for r in doc["runs"]] == [0, 1, 2]
     assert json.loads((out / "plan.json").read_text())["cost"] == doc["best"]["cost"]
     assert (out / "runs.csv").read_text().splitlines()[0].startswith("seed,")
     for name in ("route-map.png", "convergence.png", "schedule.png"):
-        data = (out / name).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+        assert_chart(out / name)
 
 
 def test_solve_table_and_infeasible_exit(capsys):

@@ -646,15 +646,17 @@ def test_any_routes_text_is_evaluated_or_refused(files, routes):
     if code == 2:
         assert_error(code, out, err, ["routes"])
     else:
-        assert code in (0, 3) and set(json.loads(out)) >= {"cost", "feasible", "routes"}
+        plan = json.loads(out)
+        assert set(plan) >= {"cost", "feasible", "routes"}
+        assert code == (0 if plan["feasible"] else 3)
 
 
 def test_zero_generations_is_a_run_of_the_initial_population(files):
     """--generations 0 is valid (Config allows it: generation 0 is the initial population): solve
     prints its document, and every run converged at generation 0."""
     code, out, err = run_cli(["solve", str(files / "eight.toml"), *RUN])
-    assert code in (0, 3) and "Traceback" not in err
     doc = json.loads(out)
+    assert code == (0 if doc["best"]["feasible"] else 3) and "Traceback" not in err
     assert set(doc) >= {"best", "runs", "timing"}
     assert [r["converged_at"] for r in doc["runs"]] == [0, 0]
 
