@@ -1,0 +1,62 @@
+"""Static options of the memetic engine (:mod:`jaxga.search.engine`)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..errors import JaxgaError
+
+
+@dataclasses.dataclass(frozen=True)
+class SearchConfig:
+    """Static choices of the memetic search: each fixes a shape or a loop bound, so each value
+    compiles its own program. Hashable by value.
+
+    Attributes:
+        population: educated individuals kept per run (HGS's mu, smaller: each is a local
+            optimum, so few are needed).
+        children: children made and educated each generation (HGS makes one at a time; a
+            batch keeps the vector units busy).
+        neighbours: granular neighbours per point (HGS's Gamma): the moves relate a point only
+            to its nearest ones in space and time (:mod:`jaxga.search.neighbours`).
+        max_moves: local search iterations per education (one move applied per iteration).
+        route_points: points a route may hold (L, the padded route length); None: the run's
+            ``Config.max_route_points``, else n.
+        nnc_share: share of the initial population built by NNC when the run's GA parameters
+            ask for NNC seeding.
+    """
+
+    population: int = 24
+    children: int = 8
+    neighbours: int = 8
+    max_moves: int = 100
+    route_points: int | None = None
+    nnc_share: float = 0.25
+
+    def __post_init__(self):
+        whole = lambda x, least: isinstance(x, int) and not isinstance(x, bool) and x >= least  # noqa: E731
+        checks = [
+            ("population", self.population, whole(self.population, 2), "a whole number >= 2"),
+            ("children", self.children, whole(self.children, 1), "a whole number >= 1"),
+            ("neighbours", self.neighbours, whole(self.neighbours, 1), "a whole number >= 1"),
+            ("max_moves", self.max_moves, whole(self.max_moves, 0), "a whole number >= 0"),
+            ("route_points", self.route_points,
+             self.route_points is None or whole(self.route_points, 1),
+             "None or a whole number >= 1"),
+            ("nnc_share", self.nnc_share, isinstance(self.nnc_share, (int, float))
+             and 0 <= self.nnc_share <= 1, "in [0, 1]"),
+        ]
+        for name, value, ok, what in checks:
+            if not ok:
+                raise JaxgaError(f"{name}: must be {what} (got {value!r})")
+
+    def slots(self, n: int, max_route_points: int | None) -> int:
+        """L, the padded length of a route for ``n`` points."""
+        bound = self.route_points or max_route_points or n
+        return min(bound, n)
+
+    def seeded(self) -> int:
+        """Individuals of the initial population built by NNC in NNC-seeded runs."""
+        if self.nnc_share == 0:
+            return 0
+        return max(1, int(round(self.nnc_share * self.population)))

@@ -1,0 +1,104 @@
+"""The exact penalised cost of one padded route, and of a whole solution, in JAX.
+
+The route is timed by the point-by-point primitives of :mod:`jaxga.ga.routes`, so its cost is
+the value the splits give (docs/model.md, "Timing of a route"). Under ``no_wait`` and
+``flexible`` the candidate shifts are the route's own: ``bound - offset_k`` for the four
+window bounds of each of its points and the take-off at 0 (shift 0), which is the oracle's
+candidate set for one route, so the schedule is exact with 4 L + 1 candidates instead of the
+tour's 5 n.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from ..ga import routes as timing
+from ..ga.instance import Instance
+from .routes import lengths
+
+
+def route_stops(route: jax.Array, inst: Instance) -> timing.Stop:
+    """The stops of a padded route (L,) of node indices, each reached from its predecessor
+    (the depot for the first); fields shape (L,)."""
+    previous = jnp.concatenate([jnp.zeros(1, route.dtype), route[:-1]])
+    return timing.stops_from(previous, route, inst)
+
+
+def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array,
+                     policy: str) -> timing.Candidates:
+    """The route's own candidate shifts, shape (4 L + 1,), sorted under ``flexible``.
+
+    The candidates of empty slots (position >= ``size``) become copies of the take-off-at-0
+    candidate: a duplicate of a candidate changes neither schedule (ties go to the earliest
+    copy), so no mask is needed further on.
+    """
+    slots = offsets.shape[0]
+    bounds = jnp.stack([stops.tolerance_start, stops.window_start, stops.window_end,
+                        stops.tolerance_end])
+    owner = jnp.tile(jnp.arange(slots, dtype=jnp.int32), 4)
+    real = owner < size
+    shift = jnp.concatenate([jnp.where(real, (bounds - offsets).ravel(), 0.0),
+                             jnp.zeros(1, offsets.dtype)])
+    bound = jnp.concatenate([jnp.where(real, bounds.ravel(), 0.0), jnp.zeros(1, offsets.dtype)])
+    owner = jnp.concatenate([jnp.where(real, owner, -1), jnp.full(1, -1, jnp.int32)])
+    if policy == "flexible":
+        order = jnp.argsort(shift, stable=True)
+        return timing.Candidates(shift[order], owner[order], bound[order])
+    return timing.Candidates(shift, owner, bound)
+
+
+def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
+    """Penalised cost of one padded route, yuan (0 for an empty route).
+
+    Args:
+        route: (L,) int32 node indices 1..n, left-aligned, 0 in empty slots.
+        inst: the run's instance.
+        policy: ``wait``, ``no_wait`` or ``flexible`` (static).
+
+    Returns:
+        () float32: fixed + flight + hover + window penalties + infeasibility terms, as
+        :func:`jaxga.ga.routes.route_cost` gives for the same route.
+    """
+    stops = route_stops(route, inst)
+    active = route > 0
+    size = active.sum()
+    positions = jnp.arange(route.shape[0], dtype=jnp.int32)
+    if policy == "wait":
+        cands = scan = None
+    else:
+        offsets = timing.no_wait_offsets(stops)
+        cands = route_candidates(stops, offsets, size, policy)
+        scan = timing.open_scan(cands, jnp.zeros((), jnp.float32), policy)
+
+    def step(carry, x):
+        state, scan = carry
+        stop, on, position = x[0], x[1], x[2]
+        grown = timing.extend(state, stop, inst)
+        state = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown, state)
+        if scan is not None:
+            point = timing.at_candidates(cands, stop, x[3], position, inst)
+            grown_scan = timing.accumulate(scan, point)
+            scan = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown_scan, scan)
+        return (state, scan), None
+
+    xs = (stops, active, positions) + (() if scan is None else (offsets,))
+    (state, scan), _ = jax.lax.scan(step, (timing.empty_route(), scan), xs)
+    cost = timing.route_cost(state, scan, cands, inst, policy)
+    return jnp.where(size > 0, cost, 0.0)
+
+
+def route_costs(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
+    """(R,) penalised cost of each route of a solution (R, L)."""
+    return jax.vmap(lambda r: route_cost(r, inst, policy))(routes)
+
+
+def total_cost(costs: jax.Array, used: jax.Array, inst: Instance) -> jax.Array:
+    """Penalised cost of a solution from its route costs (R,) and its number of non-empty
+    routes: their sum plus the fleet penalty."""
+    return costs.sum() + timing.fleet_penalty(used, inst)
+
+
+def solution_cost(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
+    """() penalised cost of a solution (R, L), as the oracle's ``penalised_cost``."""
+    return total_cost(route_costs(routes, inst, policy), (lengths(routes) > 0).sum(), inst)

@@ -1,0 +1,78 @@
+"""The padded-route cost of jaxga.search.timing against the float64 oracle."""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxga.ga.instance import make_instance
+from jaxga.params import POLICIES
+from jaxga.search.routes import from_split, to_tour
+from jaxga.search.timing import route_costs, solution_cost
+from tests.search.conftest import oracle, problems, route_oracle, rows_of
+
+SLOTS = 12
+
+
+@functools.cache
+def _costs(policy):
+    return jax.jit(jax.vmap(lambda r, inst: route_costs(r, inst, policy), in_axes=(0, None)))
+
+
+def _random_solution(rng, n, rows, slots):
+    """A random partition of a random order of the points into at most ``rows`` routes of at
+    most ``slots`` points, as padded rows (some empty)."""
+    while True:
+        cuts = np.sort(rng.choice(np.arange(1, n), rng.integers(1, rows), replace=False))
+        parts = np.split(rng.permutation(n) + 1, cuts)
+        if max(map(len, parts)) <= slots:
+            break
+    out = np.zeros((rows, slots), np.int32)
+    for r, part in zip(rng.permutation(rows), parts):
+        out[r, : len(part)] = part
+    return out
+
+
+@pytest.mark.parametrize("policy", POLICIES)
+@pytest.mark.parametrize("name", ["factory20-open", "factory20"])
+def test_route_cost_equals_oracle(scenarios, name, policy):
+    """Every route of 64 random padded solutions (lengths 1..L, feasible and infeasible, under
+    random parameter overrides) costs what the oracle says, and so does each whole solution
+    with its fleet penalty."""
+    scenario = scenarios[name]
+    rng = np.random.default_rng(17)
+    feasible_routes = 0
+    for distances, params in problems(scenario, rng, 4):
+        solutions = np.stack([_random_solution(rng, 20, 6, SLOTS) for _ in range(16)])
+        inst = make_instance(distances, params)
+        costs = np.asarray(_costs(policy)(jnp.asarray(solutions), inst))
+        for solution, cost in zip(solutions, costs):
+            for row, c in zip(solution, cost):
+                route = [int(x) for x in row if x > 0]
+                reference = route_oracle(distances, params, route, policy, scenario.node_ids)
+                feasible_routes += 0 < reference < float(inst.weight)
+                assert c == pytest.approx(reference, rel=3e-5, abs=1e-3), route
+            total = float(solution_cost(jnp.asarray(solution), inst, policy))
+            assert total == pytest.approx(
+                oracle(distances, params, rows_of(solution), policy, scenario.node_ids),
+                rel=3e-5, abs=1e-3)
+    assert 0 < feasible_routes < 4 * 16 * 6
+
+
+def test_tour_round_trip():
+    """from_split then to_tour gives back the tour and its route starts."""
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        tour = rng.permutation(15)
+        starts = np.zeros(15, bool)
+        starts[0] = True
+        starts[rng.choice(np.arange(1, 15), 3, replace=False)] = True
+        if np.diff(np.flatnonzero(np.append(starts, True))).max() > 6:
+            continue
+        routes = from_split(jnp.asarray(tour), jnp.asarray(starts), 5, 6)
+        back, back_starts = to_tour(routes, 15)
+        assert (np.asarray(back) == tour).all() and (np.asarray(back_starts) == starts).all()
