@@ -19,6 +19,11 @@ SLOTS = 12
 
 
 @functools.cache
+def _total(policy):
+    return jax.jit(lambda r, inst: solution_cost(r, inst, policy))
+
+
+@functools.cache
 def _costs(policy):
     return jax.jit(jax.vmap(lambda r, inst: route_costs(r, inst, policy), in_axes=(0, None)))
 
@@ -56,7 +61,7 @@ def test_route_cost_equals_oracle(scenarios, name, policy):
                 reference = route_oracle(distances, params, route, policy, scenario.node_ids)
                 feasible_routes += 0 < reference < float(inst.weight)
                 assert c == pytest.approx(reference, rel=3e-5, abs=1e-3), route
-            total = float(solution_cost(jnp.asarray(solution), inst, policy))
+            total = float(_total(policy)(jnp.asarray(solution), inst))
             assert total == pytest.approx(
                 oracle(distances, params, rows_of(solution), policy, scenario.node_ids),
                 rel=3e-5, abs=1e-3)

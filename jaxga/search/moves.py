@@ -1,0 +1,211 @@
+"""The local search's moves, each a pure function of one solution and a pair of nodes.
+
+A move of ``u`` relative to its neighbour ``v`` rewrites at most two routes, ``u``'s and
+``v``'s. It is returned as a :class:`Proposal`: each new route is a list of flat indices into
+the solution's ``(R, L)`` array (``-1`` for an empty slot), built from a few runs of
+consecutive (or reversed) slots of the old routes, so that all candidates of a neighbourhood
+are gathers on fixed-size arrays and are priced by re-timing only the routes they change
+(:func:`price`). The moves are those of HGS (Vidal et al. 2012; Vidal 2022, HGS-CVRP):
+
+- relocate of 1, 2 or 3 consecutive points starting at ``u``, after ``v`` or before it;
+  ``v = 0`` (the depot) stands for the first empty route, so a move can open a UAV;
+- swap of ``u`` and ``v``;
+- 2-opt inside a route: reverse the points after ``u`` up to ``v`` (or after ``v`` up to
+  ``u``), so that ``u`` and ``v`` become consecutive;
+- 2-opt*: exchange the tails of ``u``'s and ``v``'s routes, after ``v`` or from ``v`` on
+  (with ``v = 0``, ``u``'s tail opens a route of its own).
+
+Moving a route's last points away empties it, dropping its fixed cost: that is how the
+number of UAVs falls inside the search. A move that would overflow L slots, or open more
+than ``max_routes`` routes, is invalid.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from ..ga.instance import Instance
+from ..ga.routes import fleet_penalty
+from .routes import Where, lengths, locate
+from .timing import route_cost
+
+
+class Context(NamedTuple):
+    """What the moves read of the current solution."""
+
+    where: Where       # row and slot of every node (n + 1,)
+    size: jax.Array    # (R,) int32 points per route
+    slots: int         # L (static)
+
+
+class Proposal(NamedTuple):
+    """A move's new routes. Shapes for one move; a neighbourhood stacks them on a leading axis."""
+
+    rows: jax.Array    # (2,) int32 the rows it rewrites (twice the same row inside a route)
+    index: jax.Array   # (2, L) int32 flat indices into the old (R, L) array; -1: empty slot
+    valid: jax.Array   # () bool
+
+
+def context(routes: jax.Array, n: int) -> Context:
+    """The :class:`Context` of a solution (R, L) of ``n`` points."""
+    return Context(locate(routes, n), lengths(routes), routes.shape[1])
+
+
+def _run(row, begin, length, slots):
+    """Consecutive slots ``begin .. begin + length - 1`` of ``row``, as (start, length, step)."""
+    return jnp.stack([row * slots + begin, jnp.maximum(length, 0), jnp.ones_like(row)])
+
+
+def _reversed(row, first, last, slots):
+    """Slots ``last`` down to ``first`` of ``row``, as (start, length, step)."""
+    return jnp.stack([row * slots + last, jnp.maximum(last - first + 1, 0), -jnp.ones_like(row)])
+
+
+def _splice(pieces, slots):
+    """The flat indices (L,) of the route that concatenates ``pieces`` (P, 3), and its length."""
+    start, length, step = pieces[:, 0], pieces[:, 1], pieces[:, 2]
+    ends = jnp.cumsum(length)
+    j = jnp.arange(slots)
+    piece = jnp.minimum((j[:, None] >= ends[None, :]).sum(axis=1), pieces.shape[0] - 1)
+    offset = j - (ends - length)[piece]
+    index = start[piece] + step[piece] * offset
+    return jnp.where(j < ends[-1], index, -1), ends[-1]
+
+
+def _route(pieces, slots):
+    """A new route from a list of pieces, padded to four (the most any move needs)."""
+    empty = jnp.zeros(3, jnp.int32)
+    stacked = jnp.stack(list(pieces) + [empty] * (4 - len(pieces))).astype(jnp.int32)
+    return _splice(stacked, slots)
+
+
+def _pair(u, v, ctx: Context):
+    w = ctx.where
+    ru, pu, rv, pv = w.row[u], w.col[u], w.row[v], w.col[v]
+    return ru, pu, rv, pv, ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
+
+
+def _proposal(ru, rv, a, b, same, valid):
+    """Rows and indices of a move; inside one route, the second row repeats the first."""
+    rows = jnp.stack([ru, jnp.where(same, ru, rv)]).astype(jnp.int32)
+    return Proposal(rows, jnp.stack([a, jnp.where(same, a, b)]), valid)
+
+
+def relocate(u, v, ctx: Context, span: int, before: bool) -> Proposal:
+    """Move the ``span`` points from ``u`` on to just after ``v`` (``before``: just before)."""
+    L = ctx.slots
+    ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
+    q = pv if before else pv + 1          # the segment goes before slot q of v's route
+    seg = _run(ru, pu, span, L)
+    rest = _run(ru, pu + span, lu - pu - span, L)
+    a, _ = _route([_run(ru, 0, pu, L), rest], L)
+    b, lb = _route([_run(rv, 0, q, L), seg, _run(rv, q, lv - q, L)], L)
+    forward, _ = _route([_run(ru, 0, q, L), seg, _run(ru, q, pu - q, L), rest], L)
+    backward, _ = _route([_run(ru, 0, pu, L), _run(ru, pu + span, q - pu - span, L), seg,
+                          _run(ru, q, lu - q, L)], L)
+    same = ru == rv
+    inside = jnp.where(q <= pu, forward, backward)
+    valid = ((rv >= 0) & (u != v) & (pu + span <= lu)
+             & ~(same & (pv >= pu) & (pv < pu + span)) & (same | (lb <= L)))
+    if before:
+        valid &= v != 0
+    return _proposal(ru, rv, jnp.where(same, inside, a), b, same, valid)
+
+
+def swap(u, v, ctx: Context) -> Proposal:
+    """Exchange ``u`` and ``v``."""
+    L = ctx.slots
+    ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
+    a, _ = _route([_run(ru, 0, pu, L), _run(rv, pv, 1, L), _run(ru, pu + 1, lu - pu - 1, L)], L)
+    b, _ = _route([_run(rv, 0, pv, L), _run(ru, pu, 1, L), _run(rv, pv + 1, lv - pv - 1, L)], L)
+    j = jnp.arange(L)
+    inside = jnp.where(j < lu, ru * L + jnp.where(j == pu, pv, jnp.where(j == pv, pu, j)), -1)
+    same = ru == rv
+    return _proposal(ru, rv, jnp.where(same, inside, a), b, same, (u != v) & (v != 0))
+
+
+def two_opt(u, v, ctx: Context) -> Proposal:
+    """Inside one route: reverse the points after the earlier of ``u``, ``v`` up to the later."""
+    L = ctx.slots
+    ru, pu, rv, pv, lu, _ = _pair(u, v, ctx)
+    first, last = jnp.minimum(pu, pv), jnp.maximum(pu, pv)
+    a, _ = _route([_run(ru, 0, first + 1, L), _reversed(ru, first + 1, last, L),
+                   _run(ru, last + 1, lu - last - 1, L)], L)
+    return _proposal(ru, rv, a, a, jnp.ones((), bool), (ru == rv) & (u != v) & (v != 0))
+
+
+def two_opt_star(u, v, ctx: Context, before: bool) -> Proposal:
+    """Between two routes: ``u``'s head takes ``v``'s tail after ``v`` (``before``: from ``v``
+    on), and ``v``'s head takes ``u``'s tail."""
+    L = ctx.slots
+    ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
+    cut = pv if before else pv + 1
+    a, la = _route([_run(ru, 0, pu + 1, L), _run(rv, cut, lv - cut, L)], L)
+    b, lb = _route([_run(rv, 0, cut, L), _run(ru, pu + 1, lu - pu - 1, L)], L)
+    valid = (rv >= 0) & (ru != rv) & (la <= L) & (lb <= L)
+    if before:
+        valid &= v != 0
+    return _proposal(ru, rv, a, b, jnp.zeros((), bool), valid)
+
+
+def neighbourhood(ctx: Context, near: jax.Array) -> Proposal:
+    """Every move of every point with its neighbours, stacked: shape (M,) with
+    M = 6 n (k + 1) + 2 n k + 2 n (k + 1) + ... (see the list in the module docstring).
+
+    Args:
+        ctx: the current solution's context.
+        near: (n, k) int32 neighbours of each point (:func:`jaxga.search.neighbours.neighbours`).
+    """
+    n, k = near.shape
+    nodes = jnp.arange(1, n + 1, dtype=jnp.int32)
+    with_depot = jnp.concatenate([near, jnp.zeros((n, 1), jnp.int32)], axis=1)
+
+    def over(move, targets):
+        u = jnp.repeat(nodes, targets.shape[1])
+        return jax.vmap(lambda a, b: move(a, b, ctx))(u, targets.ravel())
+
+    parts = [over(lambda a, b, c, s=s, f=f: relocate(a, b, c, s, f), with_depot)
+             for s in (1, 2, 3) for f in (False, True)]
+    parts += [over(swap, near), over(two_opt, near)]
+    parts += [over(lambda a, b, c, f=f: two_opt_star(a, b, c, f), with_depot) for f in (False, True)]
+    return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
+
+
+class Priced(NamedTuple):
+    """The priced moves of a neighbourhood, leading axis M."""
+
+    gain: jax.Array    # (M,) decrease of the penalised cost, yuan; -inf where invalid
+    rows: jax.Array    # (M, 2) int32 the rows each move rewrites
+    routes: jax.Array  # (M, 2, L) int32 the new routes
+    costs: jax.Array   # (M, 2) their penalised costs
+
+
+def price(routes: jax.Array, costs: jax.Array, moves: Proposal, inst: Instance, policy: str,
+          max_routes: int) -> Priced:
+    """Price every move by re-timing the (at most 2) routes it changes.
+
+    Args:
+        routes: (R, L) int32 the current solution.
+        costs: (R,) float32 penalised cost of each of its routes.
+        moves: stacked proposals (M,).
+        inst: the run's instance.
+        policy: timing policy (static).
+        max_routes: the most non-empty routes a solution may have (static).
+    """
+    flat = routes.ravel()
+    new = jnp.where(moves.index >= 0, flat[jnp.maximum(moves.index, 0)], 0)
+    new_costs = jax.vmap(jax.vmap(lambda r: route_cost(r, inst, policy)))(new)
+    ra, rb = moves.rows[:, 0], moves.rows[:, 1]
+    two = ra != rb
+    used_rows = lengths(routes) > 0
+    used = used_rows.sum()
+    opened = (new > 0).any(axis=2)
+    after = (used - used_rows[ra] - jnp.where(two, used_rows[rb], False)
+             + opened[:, 0] + jnp.where(two, opened[:, 1], False))
+    before = costs[ra] + jnp.where(two, costs[rb], 0.0) + fleet_penalty(used, inst)
+    now = new_costs[:, 0] + jnp.where(two, new_costs[:, 1], 0.0) + fleet_penalty(after, inst)
+    valid = moves.valid & (after <= max_routes)
+    return Priced(jnp.where(valid, before - now, -jnp.inf), moves.rows, new, new_costs)
