@@ -24,6 +24,9 @@ class SearchConfig:
             ``Config.max_route_points``, else n.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding.
+        screen: under ``no_wait`` and ``flexible``, the moves re-timed exactly each local
+            search iteration after a cheap ``wait`` pricing of the whole neighbourhood
+            (None: all of them; see :mod:`jaxga.search.local_search`).
     """
 
     population: int = 24
@@ -32,6 +35,7 @@ class SearchConfig:
     max_moves: int = 100
     route_points: int | None = None
     nnc_share: float = 0.25
+    screen: int | None = 64
 
     def __post_init__(self):
         whole = lambda x, least: isinstance(x, int) and not isinstance(x, bool) and x >= least  # noqa: E731
@@ -45,6 +49,8 @@ class SearchConfig:
              "None or a whole number >= 1"),
             ("nnc_share", self.nnc_share, isinstance(self.nnc_share, (int, float))
              and 0 <= self.nnc_share <= 1, "in [0, 1]"),
+            ("screen", self.screen, self.screen is None or whole(self.screen, 1),
+             "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:
             if not ok:

@@ -3,7 +3,14 @@
 Each iteration prices every move of the neighbourhood (:mod:`jaxga.search.moves`) and
 applies the best one when it lowers the penalised cost by more than a relative
 :data:`EPSILON`; the search stops at a local optimum or after ``max_moves`` moves
-(``lax.while_loop``). The cost of each route is kept exact (re-timed whenever it changes), so
+(``lax.while_loop``).
+
+Under ``no_wait`` and ``flexible`` a route's schedule costs 5 to 20 times a ``wait`` one
+(the candidate shifts, and the flexible dynamic program's prefix minima), so with
+``screen`` set the neighbourhood is first priced under ``wait`` and only the ``screen``
+moves of largest gain there are re-timed under the run's policy; the best of those is
+applied when it improves. The search is then local-optimal only among the screened moves,
+but every applied move and the reported cost are exact under the run's policy. The cost of each route is kept exact (re-timed whenever it changes), so
 the reported cost is the oracle's cost of the returned routes.
 """
 
@@ -33,7 +40,7 @@ class Educated(NamedTuple):
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
-                 max_routes: int, max_moves: int) -> Educated:
+                 max_routes: int, max_moves: int, screen: int | None = None) -> Educated:
     """Improve ``routes`` (R, L) by best-improvement moves until none improves.
 
     Args:
@@ -43,13 +50,22 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         policy: timing policy (static).
         max_routes: the most non-empty routes allowed (static).
         max_moves: the most moves applied (static).
+        screen: moves re-timed under ``policy`` after a ``wait`` pricing of all (static;
+            None or ``wait``: every move is priced under ``policy`` directly).
     """
     n = inst.n
 
+    screened = screen is not None and policy != "wait"
+
     def improve(carry):
-        routes, costs, moves, _ = carry
-        priced = price(routes, costs, neighbourhood(context(routes, n), near), inst, policy,
-                       max_routes)
+        routes, costs, applied, _ = carry
+        moves = neighbourhood(context(routes, n), near)
+        if screened:
+            rough = price(routes, route_costs(routes, inst, "wait"), moves, inst, "wait",
+                          max_routes)
+            _, chosen = jax.lax.top_k(rough.gain, min(screen, rough.gain.shape[0]))
+            moves = jax.tree.map(lambda x: x[chosen], moves)
+        priced = price(routes, costs, moves, inst, policy, max_routes)
         best = jnp.argmax(priced.gain)
         total = total_cost(costs, (lengths(routes) > 0).sum(), inst)
         better = priced.gain[best] > EPSILON * jnp.maximum(jnp.abs(total), 1.0)
@@ -58,7 +74,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         new_routes = routes.at[ra].set(priced.routes[best, 0]).at[rb].set(priced.routes[best, 1])
         new_costs = costs.at[ra].set(priced.costs[best, 0]).at[rb].set(priced.costs[best, 1])
         return (jnp.where(better, new_routes, routes), jnp.where(better, new_costs, costs),
-                moves + better, better)
+                applied + better, better)
 
     def going(carry):
         return carry[3] & (carry[2] < max_moves)

@@ -1,0 +1,138 @@
+"""The memetic engine of one run: hybrid genetic search with education (Vidal et al. 2012).
+
+Generation 0 is a small population of tours (NNC-built for a share of it, the rest random),
+each split into routes by Prins' optimal split and educated by the local search. Each
+generation: ``children`` pairs of parents by binary tournament, one OX child per pair, each
+child split and educated, then survivor selection: the population and its children ranked by
+penalised cost with clones (equal cost) last, the best ``population`` kept. A solution is
+kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
+
+The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``,
+``best_so_far``; the same :class:`~jaxga.ga.engine.Chunk`), with the engine's own static
+options as a trailing :class:`~jaxga.search.config.SearchConfig`. Everything here is one run;
+the PRNG key travels in the state, so a run is the same alone or in a vmapped batch and
+however its generations are chunked.
+"""
+
+from __future__ import annotations
+
+import chex
+import jax
+import jax.numpy as jnp
+
+from ..ga.crossover import order_crossover
+from ..ga.decode import split_optimal
+from ..ga.engine import Chunk
+from ..ga.instance import Instance
+from ..ga.nnc import nnc_tour
+from ..ga.selection import tournament
+from ..params import Config, GAParams
+from .config import SearchConfig
+from .local_search import local_search
+from .neighbours import neighbours
+from .routes import from_split, to_tour
+
+# Two costs closer than this share of their size are taken for the same solution (clones).
+CLONE_TOLERANCE = 1e-6
+
+
+@chex.dataclass(frozen=True)
+class MemeticState:
+    """The educated population of one run between generations."""
+
+    population: jax.Array  # (N, n) int32 giant tours, permutations of 0..n-1
+    routes: jax.Array      # (N, R, L) int32 each tour's routes (node indices, 0: empty)
+    cost: jax.Array        # (N,) float32 penalised cost of each solution, yuan
+    key: jax.Array         # PRNG key of the next generation
+
+
+def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig):
+    """Split each tour (B, n) optimally and improve its routes by local search.
+
+    Returns:
+        ((B, n) int32 the tours of the educated routes, (B, R, L) int32 routes, (B,) costs).
+    """
+    n = inst.n
+    slots = search.slots(n, config.max_route_points)
+    near = neighbours(inst, search.neighbours)
+
+    def one(tour):
+        split = split_optimal(tour, inst, config.policy, config.max_routes, max_points=slots)
+        routes = from_split(tour, split.starts, config.max_routes + 1, slots)
+        better = local_search(routes, inst, near, config.policy, config.max_routes,
+                              search.max_moves, search.screen)
+        return to_tour(better.routes, n)[0], better.routes, better.cost
+
+    return jax.vmap(one)(tours)
+
+
+def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
+         search: SearchConfig = SearchConfig()) -> MemeticState:
+    """Generation 0: random tours, the first ``search.seeded()`` NNC-built when ``ga.nnc_init``
+    (the first the plain rule, the others randomised), all educated."""
+    k_nnc, k_random, k_next = jax.random.split(key, 3)
+    n, size = inst.n, search.population
+    tours = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
+        jax.random.split(k_random, size))
+    seeded = search.seeded()
+    if seeded:
+        built = jax.vmap(lambda k, r: nnc_tour(k, inst, ga, config.policy, r))(
+            jax.random.split(k_nnc, seeded), jnp.arange(seeded) > 0)
+        tours = tours.at[:seeded].set(jnp.where(ga.nnc_init, built, tours[:seeded]))
+    tours, routes, cost = educate(tours, inst, config, search)
+    return MemeticState(population=tours, routes=routes, cost=cost, key=k_next)
+
+
+def survivors(cost: jax.Array, size: int) -> jax.Array:
+    """Indices (size,) of the survivors among ``cost`` (M,): cheapest first, each clone (a
+    cost equal to a cheaper one's) after every distinct solution."""
+    order = jnp.argsort(cost, stable=True)
+    ranked = cost[order]
+    clone = jnp.concatenate([jnp.zeros(1, bool), ranked[1:] - ranked[:-1]
+                             <= CLONE_TOLERANCE * jnp.abs(ranked[1:])])
+    return order[jnp.argsort(clone, stable=True)[:size]]
+
+
+def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
+         search: SearchConfig = SearchConfig()) -> MemeticState:
+    """One generation."""
+    del ga  # the memetic generation has no rates: every child is crossed and educated
+    key, k_select, k_cross = jax.random.split(state.key, 3)
+    parents = tournament(k_select, state.cost, 2 * search.children, 2).reshape(-1, 2)
+    children = jax.vmap(order_crossover)(jax.random.split(k_cross, search.children),
+                                         state.population[parents[:, 0]],
+                                         state.population[parents[:, 1]])
+    tours, routes, cost = educate(children, inst, config, search)
+    merged = MemeticState(population=jnp.concatenate([state.population, tours]),
+                          routes=jnp.concatenate([state.routes, routes]),
+                          cost=jnp.concatenate([state.cost, cost]), key=key)
+    keep = survivors(merged.cost, search.population)
+    return merged.replace(population=merged.population[keep], routes=merged.routes[keep],
+                          cost=merged.cost[keep])
+
+
+def best_so_far(state: MemeticState, inst: Instance, config: Config):
+    """(tour (n,), route starts (n,), penalised cost ()) of the population's best solution;
+    the starts mark its own routes, so no split is needed."""
+    del config
+    winner = jnp.argmin(state.cost)
+    tour, starts = to_tour(state.routes[winner], inst.n)
+    return tour, starts, state.cost[winner]
+
+
+def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
+            length: int, search: SearchConfig = SearchConfig()) -> tuple[MemeticState, Chunk]:
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all.
+
+    Args:
+        done: () int32 generations already run; the same for every run of a batch, so that
+            under ``vmap`` the stop stays a real branch.
+        length: generations per chunk (static).
+    """
+    def generation(state, index):
+        state = jax.lax.cond(done + index < config.generations,
+                             lambda s: step(s, inst, ga, config, search), lambda s: s, state)
+        return state, (state.cost.min(), state.cost.mean())
+
+    state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
+    return state, Chunk(best, mean, *best_so_far(state, inst, config))
