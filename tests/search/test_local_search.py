@@ -1,0 +1,54 @@
+"""Education by local search against the oracle."""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxga.ga.decode import split_optimal
+from jaxga.ga.instance import make_instance
+from jaxga.search.local_search import local_search
+from jaxga.search.neighbours import neighbours
+from jaxga.search.routes import from_split
+from tests.search.conftest import oracle, problems, rows_of
+
+MAX_ROUTES, SLOTS = 4, 12
+
+
+@functools.cache
+def _educate(policy):
+    def one(tour, inst):
+        split = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS)
+        routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
+        return routes, local_search(routes, inst, neighbours(inst, 6), policy, MAX_ROUTES, 40,
+                                    screen=32)
+
+    return jax.jit(jax.vmap(one, in_axes=(0, None)))
+
+
+@pytest.mark.parametrize("policy", ["wait", "flexible"])
+def test_local_search_is_exact_and_never_worse(scenarios, policy):
+    """From split random tours, the educated solution's reported cost equals the oracle's
+    cost of its routes, is never above the oracle's cost of the input, uses at most
+    max_routes routes of at most L points, and covers every point once."""
+    rng = np.random.default_rng(4)
+    improved = 0
+    for name in ("factory20-open", "factory20"):
+        scenario = scenarios[name]
+        for distances, params in problems(scenario, rng, 2):
+            tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
+            start, out = jax.tree.map(np.asarray, _educate(policy)(
+                tours, make_instance(distances, params)))
+            for before, after, cost in zip(start, out.routes, out.cost):
+                assert sorted(x for x in after.ravel() if x) == list(range(1, 21))
+                assert len(rows_of(after)) <= MAX_ROUTES
+                reference = oracle(distances, params, rows_of(after), policy, scenario.node_ids)
+                assert cost == pytest.approx(reference, rel=3e-5, abs=1e-3)
+                initial = oracle(distances, params, rows_of(before), policy, scenario.node_ids)
+                assert reference <= initial * (1 + 1e-6) + 1e-3
+                improved += reference < initial - 1e-3
+    assert improved > 8
