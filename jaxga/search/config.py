@@ -24,9 +24,9 @@ class SearchConfig:
             ``Config.max_route_points``, else n.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding.
-        screen: under ``no_wait`` and ``flexible``, the moves re-timed exactly each local
-            search iteration after a cheap ``wait`` pricing of the whole neighbourhood
-            (None: all of them; see :mod:`jaxga.search.local_search`).
+        screen: moves of each of the 10 move families priced exactly per local search
+            iteration, those of largest constant-time estimated gain (None: every move;
+            see :mod:`jaxga.search.local_search`).
     """
 
     population: int = 24
@@ -35,7 +35,7 @@ class SearchConfig:
     max_moves: int = 100
     route_points: int | None = None
     nnc_share: float = 0.25
-    screen: int | None = 64
+    screen: int | None = 8
 
     def __post_init__(self):
         whole = lambda x, least: isinstance(x, int) and not isinstance(x, bool) and x >= least  # noqa: E731

@@ -1,28 +1,29 @@
 """Education: best-improvement granular local search of one solution (Vidal et al. 2012).
 
-Each iteration prices every move of the neighbourhood (:mod:`jaxga.search.moves`) and
-applies the best one when it lowers the penalised cost by more than a relative
-:data:`EPSILON`; the search stops at a local optimum or after ``max_moves`` moves
-(``lax.while_loop``).
+Each iteration looks at every move of every point with its granular neighbours
+(:mod:`jaxga.search.moves`), prices them, and applies the best one when it lowers the
+penalised cost by more than a relative :data:`EPSILON`; the search stops at a local optimum
+or after ``max_moves`` moves (``lax.while_loop``).
 
-Under ``no_wait`` and ``flexible`` a route's schedule costs 5 to 20 times a ``wait`` one
-(the candidate shifts, and the flexible dynamic program's prefix minima), so with
-``screen`` set the neighbourhood is first priced under ``wait`` and only the ``screen``
-moves of largest gain there are re-timed under the run's policy; the best of those is
-applied when it improves. The search is then local-optimal only among the screened moves,
-but every applied move and the reported cost are exact under the run's policy. The cost of each route is kept exact (re-timed whenever it changes), so
-the reported cost is the oracle's cost of the returned routes.
+Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each move family
+is first ranked by the constant-time estimate of :mod:`jaxga.search.screen` and only its
+``screen`` best moves are priced exactly (HGS prices every move in constant time; here the
+exact price is the policy's full schedule, so the estimate only chooses what to price). The
+search is then local-optimal among the screened moves, but every applied move is priced
+exactly, and the cost of each route is kept exact, so the reported cost is the oracle's cost
+of the returned routes.
 """
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from ..ga.instance import Instance
-from .moves import context, neighbourhood, price
+from . import moves, screen as estimates
 from .routes import lengths
 from .timing import route_costs, total_cost
 
@@ -31,12 +32,59 @@ from .timing import route_costs, total_cost
 EPSILON = 1e-6
 
 
+class Family(NamedTuple):
+    """A move family: its exact proposal, its estimate, and whether ``v`` may be the depot
+    (the first empty route)."""
+
+    propose: object
+    estimate: object
+    to_depot: bool
+
+
+FAMILIES = (
+    *(Family(functools.partial(moves.relocate, span=s, before=b),
+             functools.partial(estimates.relocate, span=s, before=b), not b)
+      for s in (1, 2, 3) for b in (False, True)),
+    Family(moves.swap, estimates.swap, False),
+    Family(moves.two_opt, estimates.two_opt, False),
+    *(Family(functools.partial(moves.two_opt_star, before=b),
+             functools.partial(estimates.two_opt_star, before=b), not b) for b in (False, True)),
+)
+
+
 class Educated(NamedTuple):
     """A solution after local search."""
 
     routes: jax.Array  # (R, L) int32
     cost: jax.Array    # () float32 penalised cost, yuan
     moves: jax.Array   # () int32 moves applied
+
+
+def _pairs(near: jax.Array, to_depot: bool):
+    """(u, v) node pairs (P,) of a family: every point with each neighbour (and the depot)."""
+    n = near.shape[0]
+    targets = near if not to_depot else jnp.concatenate(
+        [near, jnp.zeros((n, 1), near.dtype)], axis=1)
+    return jnp.repeat(jnp.arange(1, n + 1, dtype=jnp.int32), targets.shape[1]), targets.ravel()
+
+
+def candidates(routes: jax.Array, inst: Instance, near: jax.Array, max_routes: int,
+               screen: int | None) -> moves.Proposal:
+    """The moves to price exactly: all of them (``screen`` None), or each family's ``screen``
+    of largest estimated gain; stacked, shape (M,)."""
+    ctx = moves.context(routes, inst.n)
+    if screen is not None:
+        est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst), inst,
+                                  max_routes)
+    parts = []
+    for family in FAMILIES:
+        u, v = _pairs(near, family.to_depot)
+        if screen is not None:
+            rough = jax.vmap(lambda a, b: family.estimate(a, b, est))(u, v)
+            _, chosen = jax.lax.top_k(rough, min(screen, rough.shape[0]))
+            u, v = u[chosen], v[chosen]
+        parts.append(jax.vmap(lambda a, b: family.propose(a, b, ctx))(u, v))
+    return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
@@ -50,22 +98,13 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         policy: timing policy (static).
         max_routes: the most non-empty routes allowed (static).
         max_moves: the most moves applied (static).
-        screen: moves re-timed under ``policy`` after a ``wait`` pricing of all (static;
-            None or ``wait``: every move is priced under ``policy`` directly).
+        screen: moves of each family priced exactly per iteration, chosen by estimate
+            (static; None: every move).
     """
-    n = inst.n
-
-    screened = screen is not None and policy != "wait"
-
     def improve(carry):
         routes, costs, applied, _ = carry
-        moves = neighbourhood(context(routes, n), near)
-        if screened:
-            rough = price(routes, route_costs(routes, inst, "wait"), moves, inst, "wait",
-                          max_routes)
-            _, chosen = jax.lax.top_k(rough.gain, min(screen, rough.gain.shape[0]))
-            moves = jax.tree.map(lambda x: x[chosen], moves)
-        priced = price(routes, costs, moves, inst, policy, max_routes)
+        priced = moves.price(routes, costs, candidates(routes, inst, near, max_routes, screen),
+                             inst, policy, max_routes)
         best = jnp.argmax(priced.gain)
         total = total_cost(costs, (lengths(routes) > 0).sum(), inst)
         better = priced.gain[best] > EPSILON * jnp.maximum(jnp.abs(total), 1.0)
@@ -81,5 +120,5 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
 
     costs = route_costs(routes, inst, policy)
     start = (routes, costs, jnp.zeros((), jnp.int32), jnp.ones((), bool))
-    routes, costs, moves, _ = jax.lax.while_loop(going, improve, start)
-    return Educated(routes, total_cost(costs, (lengths(routes) > 0).sum(), inst), moves)
+    routes, costs, applied, _ = jax.lax.while_loop(going, improve, start)
+    return Educated(routes, total_cost(costs, (lengths(routes) > 0).sum(), inst), applied)

@@ -151,29 +151,6 @@ def two_opt_star(u, v, ctx: Context, before: bool) -> Proposal:
     return _proposal(ru, rv, a, b, jnp.zeros((), bool), valid)
 
 
-def neighbourhood(ctx: Context, near: jax.Array) -> Proposal:
-    """Every move of every point with its neighbours, stacked: shape (M,) with
-    M = 6 n (k + 1) + 2 n k + 2 n (k + 1) + ... (see the list in the module docstring).
-
-    Args:
-        ctx: the current solution's context.
-        near: (n, k) int32 neighbours of each point (:func:`jaxga.search.neighbours.neighbours`).
-    """
-    n, k = near.shape
-    nodes = jnp.arange(1, n + 1, dtype=jnp.int32)
-    with_depot = jnp.concatenate([near, jnp.zeros((n, 1), jnp.int32)], axis=1)
-
-    def over(move, targets):
-        u = jnp.repeat(nodes, targets.shape[1])
-        return jax.vmap(lambda a, b: move(a, b, ctx))(u, targets.ravel())
-
-    parts = [over(lambda a, b, c, s=s, f=f: relocate(a, b, c, s, f), with_depot)
-             for s in (1, 2, 3) for f in (False, True)]
-    parts += [over(swap, near), over(two_opt, near)]
-    parts += [over(lambda a, b, c, f=f: two_opt_star(a, b, c, f), with_depot) for f in (False, True)]
-    return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
-
-
 class Priced(NamedTuple):
     """The priced moves of a neighbourhood, leading axis M."""
 

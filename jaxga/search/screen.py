@@ -1,0 +1,154 @@
+"""Constant-time estimates of the moves' gains, to choose which ones to price exactly.
+
+Pricing a move exactly re-times its routes (O(L) each, :func:`jaxga.search.moves.price`);
+the estimate here reads only the edges a move removes and adds (HGS's constant-time move
+evaluation, Vidal et al. 2012) and the window cost of the points that get a new predecessor,
+started as if the rest of the route kept its current ``wait`` schedule. The local search
+prices exactly only the moves of largest estimated gain (:mod:`jaxga.search.local_search`),
+so an estimate's error costs search quality, never exactness.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from ..ga.instance import Instance
+from ..ga.routes import TIME_TOL
+from .moves import Context
+
+
+class Schedule(NamedTuple):
+    """The current solution as linked nodes, with its ``wait`` schedule; shape (n + 1,) each,
+    node 0 the depot."""
+
+    pred: jax.Array   # int32 previous node (0: the depot)
+    succ: jax.Array   # int32 next node (0: the depot)
+    end: jax.Array    # float32 end of the node's inspection, seconds (0 for the depot)
+    start: jax.Array  # float32 start of the node's inspection, seconds
+
+
+def schedule(routes: jax.Array, ctx: Context, inst: Instance) -> Schedule:
+    """The links and ``wait`` start times of every node of a solution (R, L)."""
+    n = inst.n
+    on = routes > 0
+    previous = jnp.concatenate([jnp.zeros_like(routes[:, :1]), routes[:, :-1]], axis=1)
+    following = jnp.concatenate([routes[:, 1:], jnp.zeros_like(routes[:, :1])], axis=1)
+
+    def times(route, before):
+        def step(clock, x):
+            node, prev, active = x
+            start = jnp.maximum(clock + inst.travel[prev, node], inst.window_start[node])
+            start = jnp.where(prev == 0, jnp.maximum(inst.travel[0, node],
+                                                     inst.window_start[node]), start)
+            return jnp.where(active, start + inst.service[node], clock), start
+        return jax.lax.scan(step, jnp.zeros((), jnp.float32), (route, before, route > 0))[1]
+
+    start = jax.vmap(times)(routes, previous)
+    target = jnp.where(on, routes, n + 1).ravel()
+    put = lambda values: jnp.zeros(n + 1, values.dtype).at[target].set(values.ravel(), mode="drop")  # noqa: E731
+    begin = put(start)
+    return Schedule(pred=put(previous), succ=put(following),
+                    end=(begin + inst.service).at[0].set(0.0), start=begin)
+
+
+def _window(node, start, inst: Instance):
+    """Window penalty plus infeasibility terms of starting ``node`` at ``start``, yuan."""
+    p = inst.params
+    penalty = (p.early_per_s * jnp.maximum(inst.window_start[node] - start, 0.0)
+               + p.late_per_s * jnp.maximum(start - inst.window_end[node], 0.0))
+    out = (jnp.maximum(inst.tolerance_start[node] - start, 0.0)
+           + jnp.maximum(start - inst.tolerance_end[node], 0.0))
+    return penalty + jnp.where(out > TIME_TOL, inst.weight * (1.0 + out / inst.horizon), 0.0)
+
+
+def _follow(sched: Schedule, before, node, inst: Instance):
+    """Window cost change of ``node`` (0: none) when it comes right after ``before``."""
+    start = jnp.maximum(sched.end[before] + inst.travel[before, node], inst.window_start[node])
+    change = _window(node, start, inst) - _window(node, sched.start[node], inst)
+    return jnp.where(node > 0, change, 0.0)
+
+
+class Estimator(NamedTuple):
+    """What the estimates read."""
+
+    routes: jax.Array
+    ctx: Context
+    sched: Schedule
+    inst: Instance
+    max_routes: int
+
+
+def _edges(e: Estimator, removed, added):
+    d = e.inst.distances
+    return e.inst.params.flight_per_m * (sum(d[a, b] for a, b in removed)
+                                         - sum(d[a, b] for a, b in added))
+
+
+def relocate(u, v, e: Estimator, span: int, before: bool):
+    """Estimated gain of :func:`jaxga.search.moves.relocate`, yuan (-inf: surely invalid)."""
+    w_, s, ctx, p = e.ctx.where, e.sched, e.ctx, e.inst.params
+    ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
+    lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
+    w = e.routes[ru, jnp.minimum(pu + span - 1, ctx.slots - 1)]
+    a, b = (s.pred[v], v) if before else (v, jnp.where(v > 0, s.succ[v], 0))
+    emptied = (s.pred[u] == 0) & (s.succ[w] == 0)
+    opened = v == 0
+    gain = (_edges(e, [(s.pred[u], u), (w, s.succ[w]), (a, b)],
+                   [(s.pred[u], s.succ[w]), (a, u), (w, b)])
+            + p.fixed * (emptied.astype(jnp.float32) - opened)
+            - _follow(s, a, u, e.inst))
+    same = ru == rv
+    used = (ctx.size > 0).sum()
+    valid = ((rv >= 0) & (u != v) & (pu + span <= lu) & ~(same & (pv >= pu) & (pv < pu + span))
+             & (same | (lv + span <= ctx.slots)) & (used + opened - emptied <= e.max_routes))
+    if before:
+        valid &= v != 0
+    return jnp.where(valid, gain, -jnp.inf)
+
+
+def swap(u, v, e: Estimator):
+    """Estimated gain of :func:`jaxga.search.moves.swap`, yuan."""
+    s = e.sched
+    pu, su, pv, sv = s.pred[u], s.succ[u], s.pred[v], s.succ[v]
+    gain = (_edges(e, [(pu, u), (u, su), (pv, v), (v, sv)], [(pu, v), (v, su), (pv, u), (u, sv)])
+            - _follow(s, pu, v, e.inst) - _follow(s, pv, u, e.inst))
+    return jnp.where((u != v) & (v != 0), gain, -jnp.inf)
+
+
+def two_opt(u, v, e: Estimator):
+    """Estimated gain of :func:`jaxga.search.moves.two_opt`, yuan."""
+    w_, s = e.ctx.where, e.sched
+    first = jnp.where(w_.col[u] < w_.col[v], u, v)
+    last = jnp.where(w_.col[u] < w_.col[v], v, u)
+    x, y = s.succ[first], s.succ[last]
+    gain = _edges(e, [(first, x), (last, y)], [(first, last), (x, y)]) - _follow(s, first, last,
+                                                                                  e.inst)
+    return jnp.where((w_.row[u] == w_.row[v]) & (u != v) & (v != 0), gain, -jnp.inf)
+
+
+def two_opt_star(u, v, e: Estimator, before: bool):
+    """Estimated gain of :func:`jaxga.search.moves.two_opt_star`, yuan."""
+    w_, s, ctx, p = e.ctx.where, e.sched, e.ctx, e.inst.params
+    ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
+    lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
+    su = s.succ[u]
+    used = (ctx.size > 0).sum()
+    if before:
+        a, b = s.pred[v], v         # u -> v, pred(v) -> succ(u)
+        change = p.fixed * ((a == 0) & (su == 0)).astype(jnp.float32)
+        cut = pv
+    else:
+        a, b = v, jnp.where(v > 0, s.succ[v], 0)  # u -> succ(v), v -> succ(u)
+        change = -p.fixed * ((v == 0) & (su > 0)).astype(jnp.float32)
+        cut = pv + 1
+    gain = (_edges(e, [(u, su), (a, b)], [(u, b), (a, su)]) + change
+            - _follow(s, u, b, e.inst) - _follow(s, a, su, e.inst))
+    opened = (v == 0) & (su > 0)
+    valid = ((rv >= 0) & (ru != rv) & (pu + 1 + lv - cut <= ctx.slots)
+             & (cut + lu - pu - 1 <= ctx.slots) & (used + opened <= e.max_routes))
+    if before:
+        valid &= v != 0
+    return jnp.where(valid, gain, -jnp.inf)
