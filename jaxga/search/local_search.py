@@ -68,13 +68,13 @@ def _pairs(near: jax.Array, to_depot: bool):
     return jnp.repeat(jnp.arange(1, n + 1, dtype=jnp.int32), targets.shape[1]), targets.ravel()
 
 
-def candidates(routes: jax.Array, inst: Instance, near: jax.Array, max_routes: int,
-               screen: int | None) -> moves.Proposal:
+def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
+               max_routes: int, screen: int | None) -> moves.Proposal:
     """The moves to price exactly: all of them (``screen`` None), or each family's ``screen``
     of largest estimated gain; stacked, shape (M,)."""
     ctx = moves.context(routes, inst.n)
     if screen is not None:
-        est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst), inst,
+        est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst, policy), inst,
                                   max_routes)
     parts = []
     for family in FAMILIES:
@@ -103,7 +103,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
     """
     def improve(carry):
         routes, costs, applied, _ = carry
-        priced = moves.price(routes, costs, candidates(routes, inst, near, max_routes, screen),
+        priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes, screen),
                              inst, policy, max_routes)
         best = jnp.argmax(priced.gain)
         total = total_cost(costs, (lengths(routes) > 0).sum(), inst)

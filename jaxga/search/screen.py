@@ -3,7 +3,10 @@
 Pricing a move exactly re-times its routes (O(L) each, :func:`jaxga.search.moves.price`);
 the estimate here reads only the edges a move removes and adds (HGS's constant-time move
 evaluation, Vidal et al. 2012) and the window cost of the points that get a new predecessor,
-started as if the rest of the route kept its current ``wait`` schedule. The local search
+each started at ``max(arrival, s)`` after its new predecessor's end in the current
+schedule. Under ``wait`` that schedule is the route's own; under ``no_wait`` and
+``flexible`` each end is the earliest the tolerance windows allow (a start may precede its
+agreed window there), so the estimate is optimistic where starting early can pay. The local search
 prices exactly only the moves of largest estimated gain (:mod:`jaxga.search.local_search`),
 so an estimate's error costs search quality, never exactness.
 """
@@ -30,8 +33,9 @@ class Schedule(NamedTuple):
     start: jax.Array  # float32 start of the node's inspection, seconds
 
 
-def schedule(routes: jax.Array, ctx: Context, inst: Instance) -> Schedule:
-    """The links and ``wait`` start times of every node of a solution (R, L)."""
+def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Schedule:
+    """The links, starts and ends of every node of a solution (R, L); see the module
+    docstring for the schedule of each policy."""
     n = inst.n
     on = routes > 0
     previous = jnp.concatenate([jnp.zeros_like(routes[:, :1]), routes[:, :-1]], axis=1)
@@ -40,18 +44,18 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance) -> Schedule:
     def times(route, before):
         def step(clock, x):
             node, prev, active = x
-            start = jnp.maximum(clock + inst.travel[prev, node], inst.window_start[node])
-            start = jnp.where(prev == 0, jnp.maximum(inst.travel[0, node],
-                                                     inst.window_start[node]), start)
-            return jnp.where(active, start + inst.service[node], clock), start
+            arrival = jnp.where(prev == 0, inst.travel[0, node], clock + inst.travel[prev, node])
+            start = jnp.maximum(arrival, inst.window_start[node])
+            # The first point's take-off waits on the ground for free.
+            earliest = jnp.where(prev == 0, start, jnp.maximum(arrival, inst.tolerance_start[node]))
+            end = (start if policy == "wait" else earliest) + inst.service[node]
+            return jnp.where(active, end, clock), (start, end)
         return jax.lax.scan(step, jnp.zeros((), jnp.float32), (route, before, route > 0))[1]
 
-    start = jax.vmap(times)(routes, previous)
+    start, end = jax.vmap(times)(routes, previous)
     target = jnp.where(on, routes, n + 1).ravel()
     put = lambda values: jnp.zeros(n + 1, values.dtype).at[target].set(values.ravel(), mode="drop")  # noqa: E731
-    begin = put(start)
-    return Schedule(pred=put(previous), succ=put(following),
-                    end=(begin + inst.service).at[0].set(0.0), start=begin)
+    return Schedule(pred=put(previous), succ=put(following), end=put(end), start=put(start))
 
 
 def _window(node, start, inst: Instance):
