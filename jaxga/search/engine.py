@@ -3,8 +3,11 @@
 Generation 0 is a small population of tours (NNC-built for a share of it, the rest random),
 each split into routes by Prins' optimal split and educated by the local search. Each
 generation: ``children`` pairs of parents by binary tournament, one OX child per pair, each
-child split and educated, then survivor selection: the population and its children ranked by
-penalised cost with clones (equal cost) last, the best ``population`` kept. A solution is
+child split and educated, then survivor selection by HGS's biased fitness: the rank of an
+individual's penalised cost plus, weighted by the share of non-elite survivors, the rank of
+its diversity (its mean broken-pairs distance to its closest others), so that clones and
+near-clones of good solutions give way to different ones (Vidal et al. 2012, section 3.4;
+the best solution always survives). A solution is
 kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
 
 The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``,
@@ -32,8 +35,9 @@ from .local_search import local_search
 from .neighbours import neighbours
 from .routes import from_split, to_tour
 
-# Two costs closer than this share of their size are taken for the same solution (clones).
-CLONE_TOLERANCE = 1e-6
+# HGS's defaults: individuals whose diversity counts (nClosest) and elites (nbElite).
+CLOSEST = 3
+ELITES = 4
 
 
 @chex.dataclass(frozen=True)
@@ -83,14 +87,37 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
     return MemeticState(population=tours, routes=routes, cost=cost, key=k_next)
 
 
-def survivors(cost: jax.Array, size: int) -> jax.Array:
-    """Indices (size,) of the survivors among ``cost`` (M,): cheapest first, each clone (a
-    cost equal to a cheaper one's) after every distinct solution."""
-    order = jnp.argsort(cost, stable=True)
-    ranked = cost[order]
-    clone = jnp.concatenate([jnp.zeros(1, bool), ranked[1:] - ranked[:-1]
-                             <= CLONE_TOLERANCE * jnp.abs(ranked[1:])])
-    return order[jnp.argsort(clone, stable=True)[:size]]
+def successors(routes: jax.Array, n: int) -> jax.Array:
+    """(n + 1,) int32 each node's successor in a solution (R, L) (0: the depot); entry 0 is
+    unused."""
+    following = jnp.concatenate([routes[:, 1:], jnp.zeros_like(routes[:, :1])], axis=1)
+    target = jnp.where(routes > 0, routes, n + 1).ravel()
+    return jnp.zeros(n + 1, jnp.int32).at[target].set(following.ravel(), mode="drop")
+
+
+def broken_pairs(succ: jax.Array) -> jax.Array:
+    """(M, M) float32 broken-pairs distance of M solutions given by their successors
+    (M, n + 1): the share of points whose successor differs."""
+    return (succ[:, None, 1:] != succ[None, :, 1:]).mean(axis=-1)
+
+
+def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
+    """Indices (size,) of the ``size`` individuals of least biased fitness among M, the best
+    one first.
+
+    Args:
+        cost: (M,) penalised costs.
+        succ: (M, n + 1) int32 successors of each solution (:func:`successors`).
+        size: survivors (static).
+    """
+    m = cost.shape[0]
+    distance = broken_pairs(succ) + jnp.eye(m) * 2.0  # never one's own closest
+    closest = -jax.lax.top_k(-distance, min(CLOSEST, m - 1))[0]
+    diversity = closest.mean(axis=1)
+    rank = lambda x: jnp.argsort(jnp.argsort(x, stable=True), stable=True)  # noqa: E731
+    biased = rank(cost) + (1.0 - min(ELITES, size) / size) * rank(-diversity)
+    biased = jnp.where(jnp.arange(m) == jnp.argmin(cost), -1.0, biased)
+    return jnp.argsort(biased, stable=True)[:size]
 
 
 def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
@@ -106,7 +133,8 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     merged = MemeticState(population=jnp.concatenate([state.population, tours]),
                           routes=jnp.concatenate([state.routes, routes]),
                           cost=jnp.concatenate([state.cost, cost]), key=key)
-    keep = survivors(merged.cost, search.population)
+    succ = jax.vmap(lambda r: successors(r, inst.n))(merged.routes)
+    keep = survivors(merged.cost, succ, search.population)
     return merged.replace(population=merged.population[keep], routes=merged.routes[keep],
                           cost=merged.cost[keep])
 
