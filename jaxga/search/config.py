@@ -29,7 +29,7 @@ class SearchConfig:
             see :mod:`jaxga.search.local_search`).
     """
 
-    population: int = 24
+    population: int = 16
     children: int = 8
     neighbours: int = 8
     max_moves: int = 100
