@@ -20,7 +20,9 @@ import numpy as np
 
 from ._processes import agreed_seconds, fetch, put
 from .distances import FlightMap
-from .ga.engine import GAState, advance, best_so_far, init
+from .ga import engine as ga_engine
+from .search import engine as memetic_engine
+from .checkpoint import ENGINE_PREFIX
 from .ga.instance import make_instance
 from .memory import check_fits, program_bytes
 from .params import Config, GAParams, Params
@@ -36,18 +38,40 @@ def lowering_count() -> int:
     return _lowerings
 
 
-def _start_batch(keys, distances, params, ga, initial, config: Config):
+def engine(config: Config):
+    """The engine module of a configuration: :mod:`jaxga.search.engine` (memetic) or
+    :mod:`jaxga.ga.engine` (the paper's GA); both offer ``init``, ``advance`` and
+    ``best_so_far``."""
+    return ga_engine if config.search is None else memetic_engine
+
+
+def _start_batch(keys, distances, params, ga_params, initial, config: Config):
+    runs = engine(config)
+
     def one(key, p):
         inst = make_instance(distances, p)
-        state = init(key, inst, ga, config, initial)
-        return state, (state.cost.min(), state.cost.mean(), *best_so_far(state, inst, config))
+        state = runs.init(key, inst, ga_params, config, initial)
+        return state, (state.cost.min(), state.cost.mean(),
+                       *runs.best_so_far(state, inst, config))
 
     return jax.vmap(one)(keys, params)
 
 
-def _advance_batch(state, done, distances, params, ga, config: Config, length: int):
-    return jax.vmap(lambda s, p: advance(s, done, make_instance(distances, p), ga, config, length),
-                    in_axes=(0, 0))(state, params)
+def _advance_batch(state, done, distances, params, ga_params, config: Config, length: int):
+    runs = engine(config)
+    return jax.vmap(lambda s, p: runs.advance(s, done, make_instance(distances, p), ga_params,
+                                              config, length), in_axes=(0, 0))(state, params)
+
+
+def _state_arrays(state, runs: int) -> dict[str, np.ndarray]:
+    """The host arrays of an engine state's fields for a checkpoint (the real runs only; the
+    PRNG key as its key data)."""
+    arrays = {}
+    for name, value in state.items():
+        if name == "key":
+            value = jax.random.key_data(value)
+        arrays[ENGINE_PREFIX + name] = fetch(value)[:runs]
+    return arrays
 
 
 def _program(function, static: dict, args):
@@ -151,9 +175,11 @@ class Batch:
 
     def _resumed(self, saved: dict):
         """The state of a checkpointed stage in progress, laid out as at its start."""
-        state = GAState(population=self._pad(saved["population"]),
-                        cost=self._pad(saved["population_cost"]),
-                        key=jax.random.wrap_key_data(self._pad(saved["key_data"])))
+        fields = {name.removeprefix(ENGINE_PREFIX): self._pad(value)
+                  for name, value in saved.items() if name.startswith(ENGINE_PREFIX)}
+        fields["key"] = jax.random.wrap_key_data(fields["key"])
+        state_type = ga_engine.GAState if self.config.search is None else memetic_engine.MemeticState
+        state = state_type(**fields)
         return state if self.across is None else put(state, self.across)
 
     def run(self, keys, per_run: list[Params], stop: Criterion | None, run_s_before: float,
@@ -204,10 +230,7 @@ class Batch:
             stopped = stop is not None and stop.ends_stage(
                 Status(run_s_before + run_s, done, best, weight, self.batch_shape))
             if snapshot is not None:
-                snapshot({"population": fetch(state.population)[:runs],
-                          "population_cost": fetch(state.cost)[:runs],
-                          "key_data": fetch(jax.random.key_data(state.key))[:runs],
-                          "best": best, "mean": mean, "tour": tour, "starts": starts,
+                snapshot({**_state_arrays(state, runs), "best": best, "mean": mean, "tour": tour, "starts": starts,
                           "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
                 progress(done, generations, best[:, -1])

@@ -24,10 +24,10 @@ import numpy as np
 from .errors import JaxgaError
 from .output import write_npz
 
-FORMAT = 2
+FORMAT = 3
 STAGE_ARRAYS = ("tour", "starts", "cost", "best_history", "mean_history")
-STATE_ARRAYS = ("population", "population_cost", "key_data", "best", "mean", "tour", "starts",
-                "cost")
+STATE_ARRAYS = ("best", "mean", "tour", "starts", "cost")
+ENGINE_PREFIX = "state."  # the engine state's fields (the PRNG key as its key data)
 
 
 class CheckpointError(JaxgaError):
@@ -58,7 +58,8 @@ class Checkpoint:
             runs) plus ``generations_done`` and ``run_s``.
         attempts_left: (R,) int, the descent stages each run may still try at its current
             fleet cap after the last finished stage (0: it descends no more).
-        current: the stage in progress (None between stages): :data:`STATE_ARRAYS` plus
+        current: the stage in progress (None between stages): :data:`STATE_ARRAYS`, the
+            engine state's arrays (names starting :data:`ENGINE_PREFIX`), plus
             ``done`` (generations), ``run_s`` and ``stopped`` (a stopping rule ended it).
     """
 
@@ -79,7 +80,8 @@ def save(path: str | Path, checkpoint: Checkpoint) -> Path:
                                  "run_s": float(stage["run_s"])})
     if checkpoint.current is not None:
         current = checkpoint.current
-        arrays.update({f"current.{name}": np.asarray(current[name]) for name in STATE_ARRAYS})
+        arrays.update({f"current.{name}": np.asarray(value) for name, value in current.items()
+                       if name in STATE_ARRAYS or name.startswith(ENGINE_PREFIX)})
         header["current"] = {"done": int(current["done"]), "run_s": float(current["run_s"]),
                              "stopped": bool(current["stopped"])}
     arrays["header"] = np.asarray(json.dumps(header))
@@ -106,8 +108,11 @@ def load(path: str | Path, expected: str) -> Checkpoint | None:
                   for k, info in enumerate(header["stages"])]
         current = None
         if header["current"] is not None:
-            current = {**{name: arrays[f"current.{name}"] for name in STATE_ARRAYS},
-                       **header["current"]}
+            saved = {name.removeprefix("current."): value for name, value in arrays.items()
+                     if name.startswith("current.")}
+            current = {**{name: saved[name] for name in STATE_ARRAYS},
+                       **{name: value for name, value in saved.items()
+                          if name.startswith(ENGINE_PREFIX)}, **header["current"]}
         checkpoint = Checkpoint(header["fingerprint"], stages, arrays["attempts_left"], current)
     except (OSError, KeyError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
         raise CheckpointError(f"{path}: unreadable checkpoint ({exc}); delete it to start "

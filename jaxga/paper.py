@@ -17,7 +17,7 @@ from . import plots
 from .distances import flight_map
 from .compare import compare
 from .evaluate import evaluate
-from .params import POLICIES, VARIANTS
+from .params import PAPER_VARIANTS, POLICIES
 from .progress import Progress, Task
 from .scenario_io import load_scenario
 from .batch import lowering_count
@@ -63,7 +63,7 @@ def reproduce_tasks(*, scenarios=SCENARIOS, seeds: int = 10, generations: int = 
     ``progress`` factory."""
     tasks = []
     for name in scenarios:
-        tasks += [Task(_table5_label(name, v), seeds, generations) for v in VARIANTS]
+        tasks += [Task(_table5_label(name, v), seeds, generations) for v in PAPER_VARIANTS]
         tasks.append(Task(_sweep_label(name), SWEEP_SETTINGS * seeds, generations))
     return tasks
 
@@ -98,7 +98,7 @@ def reproduce(*, scenarios=SCENARIOS, seeds: int = 10, population: int = 300,
         options = dict(seeds=seeds, population=population, generations=generations,
                        flight_map=fm, descend=False)  # the paper's GA, as it is
         tables = {
-            "compare": compare(scenario, **options, progress=(
+            "compare": compare(scenario, variants=PAPER_VARIANTS, **options, progress=(
                 (lambda variant, name=name: progress(_table5_label(name, variant)))
                 if progress else None)),
             "sweep": sweep(scenario, values, **options,

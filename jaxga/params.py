@@ -15,6 +15,7 @@ import chex
 import numpy as np
 
 from .errors import JaxgaError, ParameterError
+from .search.config import SearchConfig
 
 POLICIES = ("wait", "no_wait", "flexible")
 """Timing policies of a route (docs/model.md, "Timing")."""
@@ -186,21 +187,26 @@ class GAParams:
     adaptive: chex.Array
 
 
-VARIANTS = ("hybrid", "aga", "sga")
+PAPER_VARIANTS = ("hybrid", "aga", "sga")
+"""The GA variants of the paper's Table 5 (docs/algorithm.md)."""
+VARIANTS = PAPER_VARIANTS + ("memetic",)
+"""Every variant: the paper's three, and ``memetic`` (the hybrid GA with local search,
+docs/algorithm.md "Memetic search")."""
 
 
 def variant_ga_params(variant: str = "hybrid") -> GAParams:
-    """The paper's GA parameters for a variant of Table 5: rates pc1 0.9, pc2 0.6, pm1 0.5,
+    """The GA parameters of a variant: for those of Table 5, rates pc1 0.9, pc2 0.6, pm1 0.5,
     pm2 0.1 (fixed 0.9 / 0.1 for ``sga``), NNC weights (0.6, 0.3, 0.1), NNC seeding for
-    ``hybrid`` only. The variant is data, not a compile-time choice: all three share one
-    compiled program."""
+    ``hybrid`` only; those three are data, not a compile-time choice, and share one compiled
+    program. ``memetic`` seeds with NNC as ``hybrid`` does (its own program: see
+    :class:`Config`'s ``search``)."""
     if variant not in VARIANTS:
         raise JaxgaError(f"variant: must be one of {', '.join(VARIANTS)} (got {variant!r})")
     f = lambda x: np.asarray(x, dtype=np.float32)  # noqa: E731
     return GAParams(crossover_high=f(0.9), crossover_low=f(0.6), mutation_high=f(0.5),
                     mutation_low=f(0.1), crossover_fixed=f(0.9), mutation_fixed=f(0.1),
                     nnc_weights=f([0.6, 0.3, 0.1]), nnc_noise=f(0.2),
-                    nnc_init=np.asarray(variant == "hybrid"),
+                    nnc_init=np.asarray(variant in ("hybrid", "memetic")),
                     adaptive=np.asarray(variant != "sga"))
 
 
@@ -224,6 +230,8 @@ class Config:
         decode_tile: tours of a run decoded together in one pass of the split's loop (None:
             all of them at once). It changes no result, only speed: on CPU,
             :func:`jaxga.solve` sets it from :func:`jaxga.ga.decode.tile_size`.
+        search: the memetic engine's options (:mod:`jaxga.search`); None: the paper's GA
+            (:mod:`jaxga.ga.engine`).
     """
 
     population: int = 300
@@ -236,6 +244,7 @@ class Config:
     nnc_share: float = 0.1
     max_route_points: int | None = None
     decode_tile: int | None = None
+    search: SearchConfig | None = None
 
     def __post_init__(self):
         checks = [

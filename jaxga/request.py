@@ -18,7 +18,9 @@ import numpy as np
 from . import __version__
 from .checkpoint import fingerprint
 from .errors import JaxgaError, ParameterError
-from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params, with_overrides
+from .params import (Config, GAParams, Params, params_from_scenario, variant_ga_params,
+                     with_overrides)
+from .search.config import SearchConfig
 from .scenario import Scenario
 from .scenario_io import shipped_scenarios
 from .stop import Criterion
@@ -28,7 +30,7 @@ DEFAULT_CHUNK = 10
 DESCENT_ATTEMPTS = 3
 RECORDED = ("variant", "seeds", "params", "population", "generations", "split", "policy",
             "tournament", "generation_gap", "nnc_share", "descend", "descent_attempts",
-            "patience", "time_limit")
+            "patience", "time_limit", "search")
 """The :func:`jaxga.solve` arguments a request record holds (besides the scenario, the GA
 parameters and the warm start), in the record's order."""
 
@@ -98,13 +100,34 @@ def _positive_or_none(name: str, value: float | None) -> None:
         raise JaxgaError(f"{name}: must be a positive number (got {value!r})")
 
 
+GA_POPULATION = 300
+
+
+def engine_options(variant: str, population: int | None, search: SearchConfig | None
+                   ) -> tuple[int, SearchConfig | None]:
+    """(the population per run, the memetic engine's options or None) of a variant: the
+    paper's GA keeps ``population`` individuals (default 300); ``memetic`` keeps
+    ``search.population`` (``population``, when given, replaces it)."""
+    if variant != "memetic":
+        if search is not None:
+            raise JaxgaError(f"search: options of the memetic variant, not of {variant!r} "
+                             f"(got {search!r})")
+        return (GA_POPULATION if population is None else population), None
+    if search is not None and not isinstance(search, SearchConfig):
+        raise JaxgaError(f"search: expected a jaxga.SearchConfig (got {search!r})")
+    search = search or SearchConfig()
+    if population is not None:
+        search = dataclasses.replace(search, population=population)
+    return search.population, search
+
+
 def check(scenario: Scenario, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
-          seed_start: int = 0, overrides: Settings = None, population: int = 300,
+          seed_start: int = 0, overrides: Settings = None, population: int | None = None,
           generations: int = 200, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
           time_limit: float | None = None, patience: int | None = None,
           descent_attempts: int = DESCENT_ATTEMPTS, chunk: int = DEFAULT_CHUNK,
-          stop: Criterion | None = None) -> Checked:
+          stop: Criterion | None = None, search: SearchConfig | None = None) -> Checked:
     """Check :func:`jaxga.solve`'s arguments (cheaply: nothing is compiled or run).
 
     Raises:
@@ -122,11 +145,13 @@ def check(scenario: Scenario, *, variant: str = "hybrid", seeds: int | Sequence[
     base = params_from_scenario(scenario)
     run_params = [with_overrides(base, s) for s in settings]
     variant_ga_params(variant)
+    population, search = engine_options(variant, population, search)
     # More routes than points never help: the fleet's static bound stops at n.
     max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
     config = Config(population=population, generations=generations,
                     generation_gap=generation_gap, tournament=tournament, split=split,
-                    policy=policy or scenario.policy, max_routes=max_routes, nnc_share=nnc_share)
+                    policy=policy or scenario.policy, max_routes=max_routes, nnc_share=nnc_share,
+                    search=search)
     return Checked(seed_values, shape, settings, run_params, config)
 
 
@@ -146,8 +171,10 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
     recorded_params = (checked.settings[0] if isinstance(overrides, Mapping)
                        and not checked.settings_shape
                        else None if overrides is None else checked.settings)
+    search = checked.config.search
     values = {**arguments, "seeds": checked.seeds.tolist(), "params": recorded_params,
-              "policy": checked.config.policy}
+              "policy": checked.config.policy, "population": checked.config.population,
+              "search": None if search is None else dataclasses.asdict(search)}
     return {
         "jaxga": __version__,
         "scenario": {"source": scenario_source(scenario), "fingerprint": scenario.fingerprint()},
@@ -173,10 +200,13 @@ def arguments_of(request: Mapping[str, Any]) -> tuple[str, str, dict[str, Any]]:
     """
     try:
         source, recorded = request["scenario"]["source"], request["scenario"]["fingerprint"]
-        # Records from before descent attempts existed made one attempt; none had a warm start.
-        values = {"descent_attempts": 1, **request}
+        # Records from before descent attempts existed made one attempt; none had a warm
+        # start or the memetic variant.
+        values = {"descent_attempts": 1, "search": None, **request}
         arguments = {name: values[name] for name in RECORDED}
         arguments["overrides"] = arguments.pop("params")
+        if arguments["search"] is not None:
+            arguments["search"] = SearchConfig(**arguments["search"])
         arguments["ga_params"] = GAParams(**{k: np.asarray(v)
                                              for k, v in request["ga_params"].items()})
         if request.get("initial"):

@@ -35,6 +35,7 @@ from .request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, Settings
 from .result import Result
 from .scenario import Scenario
 from .scenario_io import load_scenario
+from .search.config import SearchConfig
 from .stop import Criterion, from_options
 
 BASE_SEED = 0
@@ -46,7 +47,7 @@ def run_key(seed: int) -> jax.Array:
 
 
 def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
-          seed_start: int = 0, overrides: Settings = None, population: int = 300,
+          seed_start: int = 0, overrides: Settings = None, population: int | None = None,
           generations: int = 200, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
@@ -55,18 +56,20 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
           descent_attempts: int = DESCENT_ATTEMPTS, chunk: int = DEFAULT_CHUNK,
           progress: Callable[[Progress], None] | None = None,
           checkpoint: str | Path | None = None, resume: bool = False,
-          params: Settings = None) -> Result:
+          search: SearchConfig | None = None, params: Settings = None) -> Result:
     """Run the GA for every (parameter setting, seed) in one batched call.
 
     Args:
         scenario: a :class:`Scenario`, or a scenario path or shipped name.
-        variant: ``hybrid``, ``aga`` or ``sga`` (Table 5 of the paper).
+        variant: ``hybrid``, ``aga`` or ``sga`` (Table 5 of the paper), or ``memetic`` (the
+            hybrid GA whose children are improved by local search; docs/algorithm.md).
         seeds: a number of seeds (``seed_start .. seed_start + seeds - 1``) or a list.
         seed_start: first seed when ``seeds`` is a number.
         overrides: parameter overrides (names: :data:`jaxga.params.OVERRIDE_NAMES`): a
             mapping of numbers or arrays that broadcast together, or a list of override
             mappings, one per setting (see :func:`jaxga.request.settings_list`).
-        population: NIND. generations: MAXGEN.
+        population: individuals per run (default: 300, the paper's NIND; ``memetic``: its
+            ``search.population``). generations: MAXGEN.
         split: ``optimal`` or ``greedy``.
         policy: timing policy (default: the scenario's).
         tournament, generation_gap, nnc_share: see :class:`~jaxga.params.Config`.
@@ -82,9 +85,10 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             (``stop.NoImprovement``).
         stop: further stopping criteria (:mod:`jaxga.stop`, e.g. ``TargetCost(302.2325) |
             MaxRuntime(60)``), checked after every chunk.
-        descend: fleet descent (:mod:`jaxga.descent`): after the GA, runs whose best plan is
-            feasible with K UAVs try again with the fleet capped at K - 1, while it pays.
-            Off: the paper's GA alone.
+        descend: fleet descent (:mod:`jaxga.descent`) for the paper's variants: after the
+            GA, runs whose best plan is feasible with K UAVs try again with the fleet capped
+            at K - 1, while it pays. Off: the paper's GA alone. ``memetic`` needs none (its
+            moves empty routes), so it ignores this.
         descent_attempts: capped stages in a row that may find no better plan before a
             run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
@@ -97,6 +101,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         resume: go on from ``checkpoint`` when it exists (it must come from the same
             scenario, parameters, seeds and GA options): nothing finished is computed again
             and the results equal an uninterrupted run's.
+        search: the memetic variant's options (:class:`~jaxga.search.config.SearchConfig`;
+            default: its defaults).
         params: the former name of ``overrides`` (deprecated).
 
     Returns:
@@ -122,11 +128,11 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         population=population, generations=generations, split=split, policy=policy,
         tournament=tournament, generation_gap=generation_gap, nnc_share=nnc_share,
         time_limit=time_limit, patience=patience, descent_attempts=descent_attempts,
-        chunk=chunk, stop=stop)
+        chunk=chunk, stop=stop, search=search)
     warm_plans, warm_tours = requests.warm_start(scenario, initial)
-    if len(warm_tours) > population:
+    if len(warm_tours) > checked.config.population:
         raise JaxgaError(f"initial: {len(warm_tours)} plans do not fit a population of "
-                         f"{population}")
+                         f"{checked.config.population}")
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
     _check_float32_range(checked.settings, checked.run_params, fm.distances)
     per_run = [p for p in checked.run_params for _ in checked.seeds]
@@ -156,7 +162,8 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             elapsed_s=time.perf_counter() - started))
 
     stages, plans = run_stages(
-        batch, keys, per_run, attempts=descent_attempts if descend else 0,
+        batch, keys, per_run,
+        attempts=descent_attempts if descend and config.search is None else 0,
         stop=from_options(time_limit, patience, stop), score=score, progress=reporter,
         checkpoint=checkpoint, identity=requests.identity(request, chunk), resume=resume)
     return _result(scenario, fm, config, variant, checked, per_run, stages, plans, request,

@@ -27,7 +27,8 @@ from .outputs import CHECKPOINT
 
 EXIT_ERROR = 2
 EXIT_INFEASIBLE = 3
-VARIANT_HELP = "hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed"
+VARIANT_HELP = ("hybrid: NNC seeds + adaptive rates; aga: random + adaptive; sga: random + fixed; "
+                "memetic: hybrid + local search of every child (no fleet descent needed)")
 
 ProgressFactory = Callable[[str], Callable[[Progress], None] | None]
 
@@ -57,8 +58,8 @@ GA_OPTIONS = (
     _option("--seed-start", type=int, default=0, metavar="K", help="first seed (default 0)"),
     _option("--generations", type=int, default=200, metavar="G",
             help="generations per run (default 200)"),
-    _option("--population", type=int, default=300, metavar="N",
-            help="individuals per run (default 300)"),
+    _option("--population", type=int, metavar="N",
+            help="individuals per run (default 300; memetic: 16 educated ones)"),
     _option("--split", choices=SPLITS, default="optimal",
             help="route splitting of a giant tour (default optimal)"),
     _option("--policy", choices=POLICIES, help="timing policy (default: the scenario's)"),

@@ -11,8 +11,8 @@ the best solution always survives). A solution is
 kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
 
 The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``,
-``best_so_far``; the same :class:`~jaxga.ga.engine.Chunk`), with the engine's own static
-options as a trailing :class:`~jaxga.search.config.SearchConfig`. Everything here is one run;
+``best_so_far``; the same :class:`~jaxga.ga.engine.Chunk`); the engine's own static options
+are ``config.search`` (a :class:`~jaxga.search.config.SearchConfig`). Everything here is one run;
 the PRNG key travels in the state, so a run is the same alone or in a vmapped batch and
 however its generations are chunked.
 """
@@ -71,9 +71,11 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
 
 
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
-         search: SearchConfig = SearchConfig()) -> MemeticState:
+         initial: jax.Array | None = None) -> MemeticState:
     """Generation 0: random tours, the first ``search.seeded()`` NNC-built when ``ga.nnc_init``
-    (the first the plain rule, the others randomised), all educated."""
+    (the first the plain rule, the others randomised), the warm-start tours ``initial``
+    (M, n) int32, if any, in the last M places; all educated."""
+    search = config.search
     k_nnc, k_random, k_next = jax.random.split(key, 3)
     n, size = inst.n, search.population
     tours = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
@@ -83,6 +85,8 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
         built = jax.vmap(lambda k, r: nnc_tour(k, inst, ga, config.policy, r))(
             jax.random.split(k_nnc, seeded), jnp.arange(seeded) > 0)
         tours = tours.at[:seeded].set(jnp.where(ga.nnc_init, built, tours[:seeded]))
+    if initial is not None and initial.shape[0]:
+        tours = tours.at[size - initial.shape[0]:].set(initial)
     tours, routes, cost = educate(tours, inst, config, search)
     return MemeticState(population=tours, routes=routes, cost=cost, key=k_next)
 
@@ -120,10 +124,10 @@ def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
     return jnp.argsort(biased, stable=True)[:size]
 
 
-def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
-         search: SearchConfig = SearchConfig()) -> MemeticState:
+def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config) -> MemeticState:
     """One generation."""
     del ga  # the memetic generation has no rates: every child is crossed and educated
+    search = config.search
     key, k_select, k_cross = jax.random.split(state.key, 3)
     parents = tournament(k_select, state.cost, 2 * search.children, 2).reshape(-1, 2)
     children = jax.vmap(order_crossover)(jax.random.split(k_cross, search.children),
@@ -149,7 +153,7 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
 
 
 def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
-            length: int, search: SearchConfig = SearchConfig()) -> tuple[MemeticState, Chunk]:
+            length: int) -> tuple[MemeticState, Chunk]:
     """Up to ``length`` more generations, stopping at ``config.generations`` in all.
 
     Args:
@@ -159,7 +163,7 @@ def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, 
     """
     def generation(state, index):
         state = jax.lax.cond(done + index < config.generations,
-                             lambda s: step(s, inst, ga, config, search), lambda s: s, state)
+                             lambda s: step(s, inst, ga, config), lambda s: s, state)
         return state, (state.cost.min(), state.cost.mean())
 
     state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))

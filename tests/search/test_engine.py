@@ -16,9 +16,9 @@ from jaxga.search.config import SearchConfig
 from jaxga.solve import run_key
 from tests.search.conftest import oracle
 
-CONFIG = Config(policy="wait", generations=3, max_routes=4)
 SEARCH = SearchConfig(population=4, children=2, neighbours=5, max_moves=15, route_points=10,
                       nnc_share=0.5)
+CONFIG = Config(policy="wait", generations=3, max_routes=4, search=SEARCH)
 
 
 def _runs(distances):
@@ -28,11 +28,11 @@ def _runs(distances):
 
     def one(key, params):
         inst = make_instance(distances, params)
-        state = engine.init(key, inst, ga, CONFIG, SEARCH)
+        state = engine.init(key, inst, ga, CONFIG)
         done = jnp.zeros((), jnp.int32)
-        half, first = engine.advance(state, done, inst, ga, CONFIG, 2, SEARCH)
-        _, second = engine.advance(half, done + 2, inst, ga, CONFIG, 2, SEARCH)
-        _, whole = engine.advance(state, done, inst, ga, CONFIG, 4, SEARCH)
+        half, first = engine.advance(state, done, inst, ga, CONFIG, 2)
+        _, second = engine.advance(half, done + 2, inst, ga, CONFIG, 2)
+        _, whole = engine.advance(state, done, inst, ga, CONFIG, 4)
         chunked = jax.tree.map(lambda a, b: jnp.concatenate([a, b]) if a.ndim and a.shape[0] == 2
                                else b, first, second)
         return chunked, whole
