@@ -43,6 +43,7 @@ from .plan import read_routes as read_routes
 from .plan import routes_from_plan as routes_from_plan
 from .scenario import Scenario as Scenario
 from .scenario_io import load_scenario as load_scenario
+from .search.config import SearchConfig as SearchConfig
 from .scenario_io import scenario_from_matrices as scenario_from_matrices
 from .scenario_io import shipped_scenarios as shipped_scenarios
 from .result import Result as Result
@@ -71,6 +72,7 @@ __all__ = [
     "RouteError",
     "Scenario",
     "ScenarioError",
+    "SearchConfig",
     "Sweep",
     "Violation",
     "Visit",

@@ -9,25 +9,40 @@ import sys
 
 import jax
 import numpy as np
+import pytest
+
+from jaxga.search.config import SearchConfig
 
 from jaxga.solve import solve
 
 SCRIPT = """
-import json, jaxga
-r = jaxga.solve("factory20-open", seeds=[5, 6, 7], population=30, generations=8)
+import json, sys, jaxga
+options = json.loads(sys.argv[1])
+if "search" in options:
+    options["search"] = jaxga.SearchConfig(**options["search"])
+r = jaxga.solve("factory20-open", seeds=[5, 6, 7], **options)
 print(json.dumps({"devices": __import__("jax").local_device_count(),
                   "tours": r.tours.tolist(), "best": r.best_history.tolist()}))
 """
+RUNS = {
+    "hybrid": {"population": 30, "generations": 8},
+    "memetic": {"variant": "memetic", "generations": 4,
+                "search": {"population": 6, "children": 4, "max_moves": 20}},
+}
 
 
-def test_one_device_equals_several(open20):
+@pytest.mark.parametrize("variant", RUNS)
+def test_one_device_equals_several(open20, variant):
     """The same seeds on one host device (a fresh process) and on this process's devices (one
     per core) give bit-identical tours and histories; an odd batch is padded and trimmed."""
-    here = solve(open20, seeds=[5, 6, 7], population=30, generations=8)
+    options = dict(RUNS[variant])
+    if "search" in options:
+        options["search"] = SearchConfig(**options["search"])
+    here = solve(open20, seeds=[5, 6, 7], **options)
     env = {**os.environ, "JAXGA_HOST_DEVICES": "1"}
     env.pop("XLA_FLAGS", None)
-    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(RUNS[variant])], env=env,
+                         capture_output=True, text=True, check=True)
     alone = json.loads(out.stdout.strip().splitlines()[-1])
     assert alone["devices"] == 1
     np.testing.assert_array_equal(here.tours, np.array(alone["tours"]))

@@ -1,0 +1,71 @@
+"""The memetic variant through solve() and the CLI: exact reports, chunks, resume, warm start."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from jaxga.cli import main
+from jaxga.errors import JaxgaError
+from jaxga.search.config import SearchConfig
+from jaxga.solve import solve
+
+SMALL = SearchConfig(population=6, children=4, neighbours=6, max_moves=30)
+RUN = dict(variant="memetic", search=SMALL, generations=6, chunk=3)
+
+
+@pytest.fixture(scope="module")
+def memetic(open20):
+    return solve(open20, seeds=[5, 2], **RUN)
+
+
+def test_memetic_reports_what_the_oracle_scores(memetic):
+    """Each run's plan is feasible, its fitness is the oracle's cost (float32 rounding), its
+    best history never rises and ends at that fitness; no descent stage runs."""
+    assert memetic.stages == 1 and memetic.feasible.all()
+    np.testing.assert_allclose(memetic.fitness, memetic.cost, rtol=3e-5)
+    assert (np.diff(memetic.best_history, axis=-1) <= 0).all()
+    np.testing.assert_array_equal(memetic.best_history[:, -1], memetic.fitness)
+    assert memetic.request["search"] == {**SMALL.__dict__}
+    assert memetic.request["population"] == SMALL.population
+
+
+def test_memetic_resumes_to_the_same_result(memetic, open20, tmp_path):
+    """A memetic run interrupted after its first chunk and resumed from the checkpoint ends
+    with exactly the uninterrupted run's tours and histories."""
+    path = tmp_path / "run.npz"
+
+    def interrupt(update):
+        if update.generation == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        solve(open20, seeds=[5, 2], checkpoint=path, progress=interrupt, **RUN)
+    resumed = solve(open20, seeds=[5, 2], checkpoint=path, resume=True, **RUN)
+    np.testing.assert_array_equal(resumed.tours, memetic.tours)
+    np.testing.assert_array_equal(resumed.best_history, memetic.best_history)
+
+
+def test_a_memetic_warm_start_is_kept(memetic, open20):
+    """A memetic run warm-started from a run's best plan never ends above it."""
+    plan = memetic.plan(0)
+    warm = solve(open20, seeds=[5, 2], initial=plan, **RUN)
+    assert (warm.cost <= plan.cost + 1e-9).all()
+
+
+def test_search_options_belong_to_memetic(open20):
+    """Memetic options given to another variant are refused by name."""
+    with pytest.raises(JaxgaError, match="search: options of the memetic variant"):
+        solve(open20, variant="hybrid", search=SMALL, generations=1)
+
+
+def test_cli_memetic(capsys):
+    """`jaxga solve --variant memetic --json` runs the memetic engine and reports it."""
+    code = main(["solve", "factory20-open", "--variant", "memetic", "--seeds", "2",
+                 "--generations", "2", "--population", "6", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == (0 if doc["best"]["feasible"] else 3)
+    assert doc["config"]["variant"] == "memetic" and doc["config"]["population"] == 6
+    assert doc["config"]["search"]["population"] == 6 and len(doc["runs"]) == 2
