@@ -4,7 +4,7 @@
 
 Each generation's best plan of every seed is re-scored by the float64 oracle; the script
 prints, per generation, the run time so far (compilation excluded) and how many seeds hold a
-plan within 0.01 yuan of the target.
+plan within 0.0005 yuan of the target.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ def main():
         elapsed += time.perf_counter() - t
         plans = scores(chunk)
         costs = np.array([p.cost if p.feasible else np.inf for p in plans])
-        hits = int((np.abs(costs - args.target) < 0.01).sum()) if args.target else 0
+        hits = int((np.abs(costs - args.target) < 5e-4).sum()) if args.target else 0
         print(f"gen {generation:3d}  {elapsed:6.1f} s  best {costs.min():.4f}  median "
               f"{np.median(costs):.4f}  uavs {[p.uavs for p in plans]}  at target {hits}",
               flush=True)

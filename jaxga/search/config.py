@@ -27,15 +27,19 @@ class SearchConfig:
         screen: moves of each of the 10 move families priced exactly per local search
             iteration, those of largest constant-time estimated gain (None: every move;
             see :mod:`jaxga.search.local_search`).
+        wide: moves of each family priced exactly when none of the screened ones improves,
+            before the local search stops (None: none; measured on factory20-open, a wide
+            pass of every move found nothing the GA did not, at 6 times the cost).
     """
 
     population: int = 16
-    children: int = 8
-    neighbours: int = 8
+    children: int = 16
+    neighbours: int = 10
     max_moves: int = 100
     route_points: int | None = None
     nnc_share: float = 0.25
     screen: int | None = 8
+    wide: int | None = None
 
     def __post_init__(self):
         whole = lambda x, least: isinstance(x, int) and not isinstance(x, bool) and x >= least  # noqa: E731
@@ -50,6 +54,8 @@ class SearchConfig:
             ("nnc_share", self.nnc_share, isinstance(self.nnc_share, (int, float))
              and 0 <= self.nnc_share <= 1, "in [0, 1]"),
             ("screen", self.screen, self.screen is None or whole(self.screen, 1),
+             "None or a whole number >= 1"),
+            ("wide", self.wide, self.wide is None or whole(self.wide, 1),
              "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:

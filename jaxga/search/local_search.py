@@ -1,6 +1,6 @@
 """Education: best-improvement granular local search of one solution (Vidal et al. 2012).
 
-Each iteration looks at every move of every point with its granular neighbours
+An iteration looks at every move of every point with its granular neighbours
 (:mod:`jaxga.search.moves`), prices them, and applies the best one when it lowers the
 penalised cost by more than a relative :data:`EPSILON`; the search stops at a local optimum
 or after ``max_moves`` moves (``lax.while_loop``).
@@ -87,9 +87,32 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
 
 
+def _step(carry, inst: Instance, near, policy: str, max_routes: int, screen: int | None):
+    """One iteration: price the candidate moves, apply the best when it improves."""
+    routes, costs, applied, _ = carry
+    priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes, screen),
+                         inst, policy, max_routes)
+    best = jnp.argmax(priced.gain)
+    total = total_cost(costs, (lengths(routes) > 0).sum(), inst)
+    better = priced.gain[best] > EPSILON * jnp.maximum(jnp.abs(total), 1.0)
+    ra, rb = priced.rows[best, 0], priced.rows[best, 1]
+    # Inside one route both rows are the same and carry the same new route.
+    new_routes = routes.at[ra].set(priced.routes[best, 0]).at[rb].set(priced.routes[best, 1])
+    new_costs = costs.at[ra].set(priced.costs[best, 0]).at[rb].set(priced.costs[best, 1])
+    return _Carry(jnp.where(better, new_routes, routes), jnp.where(better, new_costs, costs),
+                  applied + better, better)
+
+
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
-                 max_routes: int, max_moves: int, screen: int | None = None) -> Educated:
+                 max_routes: int, max_moves: int, screen: int | None = None,
+                 wide: int | None = None) -> Educated:
     """Improve ``routes`` (R, L) by best-improvement moves until none improves.
+
+    With ``screen`` set, iterations price ``screen`` moves per family until none of those
+    improves; with ``wide`` set too, one iteration then prices ``wide`` per family, and the
+    search goes on while that one finds an improving move. So the result is local-optimal
+    among the wide candidates, at the price of a wide iteration per stop only (under
+    ``vmap`` a branch would price both sets at every iteration).
 
     Args:
         routes: (R, L) int32 a solution of all n points (R >= max_routes + 1 leaves a spare).
@@ -98,27 +121,35 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         policy: timing policy (static).
         max_routes: the most non-empty routes allowed (static).
         max_moves: the most moves applied (static).
-        screen: moves of each family priced exactly per iteration, chosen by estimate
-            (static; None: every move).
+        screen: moves of each family priced exactly per ordinary iteration, chosen by
+            estimate (static; None: every move, and no wide iterations).
+        wide: moves of each family priced by the wide iteration (static; None: no wide
+            iteration).
     """
-    def improve(carry):
-        routes, costs, applied, _ = carry
-        priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes, screen),
-                             inst, policy, max_routes)
-        best = jnp.argmax(priced.gain)
-        total = total_cost(costs, (lengths(routes) > 0).sum(), inst)
-        better = priced.gain[best] > EPSILON * jnp.maximum(jnp.abs(total), 1.0)
-        ra, rb = priced.rows[best, 0], priced.rows[best, 1]
-        # Inside one route both rows are the same and carry the same new route.
-        new_routes = routes.at[ra].set(priced.routes[best, 0]).at[rb].set(priced.routes[best, 1])
-        new_costs = costs.at[ra].set(priced.costs[best, 0]).at[rb].set(priced.costs[best, 1])
-        return (jnp.where(better, new_routes, routes), jnp.where(better, new_costs, costs),
-                applied + better, better)
+    step = functools.partial(_step, inst=inst, near=near, policy=policy,
+                             max_routes=max_routes)
 
-    def going(carry):
-        return carry[3] & (carry[2] < max_moves)
+    def narrow(carry):
+        return jax.lax.while_loop(lambda c: c[3] & (c[2] < max_moves),
+                                  lambda c: step(c, screen=screen), carry)
+
+    def round_(carry):
+        carry = narrow(carry._replace(improved=jnp.ones((), bool)))
+        return step(carry, screen=wide) if screen is not None and wide is not None else carry
 
     costs = route_costs(routes, inst, policy)
-    start = (routes, costs, jnp.zeros((), jnp.int32), jnp.ones((), bool))
-    routes, costs, applied, _ = jax.lax.while_loop(going, improve, start)
-    return Educated(routes, total_cost(costs, (lengths(routes) > 0).sum(), inst), applied)
+    carry = _Carry(routes, costs, jnp.zeros((), jnp.int32), jnp.ones((), bool))
+    if screen is None or wide is None:
+        carry = narrow(carry)
+    else:
+        carry = jax.lax.while_loop(lambda c: c.improved & (c.applied < max_moves), round_,
+                                   carry)
+    return Educated(carry.routes, total_cost(carry.costs, (lengths(carry.routes) > 0).sum(),
+                                             inst), carry.applied)
+
+
+class _Carry(NamedTuple):
+    routes: jax.Array   # (R, L) int32
+    costs: jax.Array    # (R,) float32 penalised cost of each route
+    applied: jax.Array  # () int32 moves applied
+    improved: jax.Array  # () bool the last iteration applied a move
