@@ -29,8 +29,9 @@ from jaxga.solve import run_key
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--scenario", default="factory20-open")
+    parser.add_argument("--scenario", default="factory20-open", help="a name or a TOML file")
     parser.add_argument("--policy", default="wait")
+    parser.add_argument("--max-routes", type=int, default=5)
     parser.add_argument("--target", type=float, default=None)
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--generations", type=int, default=50)
@@ -43,7 +44,7 @@ def main():
     distances = jaxga.flight_map(scenario).distances
     params = params_from_scenario(scenario)
     ga = variant_ga_params("hybrid")
-    config = Config(policy=args.policy, generations=10**6, max_routes=5)
+    config = Config(policy=args.policy, generations=10**6, max_routes=args.max_routes)
     search = SearchConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(SearchConfig)
                              if getattr(args, f.name) is not None})
     keys = jax.vmap(run_key)(jnp.arange(args.seeds))

@@ -42,7 +42,9 @@ class SearchConfig:
     wide: int | None = None
 
     def __post_init__(self):
-        whole = lambda x, least: isinstance(x, int) and not isinstance(x, bool) and x >= least  # noqa: E731
+        def whole(x, least):
+            return isinstance(x, int) and not isinstance(x, bool) and x >= least
+
         checks = [
             ("population", self.population, whole(self.population, 2), "a whole number >= 2"),
             ("children", self.children, whole(self.children, 1), "a whole number >= 1"),

@@ -54,7 +54,10 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
 
     start, end = jax.vmap(times)(routes, previous)
     target = jnp.where(on, routes, n + 1).ravel()
-    put = lambda values: jnp.zeros(n + 1, values.dtype).at[target].set(values.ravel(), mode="drop")  # noqa: E731
+
+    def put(values):
+        return jnp.zeros(n + 1, values.dtype).at[target].set(values.ravel(), mode="drop")
+
     return Schedule(pred=put(previous), succ=put(following), end=put(end), start=put(start))
 
 

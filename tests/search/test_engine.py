@@ -42,12 +42,15 @@ def _runs(distances):
 
 def test_run_alone_equals_run_in_batch_and_chunking_changes_nothing(open20):
     """A run alone and inside a batch of 3 (other seeds, other parameters) gives bit-identical
-    chunks; chunks of 2 + 2 generations equal one chunk of 4; the reported best plan costs
-    what the oracle says."""
+    chunks; chunks of 2 + 2 generations equal one chunk of 4; the best never rises; the
+    reported best plan costs what the oracle says; other seeds and parameters differ."""
     distances = jaxga.flight_map(open20).distances
     base = params_from_scenario(open20)
     others = [with_overrides(base, {"speed": 1.5}), with_overrides(base, {"fleet": 2.0})]
-    stack = lambda ps: jax.tree.map(lambda *x: jnp.stack([jnp.asarray(v, jnp.float32) for v in x]), *ps)  # noqa: E731
+
+    def stack(ps):
+        return jax.tree.map(lambda *x: jnp.stack([jnp.asarray(v, jnp.float32) for v in x]), *ps)
+
     run = _runs(distances)
     alone = jax.tree.map(np.asarray, run(jax.vmap(run_key)(jnp.array([3])), stack([base])))
     batch = jax.tree.map(np.asarray, run(jax.vmap(run_key)(jnp.array([5, 3, 8])),
@@ -62,8 +65,9 @@ def test_run_alone_equals_run_in_batch_and_chunking_changes_nothing(open20):
     assert sorted(tour) == list(range(20))
     assert float(whole.cost[0]) == pytest.approx(
         oracle(distances, base, routes_of(tour, starts), "wait", open20.node_ids), rel=3e-5)
-    assert not np.array_equal(batch[1].tour[0], batch[1].tour[2]) or \
-        batch[1].cost[0] != batch[1].cost[2]
+    others_whole = batch[1]
+    assert (not np.array_equal(others_whole.tour[0], others_whole.tour[2])
+            or others_whole.cost[0] != others_whole.cost[2])
 
 
 def test_search_config_checks_name_the_field():

@@ -25,14 +25,15 @@ def _educate(policy):
         split = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS)
         routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
         return routes, local_search(routes, inst, neighbours(inst, 6), policy, MAX_ROUTES, 40,
-                                    screen=32)
+                                    screen=4, wide=None if policy == "wait" else 16)
 
     return jax.jit(jax.vmap(one, in_axes=(0, None)))
 
 
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
 def test_local_search_is_exact_and_never_worse(scenarios, policy):
-    """From split random tours, the educated solution's reported cost equals the oracle's
+    """From split random tours (screened search; under flexible with wide passes), the
+    educated solution's reported cost equals the oracle's
     cost of its routes, is never above the oracle's cost of the input, uses at most
     max_routes routes of at most L points, and covers every point once."""
     rng = np.random.default_rng(4)
