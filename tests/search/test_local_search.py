@@ -33,9 +33,9 @@ def _educate(policy):
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
 def test_local_search_is_exact_and_never_worse(scenarios, policy):
     """From split random tours (screened search; under flexible with wide passes), the
-    educated solution's reported cost equals the oracle's
-    cost of its routes, is never above the oracle's cost of the input, uses at most
-    max_routes routes of at most L points, and covers every point once."""
+    educated solution's reported cost equals the oracle's cost of its routes, is never above
+    the oracle's cost of the input, uses at most max_routes routes of at most L points, and
+    covers every point once."""
     rng = np.random.default_rng(4)
     improved = 0
     for name in ("factory20-open", "factory20"):
