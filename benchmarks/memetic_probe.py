@@ -4,7 +4,7 @@
 
 Each generation's best plan of every seed is re-scored by the float64 oracle; the script
 prints, per generation, the run time so far (compilation excluded) and how many seeds hold a
-plan within 0.01 yuan of the target.
+plan within 0.0005 yuan of the target.
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ from jaxga.solve import run_key
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--scenario", default="factory20-open")
+    parser.add_argument("--scenario", default="factory20-open", help="a name or a TOML file")
     parser.add_argument("--policy", default="wait")
+    parser.add_argument("--max-routes", type=int, default=5)
     parser.add_argument("--target", type=float, default=None)
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--generations", type=int, default=50)
@@ -43,7 +44,7 @@ def main():
     distances = jaxga.flight_map(scenario).distances
     params = params_from_scenario(scenario)
     ga = variant_ga_params("hybrid")
-    config = Config(policy=args.policy, generations=10**6, max_routes=5)
+    config = Config(policy=args.policy, generations=10**6, max_routes=args.max_routes)
     search = SearchConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(SearchConfig)
                              if getattr(args, f.name) is not None})
     keys = jax.vmap(run_key)(jnp.arange(args.seeds))
@@ -75,7 +76,7 @@ def main():
         elapsed += time.perf_counter() - t
         plans = scores(chunk)
         costs = np.array([p.cost if p.feasible else np.inf for p in plans])
-        hits = int((np.abs(costs - args.target) < 0.01).sum()) if args.target else 0
+        hits = int((np.abs(costs - args.target) < 5e-4).sum()) if args.target else 0
         print(f"gen {generation:3d}  {elapsed:6.1f} s  best {costs.min():.4f}  median "
               f"{np.median(costs):.4f}  uavs {[p.uavs for p in plans]}  at target {hits}",
               flush=True)
