@@ -36,7 +36,7 @@ from jaxga.paper import PAPER_SWEEPS
 from jaxga.params import params_from_scenario, with_overrides
 from jaxga.sweep import sweep_settings
 
-from common import write_result
+from common import RESULTS, write_result
 from solvers import ortools_plan
 
 SCENARIO = "factory20-open"
@@ -153,8 +153,10 @@ def main() -> None:
     reference = json.loads(REFERENCE.read_text())["policies"]
     settings = sweep_settings({k: v[1] for k, v in PAPER_SWEEPS.items()}, "one-at-a-time", None)
     keys = [setting_key(s, base) for s in settings]
+    earlier = RESULTS / "time_to_target.json"
+    kept = json.loads(earlier.read_text())["policies"] if earlier.is_file() else {}
     out = {"scenario": SCENARIO, "seeds": SEEDS, "settings": keys, "rtol": RTOL,
-           "cap_s": args.cap, "policies": {}}
+           "policies": kept}  # a policy measured before is kept
     for policy in args.policies.split(","):
         targets = np.array([reference[policy][k]["cost"] for k in keys])
         rows = {planner: study(planner, policy, settings, targets, args.cap)
@@ -163,7 +165,8 @@ def main() -> None:
                                          scenario, fm)
         curves = convergence(policy, float(reference[policy]["base"]["cost"]), args.chart_cap,
                              args.ortools_limit, scenario, fm)
-        out["policies"][policy] = {"targets": targets.tolist(), "planners": rows,
+        out["policies"][policy] = {"targets": targets.tolist(), "cap_s": args.cap,
+                                   "chart_cap_s": args.chart_cap, "planners": rows,
                                    "convergence": curves}
     print(write_result("time_to_target", out))
 
