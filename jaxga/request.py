@@ -100,30 +100,34 @@ def _positive_or_none(name: str, value: float | None) -> None:
         raise JaxgaError(f"{name}: must be a positive number (got {value!r})")
 
 
-GA_POPULATION = 300
+GA_POPULATION, GA_GENERATIONS = 300, 200  # the paper's NIND and MAXGEN
+MEMETIC_GENERATIONS = 100  # each makes SearchConfig.children educated children
 
 
-def engine_options(variant: str, population: int | None, search: SearchConfig | None
-                   ) -> tuple[int, SearchConfig | None]:
-    """(the population per run, the memetic engine's options or None) of a variant: the
-    paper's GA keeps ``population`` individuals (default 300); ``memetic`` keeps
-    ``search.population`` (``population``, when given, replaces it)."""
+def engine_options(variant: str, population: int | None, generations: int | None,
+                   search: SearchConfig | None) -> tuple[int, int, SearchConfig | None]:
+    """(the population per run, the generations, the memetic engine's options or None) of
+    a variant: the paper's GA keeps ``population`` individuals (default 300) for
+    ``generations`` (default 200); ``memetic`` keeps ``search.population`` (``population``,
+    when given, replaces it) for ``generations`` (default 100)."""
     if variant != "memetic":
         if search is not None:
             raise JaxgaError(f"search: options of the memetic variant, not of {variant!r} "
                              f"(got {search!r})")
-        return (GA_POPULATION if population is None else population), None
+        return (GA_POPULATION if population is None else population,
+                GA_GENERATIONS if generations is None else generations, None)
     if search is not None and not isinstance(search, SearchConfig):
         raise JaxgaError(f"search: expected a jaxga.SearchConfig (got {search!r})")
     search = search or SearchConfig()
     if population is not None:
         search = dataclasses.replace(search, population=population)
-    return search.population, search
+    return (search.population, MEMETIC_GENERATIONS if generations is None else generations,
+            search)
 
 
 def check(scenario: Scenario, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
           seed_start: int = 0, overrides: Settings = None, population: int | None = None,
-          generations: int = 200, split: str = "optimal", policy: str | None = None,
+          generations: int | None = None, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
           time_limit: float | None = None, patience: int | None = None,
           descent_attempts: int = DESCENT_ATTEMPTS, chunk: int = DEFAULT_CHUNK,
@@ -145,7 +149,7 @@ def check(scenario: Scenario, *, variant: str = "hybrid", seeds: int | Sequence[
     base = params_from_scenario(scenario)
     run_params = [with_overrides(base, s) for s in settings]
     variant_ga_params(variant)
-    population, search = engine_options(variant, population, search)
+    population, generations, search = engine_options(variant, population, generations, search)
     # More routes than points never help: the fleet's static bound stops at n.
     max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
     config = Config(population=population, generations=generations,
@@ -174,6 +178,7 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
     search = checked.config.search
     values = {**arguments, "seeds": checked.seeds.tolist(), "params": recorded_params,
               "policy": checked.config.policy, "population": checked.config.population,
+              "generations": checked.config.generations,
               "search": None if search is None else dataclasses.asdict(search)}
     return {
         "jaxga": __version__,

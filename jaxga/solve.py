@@ -48,7 +48,7 @@ def run_key(seed: int) -> jax.Array:
 
 def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
           seed_start: int = 0, overrides: Settings = None, population: int | None = None,
-          generations: int = 200, split: str = "optimal", policy: str | None = None,
+          generations: int | None = None, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
           initial=None, time_limit: float | None = None, patience: int | None = None,
@@ -69,7 +69,9 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
             mapping of numbers or arrays that broadcast together, or a list of override
             mappings, one per setting (see :func:`jaxga.request.settings_list`).
         population: individuals per run (default: 300, the paper's NIND; ``memetic``: its
-            ``search.population``). generations: MAXGEN.
+            ``search.population``).
+        generations: generations per GA stage (default: 200, the paper's MAXGEN;
+            ``memetic``: 100).
         split: ``optimal`` or ``greedy``.
         policy: timing policy (default: the scenario's).
         tournament, generation_gap, nnc_share: see :class:`~jaxga.params.Config`.

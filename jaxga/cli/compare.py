@@ -11,7 +11,7 @@ from ..params import VARIANTS
 from ..progress import Task
 from ..report import compare_table
 from . import outputs
-from .options import (EXIT_INFEASIBLE, VARIANT_HELP, ga_parent, prepare_run, progress,
+from .options import (EXIT_INFEASIBLE, VARIANT_HELP, ga_parent, generations, prepare_run, progress,
                       scenario_parent, seeds)
 
 
@@ -48,7 +48,7 @@ def add(sub) -> None:
 def run(args) -> int:
     """Compare, write --out, print Table 5; exit 3 when some variant found no feasible plan."""
     checked = prepare_run(args)
-    tasks = [Task(v, seeds(args), args.generations) for v in args.variants]
+    tasks = [Task(v, seeds(args), generations(args, v)) for v in args.variants]
     with progress(args, f"compare {checked.scenario.name}", tasks, descent=args.descend) as task:
         comparison = compare(checked.scenario, variants=args.variants, overrides=checked.overrides,
                              progress=task, **checked.options)

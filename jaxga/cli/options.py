@@ -21,7 +21,7 @@ from ..params import (OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_sc
 from ..progress import Progress, ProgressDisplay, Task, wanted
 from ..scenario import Scenario
 from ..scenario_io import load_scenario, shipped_scenarios
-from ..request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check
+from ..request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check, engine_options
 from . import outputs
 from .outputs import CHECKPOINT
 
@@ -56,8 +56,8 @@ GA_OPTIONS = (
     _option("--seeds", type=int, metavar="N",
             help="runs per setting, seeds K .. K+N-1 (default 1; sweep and compare: 10)"),
     _option("--seed-start", type=int, default=0, metavar="K", help="first seed (default 0)"),
-    _option("--generations", type=int, default=200, metavar="G",
-            help="generations per run (default 200)"),
+    _option("--generations", type=int, metavar="G",
+            help="generations per run (default 200; memetic: 100)"),
     _option("--population", type=int, metavar="N",
             help="individuals per run (default 300; memetic: 16 educated ones)"),
     _option("--split", choices=SPLITS, default="optimal",
@@ -176,6 +176,11 @@ def parse_param(text: str) -> tuple[str, list[float]]:
         return name.strip(), [float(v) for v in values.split(",") if v.strip()]
     except ValueError:
         raise ParameterError(f"--param {text!r}: the values must be numbers") from None
+
+
+def generations(args, variant: str) -> int:
+    """--generations as given, else the variant's default."""
+    return engine_options(variant, None, args.generations, None)[1]
 
 
 def seeds(args) -> int:

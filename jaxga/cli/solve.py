@@ -13,8 +13,9 @@ from ..report import plan_report, runs_table
 from ..scenario_io import load_scenario
 from ..solve import repeat, solve
 from . import outputs
-from .options import (EXIT_INFEASIBLE, flag, ga_parent, output_parent, prepare_run, progress,
-                      recorded_defaults, scenario_help, scenario_map, seeds, variant_parent)
+from .options import (EXIT_INFEASIBLE, flag, ga_parent, generations, output_parent, prepare_run,
+                      progress, recorded_defaults, scenario_help, scenario_map, seeds,
+                      variant_parent)
 
 
 def add(sub) -> None:
@@ -83,7 +84,7 @@ def _solve(args):
         raise ParameterError(
             "solve: give a SCENARIO (a TOML file or a shipped name) or --from FILE")
     checked = prepare_run(args)
-    tasks = [Task("", seeds(args), args.generations)]
+    tasks = [Task("", seeds(args), generations(args, args.variant))]
     with progress(args, f"solve {checked.scenario.name}", tasks, descent=args.descend) as task:
         return solve(checked.scenario, variant=args.variant, overrides=checked.overrides,
                      progress=task(""), **checked.options)

@@ -10,8 +10,8 @@ from ..report import sweep_table
 from ..scenario_io import load_scenario
 from ..sweep import MODES, sweep, sweep_settings
 from . import outputs
-from .options import (EXIT_INFEASIBLE, check_ga, ga_parent, parse_param, parse_sets, progress,
-                      scenario_map, scenario_parent, seeds, solve_options, variant_parent,
+from .options import (EXIT_INFEASIBLE, check_ga, ga_parent, generations, parse_param, parse_sets,
+                      progress, scenario_map, scenario_parent, seeds, solve_options, variant_parent,
                       warn_findings)
 
 
@@ -49,7 +49,7 @@ def run(args) -> int:
     fm = scenario_map(args, scenario)
     for setting in settings:
         warn_findings(scenario, setting, fm, prefix=f"setting {setting}: ")
-    tasks = [Task("", len(settings) * seeds(args), args.generations)]
+    tasks = [Task("", len(settings) * seeds(args), generations(args, args.variant))]
     with progress(args, f"sweep {scenario.name}", tasks, descent=args.descend) as task:
         study = sweep(scenario, values, mode=args.mode, base=base, variant=args.variant,
                       progress=task(""), **solve_options(args, checkpoint, fm))
