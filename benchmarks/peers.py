@@ -119,7 +119,8 @@ def batched(scenario, fm, values) -> tuple[dict, object]:
     """(a): the whole study as one sweep call; returns its record and the Result."""
     clock = time.perf_counter()
     r = jaxga.sweep(scenario, values, seeds=SEEDS, population=POPULATION,
-                    generations=GENERATIONS, descend=False, flight_map=fm).result
+                    generations=GENERATIONS, variant="hybrid", descend=False,
+                    flight_map=fm).result
     wall = time.perf_counter() - clock - r.compile_s
     runs = [(k, seed) for k in range(r.batch_shape[0]) for seed in range(r.batch_shape[1])]
     return {"compile_s": r.compile_s, "ga_run_s": r.run_s,
@@ -134,7 +135,7 @@ def one_by_one(scenario, fm, settings, runs, result) -> dict:
     for k, seed in runs:
         clock = time.perf_counter()
         r = jaxga.solve(scenario, seeds=[seed], overrides=settings[k], population=POPULATION,
-                        generations=GENERATIONS, descend=False, flight_map=fm)
+                        generations=GENERATIONS, variant="hybrid", descend=False, flight_map=fm)
         per_run.append(time.perf_counter() - clock - r.compile_s)
         compile_s += r.compile_s
         plans.append(r.plans[0])

@@ -30,7 +30,7 @@ def measure(n: int, runs: int, generations: int, folder: Path) -> dict:
     scenario = jaxga.load_scenario(path)
     fm = jaxga.flight_map(scenario)  # cached by generate
     result = jaxga.solve(scenario, seeds=runs, population=300, generations=generations,
-                         flight_map=fm, descend=False)
+                         flight_map=fm, variant="hybrid", descend=False)
     evaluations = runs * (300 + generations * result.config.offspring)
     best = result.plan()
     record = {

@@ -261,6 +261,7 @@ def jaxga_records(scenario, fm, settings, policy: str, split: str, descend: bool
     the call's GA run time shared out per setting."""
     result = jaxga.solve(scenario, seeds=SEEDS, overrides=settings, population=POPULATION,
                          generations=GENERATIONS, policy=policy, split=split, descend=descend,
+                         variant="hybrid",
                          flight_map=fm)
     base = params_from_scenario(scenario)
     return [{"wall_s": result.run_s / len(settings), "compile_s": result.compile_s,

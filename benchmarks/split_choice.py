@@ -35,7 +35,7 @@ def time_to_target(best_history: np.ndarray, target: float, run_s: float) -> lis
 
 def measure(policy: str, seeds: int, fm, scenario) -> dict:
     """Both splits under ``policy``: per-run costs, UAVs and times to the common target."""
-    results = {split: jaxga.solve(scenario, seeds=seeds, split=split, policy=policy,
+    results = {split: jaxga.solve(scenario, seeds=seeds, split=split, policy=policy, variant="hybrid",
                                   flight_map=fm, descend=False) for split in SPLITS}
     target = min(float(r.cost.min()) for r in results.values())
     rows = {}

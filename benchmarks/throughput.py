@@ -31,7 +31,7 @@ def measure(generations: int) -> list[dict]:
     records = []
     for policy, split, runs in CASES:
         options = dict(seeds=runs, population=300, generations=generations, split=split,
-                       policy=policy, flight_map=fm, descend=False)
+                       policy=policy, flight_map=fm, variant="hybrid", descend=False)
         first = jaxga.solve(scenario, **options)
         again = jaxga.solve(scenario, seed_start=1000, **options)
         config = Config(population=300, generations=generations)

@@ -82,9 +82,10 @@ def compare(scenario, *, variants: Sequence[str] = VARIANTS, seeds: int | Sequen
     None).
 
     Examples:
-        >>> c = compare("factory20-open", seeds=4, population=20, generations=4)
+        >>> c = compare("factory20-open", seeds=4, variants=("hybrid", "sga"), population=20,
+        ...             generations=4)
         >>> [row["variant"] for row in c.rows()]
-        ['hybrid', 'aga', 'sga']
+        ['hybrid', 'sga']
     """
     def run(variant):
         own = None if checkpoint is None else variant_checkpoint(checkpoint, variant)

@@ -96,7 +96,7 @@ def reproduce(*, scenarios=SCENARIOS, seeds: int = 10, population: int = 300,
         scenario = load_scenario(name)
         fm = flight_map(scenario)
         options = dict(seeds=seeds, population=population, generations=generations,
-                       flight_map=fm, descend=False)  # the paper's GA, as it is
+                       flight_map=fm, variant="hybrid", descend=False)  # the paper's GA
         tables = {
             "compare": compare(scenario, variants=PAPER_VARIANTS, **options, progress=(
                 (lambda variant, name=name: progress(_table5_label(name, variant)))
@@ -270,7 +270,7 @@ def policy_study(*, scenarios=SCENARIOS, policies=POLICIES, seeds: int = 2,
         for policy in policies:
             sweeps[name, policy] = sweep(
                 scenario, values, seeds=seeds, population=population, generations=generations,
-                split=split, policy=policy, flight_map=fm,
+                split=split, policy=policy, flight_map=fm, variant="hybrid",
                 progress=progress(_policy_label(name, policy)) if progress else None)
     return {"sweeps": sweeps, "wall_s": time.perf_counter() - started,
             "config": dict(seeds=seeds, population=population, generations=generations,

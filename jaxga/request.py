@@ -125,7 +125,7 @@ def engine_options(variant: str, population: int | None, generations: int | None
             search)
 
 
-def check(scenario: Scenario, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
+def check(scenario: Scenario, *, variant: str = "memetic", seeds: int | Sequence[int] = 1,
           seed_start: int = 0, overrides: Settings = None, population: int | None = None,
           generations: int | None = None, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,

@@ -46,7 +46,7 @@ def run_key(seed: int) -> jax.Array:
     return jax.random.fold_in(jax.random.key(BASE_SEED), seed)
 
 
-def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Sequence[int] = 1,
+def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Sequence[int] = 1,
           seed_start: int = 0, overrides: Settings = None, population: int | None = None,
           generations: int | None = None, split: str = "optimal", policy: str | None = None,
           tournament: int = 2, generation_gap: float = 0.9, nnc_share: float = 0.1,
@@ -61,8 +61,9 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
 
     Args:
         scenario: a :class:`Scenario`, or a scenario path or shipped name.
-        variant: ``hybrid``, ``aga`` or ``sga`` (Table 5 of the paper), or ``memetic`` (the
-            hybrid GA whose children are improved by local search; docs/algorithm.md).
+        variant: ``memetic`` (the default: the hybrid GA whose children are improved by
+            local search; docs/algorithm.md), or the paper's ``hybrid``, ``aga`` or ``sga``
+            (its Table 5).
         seeds: a number of seeds (``seed_start .. seed_start + seeds - 1``) or a list.
         seed_start: first seed when ``seeds`` is a number.
         overrides: parameter overrides (names: :data:`jaxga.params.OVERRIDE_NAMES`): a
@@ -111,7 +112,7 @@ def solve(scenario: Scenario | str, *, variant: str = "hybrid", seeds: int | Seq
         A :class:`Result` whose arrays have shape ``settings_shape + (number of seeds,)``.
 
     Examples:
-        >>> r = solve("factory20-open", seeds=2, population=20, generations=5,
+        >>> r = solve("factory20-open", seeds=2, variant="hybrid", population=20, generations=5,
         ...           overrides={"speed": [0.8, 1.5]})
         >>> r.batch_shape
         (2, 2)

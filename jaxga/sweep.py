@@ -154,8 +154,8 @@ def sweep(scenario, values: Mapping[str, Sequence[float]], *, seeds: int | Seque
         **solve_options: passed to :func:`~jaxga.solve.solve` (variant, population, ...).
 
     Examples:
-        >>> s = sweep("factory20-open", {"speed": [0.8, 3.0]}, seeds=2, population=20,
-        ...           generations=4)
+        >>> s = sweep("factory20-open", {"speed": [0.8, 3.0]}, seeds=2, variant="hybrid",
+        ...           population=20, generations=4)
         >>> [row["params"] for row in s.settings()]
         [{'speed': 0.8}, {'speed': 3.0}]
     """

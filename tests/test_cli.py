@@ -117,7 +117,8 @@ def test_console_script_version_and_help():
     assert "--routes" in help_text and "reference evaluator" in help_text
 
 
-SOLVE_SMALL = ["--population", "30", "--generations", "8"]
+GA_SMALL = ["--population", "30", "--generations", "8"]
+SOLVE_SMALL = ["--variant", "hybrid", *GA_SMALL]
 
 
 def test_solve_json_and_outputs(capsys, tmp_path):
@@ -273,7 +274,7 @@ def test_compare_variants_runs_those_in_order(capsys):
     """compare --variants sga,hybrid runs only those two, in that order (one UAV: no plan is
     feasible, exit 3)."""
     code, out, err = run(capsys, "compare", "factory20-open", "--variants", "sga,hybrid",
-                         "--seeds", "2", *SOLVE_SMALL, "--set", "fleet=1", "--json")
+                         "--seeds", "2", *GA_SMALL, "--set", "fleet=1", "--json")
     assert code == 3 and "warning: sga found no feasible plan" in err
     assert list(json.loads(out)["variants"]) == ["sga", "hybrid"]
 

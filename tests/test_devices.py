@@ -25,7 +25,7 @@ print(json.dumps({"devices": __import__("jax").local_device_count(),
                   "tours": r.tours.tolist(), "best": r.best_history.tolist()}))
 """
 RUNS = {
-    "hybrid": {"population": 30, "generations": 8},
+    "hybrid": {"variant": "hybrid", "population": 30, "generations": 8},
     "memetic": {"variant": "memetic", "generations": 4,
                 "search": {"population": 6, "children": 4, "max_moves": 20}},
 }

@@ -120,7 +120,8 @@ def test_cli_reports_findings_then_an_infeasible_run(capsys):
     """At 0.05 m/s most points cannot be reached in time: info stays quiet about overrides,
     solve warns by point before the run, says in its first line that no plan is feasible,
     with the violations, and exits non-zero."""
-    code = main(["solve", "factory20-open", "--set", "speed=0.05", "--population", "20",
+    code = main(["solve", "factory20-open", "--set", "speed=0.05", "--variant", "hybrid",
+                 "--population", "20",
                  "--generations", "2", "--no-descend", "--quiet"])
     out, err = capsys.readouterr()
     assert code == 3

@@ -12,7 +12,7 @@ import numpy as np
 
 from jaxga.solve import solve
 
-OPTIONS = dict(seeds=[5, 6, 7], population=20, generations=4, descend=False)
+OPTIONS = dict(seeds=[5, 6, 7], variant="hybrid", population=20, generations=4, descend=False)
 
 SCRIPT = f"""
 import json, sys, jaxga, jax

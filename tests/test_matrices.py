@@ -196,6 +196,6 @@ def test_route_map_of_straight_legs(open20, tmp_path):
 
 def test_solve_runs_on_a_matrix(matrix20):
     """solve() runs on a matrix scenario and returns plans of its points."""
-    result = jaxga.solve(matrix20, seeds=2, population=30, generations=5)
+    result = jaxga.solve(matrix20, seeds=2, variant="hybrid", population=30, generations=5)
     best = min(result.plans, key=lambda p: p.cost)
     assert sorted(i for r in best.routes for i in r.points if i) == list(range(1, 21))

@@ -508,7 +508,8 @@ def files(tmp_path_factory):
 
 
 GA_COMMANDS = ("solve", "sweep", "compare")
-SMALL = ["--population", "4", "--generations", "1", "--seeds", "1", "--quiet", "--json"]
+SMALL = ["--variant", "hybrid", "--population", "4", "--generations", "1", "--seeds", "1",
+         "--quiet", "--json"]
 
 
 def _base(command: str, scenario: str) -> list[str]:

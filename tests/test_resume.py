@@ -17,7 +17,7 @@ from jaxga.checkpoint import CheckpointError
 from jaxga.cli import main
 from jaxga.solve import solve
 
-RUN = dict(seeds=[6, 3, 1], population=30, generations=8, chunk=3)
+RUN = dict(seeds=[6, 3, 1], variant="hybrid", population=30, generations=8, chunk=3)
 
 
 def _same(a, b):
@@ -77,7 +77,8 @@ def _outputs(folder):
 def test_a_killed_cli_run_resumes_to_the_same_outputs(tmp_path, capsys):
     """`jaxga solve --out DIR` killed with SIGKILL mid-run leaves a checkpoint; the same command
     with --resume finishes it, and its outputs equal those of a run never interrupted."""
-    args = ["solve", "factory20-open", "--seeds", "2", "--population", "60", "--generations",
+    args = ["solve", "factory20-open", "--seeds", "2", "--variant", "hybrid", "--population", "60",
+            "--generations",
             "60", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
     killed = tmp_path / "killed"
     env = {**os.environ, "JAXGA_HOST_DEVICES": "2"}

@@ -11,7 +11,7 @@ from jaxga.evaluate import penalised_cost
 from jaxga.batch import lowering_count
 from jaxga.solve import solve
 
-SMALL = dict(population=30, generations=8, descend=False)  # the paper's GA: one stage
+SMALL = dict(variant="hybrid", population=30, generations=8, descend=False)  # one GA stage
 
 
 @pytest.fixture(scope="module")
@@ -136,13 +136,15 @@ def test_stopping_rules(open20):
     """A tiny time limit stops after the first chunk; patience stops a stalled run early;
     progress is reported after each chunk."""
     seen = []
-    quick = solve(open20, seeds=[5], population=30, generations=40, chunk=4, time_limit=1e-9,
+    quick = solve(open20, seeds=[5], variant="hybrid", population=30, generations=40, chunk=4,
+                  time_limit=1e-9,
                   descend=False,
                   progress=seen.append)
     assert quick.generations_done == 4 and [u[:3] for u in seen] == [(1, 4, 40)]
     assert seen[0].runs == 1 and seen[0].best_cost == pytest.approx(quick.best_history[0, -1])
     assert quick.best_history.shape == (1, 5)
-    patient = solve(open20, seeds=[5], population=30, generations=400, chunk=4, patience=8,
+    patient = solve(open20, seeds=[5], variant="hybrid", population=30, generations=400,
+                    chunk=4, patience=8,
                     descend=False)
     assert patient.generations_done < 400
     best = patient.best_history[0]
@@ -171,7 +173,7 @@ def test_variants_share_one_program(open20):
 
 
 DESCENT_SEEDS = [0, 5, 1]
-DESCENT = dict(population=60, generations=20)
+DESCENT = dict(variant="hybrid", population=60, generations=20)
 
 
 @pytest.fixture(scope="module")
@@ -242,7 +244,8 @@ def test_extreme_parameters_stay_finite_and_agree_with_the_oracle(open20, settin
     oracle's penalised cost to float32 precision."""
     import json
 
-    r = solve(open20, seeds=1, population=20, generations=3, overrides=setting, descend=False)
+    r = solve(open20, seeds=1, variant="hybrid", population=20, generations=3, overrides=setting,
+              descend=False)
     plan = r.plans[0]
     assert penalised_cost(plan, r.flight_map.distances, r.params[0]) == pytest.approx(
         float(r.fitness.reshape(-1)[0]), rel=1e-5)
@@ -260,7 +263,8 @@ def test_progress_reports_only_kept_or_trying_runs(open20):
     """During fleet-descent stages, the best cost reported never drops below what the
     result ends with: runs sitting a stage out are not counted."""
     seen = []
-    r = solve(open20, seeds=[0, 1], population=30, generations=8, chunk=4, progress=seen.append)
+    r = solve(open20, seeds=[0, 1], variant="hybrid", population=30, generations=8, chunk=4,
+              progress=seen.append)
     assert r.stages >= 2 and {u.stage for u in seen} == set(range(1, r.stages + 1))
     final = r.best_history[..., -1].min()
     assert min(u.best_cost for u in seen) >= final - 1e-3 * abs(final)

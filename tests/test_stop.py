@@ -9,7 +9,7 @@ from jaxga import stop
 from jaxga.errors import JaxgaError
 from jaxga.solve import repeat, solve
 
-SMALL = dict(population=30, generations=40, chunk=4, descend=False)
+SMALL = dict(variant="hybrid", population=30, generations=40, chunk=4, descend=False)
 OPTIMUM = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
 
 
@@ -68,13 +68,15 @@ def test_solve_stops_at_the_target_cost(open20):
 def test_a_warm_start_enters_the_population(open20):
     """A warm-start plan is in every run's initial population: generation 0's best is at most
     its cost, the record holds it and repeat() reproduces the call."""
-    plan = solve(open20, seeds=[3], initial=OPTIMUM, population=30, generations=0, descend=False)
+    plan = solve(open20, seeds=[3], initial=OPTIMUM, variant="hybrid", population=30,
+                 generations=0, descend=False)
     assert plan.best_history[0, 0] == pytest.approx(302.2325, rel=1e-5)
     assert plan.cost[0] == pytest.approx(302.2325, abs=1e-3)
     assert plan.request["initial"] == [OPTIMUM]
     again = repeat(plan.request)
     np.testing.assert_array_equal(again.tours, plan.tours)
-    cold = solve(open20, seeds=[3], population=30, generations=0, descend=False)
+    cold = solve(open20, seeds=[3], variant="hybrid", population=30, generations=0,
+                 descend=False)
     assert cold.best_history[0, 0] > plan.best_history[0, 0]
     assert repr(plan) == ("Result('factory20-open', variant='hybrid', batch_shape=(1,), "
                           "best=302.2325 yuan with 3 UAVs (feasible), 1/1 runs feasible)")

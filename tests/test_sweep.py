@@ -10,13 +10,14 @@ import pytest
 from jaxga.cli import main
 from jaxga.compare import compare
 from jaxga.errors import ParameterError
+from jaxga.params import PAPER_VARIANTS, VARIANTS
 from jaxga.batch import lowering_count
 from jaxga.stats import mean_ci, success_rate, summarise
 from jaxga.sweep import sweep, sweep_settings
 
 from tests.conftest import assert_chart
 
-SMALL = dict(population=30, generations=8)
+SMALL = dict(variant="hybrid", population=30, generations=8)
 
 
 def test_settings_one_at_a_time_and_grid():
@@ -65,7 +66,8 @@ def test_sweep_is_one_program_and_summarises(paper_like, open20):
 
 def test_sweep_cli_writes_tables_and_charts(capsys, tmp_path):
     """jaxga sweep prints the document of docs/cli.md and writes CSV, JSON and one chart per parameter."""
-    code = main(["sweep", "factory20-open", "--param", "speed=0.5,3", "--param",
+    code = main(["sweep", "factory20-open", "--variant", "hybrid", "--param", "speed=0.5,3",
+                 "--param",
                  "energy_scale=0.5,3", "--param", "penalty_scale=0.5,3", "--param",
                  "service=30,60", "--seeds", "2", "--population", "30", "--generations", "8",
                  "--json", "--out", str(tmp_path)])
@@ -85,20 +87,21 @@ def test_sweep_cli_bad_param(capsys):
     assert capsys.readouterr().err.startswith("error: --param 'speed=fast'")
 
 
-def test_compare_three_variants(capsys, tmp_path, open20):
-    """compare runs hybrid, aga and sga on the same seeds; the CLI table names them all."""
-    c = compare(open20, seeds=3, **SMALL)
+def test_compare_the_variants(capsys, tmp_path, open20):
+    """compare runs the paper's variants on the same seeds; the CLI runs every variant by
+    default, memetic beside the paper's three, and its table names them all."""
+    c = compare(open20, seeds=3, variants=PAPER_VARIANTS, population=30, generations=8)
     rows = c.rows()
     assert [r["variant"] for r in rows] == ["hybrid", "aga", "sga"]
     for r in rows:
         assert r["cost"] <= r["median_cost"] <= r["worst_cost"]
-    code = main(["compare", "factory20-open", "--seeds", "3", "--population", "30",
-                 "--generations", "8", "--out", str(tmp_path)])
+    code = main(["compare", "factory20-open", "--seeds", "2", "--population", "12",
+                 "--generations", "3", "--out", str(tmp_path)])
     out = capsys.readouterr().out
-    assert code == 0 and "hybrid" in out and "sga" in out and "best routes" in out
+    assert code == 0 and "memetic" in out and "sga" in out and "best routes" in out
     assert_chart(tmp_path / "convergence.png")
-    assert set(json.loads((tmp_path / "compare.json").read_text())["variants"]) == {
-        "hybrid", "aga", "sga"}
+    assert list(json.loads((tmp_path / "compare.json").read_text())["variants"]) == list(
+        VARIANTS)
 
 
 def test_statistics():

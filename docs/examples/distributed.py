@@ -24,7 +24,8 @@ def worker(process_id: int, processes: int, coordinator: str) -> None:
 
     jax.distributed.initialize(coordinator_address=coordinator, num_processes=processes,
                                process_id=process_id)
-    result = jaxga.solve("factory20-open", seeds=8, population=60, generations=40)
+    result = jaxga.solve("factory20-open", seeds=8, variant="hybrid", population=60,
+                         generations=40)
     if jax.process_index() == 0:
         print(f"{jax.process_count()} processes, {jax.device_count()} devices "
               f"({jax.local_device_count()} here)")

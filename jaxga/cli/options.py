@@ -89,8 +89,8 @@ RUN_OPTIONS = (
     _option("--quiet", action="store_true", help="no progress line"),
 )
 VARIANT_OPTIONS = (
-    _option("--variant", choices=VARIANTS, default="hybrid",
-            help=f"GA variant (default hybrid). {VARIANT_HELP}"),
+    _option("--variant", choices=VARIANTS, default="memetic",
+            help=f"GA variant (default memetic). {VARIANT_HELP}"),
 )
 
 
@@ -192,7 +192,7 @@ def check_ga(args, scenario, params, base=None) -> None:
     """Check the GA options and parameters before anything is printed or run."""
     if base is not None:
         with_overrides(params_from_scenario(scenario), base)
-    check(scenario, variant=getattr(args, "variant", "hybrid"), seeds=seeds(args),
+    check(scenario, variant=getattr(args, "variant", "memetic"), seeds=seeds(args),
           seed_start=args.seed_start, overrides=params, population=args.population,
           generations=args.generations, split=args.split, policy=args.policy,
           time_limit=args.time_limit, patience=args.patience,
