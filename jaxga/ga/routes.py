@@ -39,12 +39,12 @@ BATTERY_TOL = 1e-6
 
 class Stop(NamedTuple):
     """What a route needs to know of one point, as reached from the previous point of a tour
-    (``leg``, ``hop``) or straight from the depot (``takeoff``, ``lift``). Shapes () or (n,)."""
+    (``leg``, ``leg_metres``) or straight from the depot (``takeoff``, ``takeoff_metres``). Shapes () or (n,)."""
 
     leg: jax.Array       # seconds of flight from the previous point
-    hop: jax.Array       # metres from the previous point
+    leg_metres: jax.Array      # metres from the previous point
     takeoff: jax.Array   # seconds of flight from the depot
-    lift: jax.Array      # metres from the depot
+    takeoff_metres: jax.Array  # metres from the depot
     home: jax.Array      # metres back to the depot
     window_start: jax.Array
     window_end: jax.Array
@@ -64,8 +64,8 @@ def stops_along(tour, inst: Instance) -> Stop:
 def stops_from(previous, nodes, inst: Instance) -> Stop:
     """Stops for ``nodes`` reached from ``previous`` nodes (broadcasting)."""
     return Stop(
-        leg=inst.travel[previous, nodes], hop=inst.distances[previous, nodes],
-        takeoff=inst.travel[0, nodes], lift=inst.distances[0, nodes],
+        leg=inst.travel[previous, nodes], leg_metres=inst.distances[previous, nodes],
+        takeoff=inst.travel[0, nodes], takeoff_metres=inst.distances[0, nodes],
         home=inst.distances[nodes, 0],
         window_start=inst.window_start[nodes], window_end=inst.window_end[nodes],
         tolerance_start=inst.tolerance_start[nodes], tolerance_end=inst.tolerance_end[nodes],
@@ -93,9 +93,9 @@ class RouteState(NamedTuple):
     penalty: jax.Array  # yuan of window penalties (wait schedule)
     count: jax.Array    # starts outside their tolerance window (wait schedule)
     excess: jax.Array   # seconds outside tolerance of those starts (wait schedule)
-    lo: jax.Array       # earliest shift keeping every start >= S (relative to take-off)
-    hi: jax.Array       # latest take-off keeping every start <= E (no_wait)
-    fits: jax.Array     # bool: some flexible schedule keeps every start in tolerance
+    earliest_shift: jax.Array  # least shift keeping every start >= S (relative to take-off)
+    latest_takeoff: jax.Array  # latest take-off keeping every start <= E (no_wait)
+    fits_tolerance: jax.Array  # bool: some flexible schedule keeps every start in tolerance
 
 
 def empty_route() -> RouteState:
@@ -129,17 +129,18 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
     arrival = jnp.where(first, depart + leg, route.clock + leg)
     start = jnp.maximum(arrival, stop.window_start)
     raw, flag = _outside(start, stop)
-    lo = jnp.maximum(route.lo, stop.tolerance_start - offset)
+    earliest = jnp.maximum(route.earliest_shift, stop.tolerance_start - offset)
     return RouteState(
         size=route.size + 1, home=stop.home,
-        dist=route.dist + jnp.where(first, stop.lift, stop.hop),
+        dist=route.dist + jnp.where(first, stop.takeoff_metres, stop.leg_metres),
         service=route.service + stop.service,
         wait=route.wait + (start - arrival), clock=start + stop.service,
         offset=offset + stop.service,
         penalty=route.penalty + window_penalty(start, stop, inst),
         count=route.count + flag, excess=route.excess + jnp.where(flag, raw, 0.0),
-        lo=lo, hi=jnp.minimum(route.hi, stop.tolerance_end - offset),
-        fits=route.fits & (lo <= stop.tolerance_end - offset + TIME_TOL),
+        earliest_shift=earliest,
+        latest_takeoff=jnp.minimum(route.latest_takeoff, stop.tolerance_end - offset),
+        fits_tolerance=route.fits_tolerance & (earliest <= stop.tolerance_end - offset + TIME_TOL),
     )
 
 
@@ -257,24 +258,33 @@ def accumulate(scan, point: PointAtCandidates):
                        count=scan.count + point.count, flagged=scan.flagged + point.flagged)
 
 
-def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str):
-    """(penalty, violations, seconds outside tolerance, seconds hovered waiting) of the closed
-    route's chosen schedule."""
+class WindowTerms(NamedTuple):
+    """What a closed route's chosen schedule gives its window terms (shape () each)."""
+
+    penalty: jax.Array     # yuan of window penalties
+    violations: jax.Array  # starts outside their tolerance window
+    excess: jax.Array      # seconds outside tolerance of those starts
+    waited: jax.Array      # seconds hovered waiting before starts
+
+
+def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str) -> WindowTerms:
+    """The window terms of the closed route's chosen schedule under ``policy``."""
     if policy == "wait":
-        return route.penalty, route.count, route.excess, route.wait
+        return WindowTerms(route.penalty, route.count, route.excess, route.wait)
     if policy == "no_wait":
         least = scan.excess <= scan.excess.min() + TIME_TOL
         penalty = jnp.where(least, scan.penalty, jnp.inf)
         cheapest = least & (penalty <= penalty.min() * (1 + 1e-6) + 1e-5)
         k = jnp.argmin(jnp.where(cheapest, cands.shift, jnp.inf))
-        return scan.penalty[k], scan.count[k], scan.flagged[k], jnp.zeros((), jnp.float32)
+        return WindowTerms(scan.penalty[k], scan.count[k], scan.flagged[k],
+                           jnp.zeros((), jnp.float32))
     optimum = scan.best[-1]
     k = jnp.argmax(scan.best <= optimum + TIME_TOL * jnp.maximum(1.0, jnp.abs(optimum)))
     waited = cands.shift[k] - scan.first[k]
-    pick = lambda a, b: jnp.where(route.fits, a, b)  # noqa: E731
+    pick = lambda a, b: jnp.where(route.fits_tolerance, a, b)  # noqa: E731
     zero = jnp.zeros((), jnp.float32)
-    return (pick(optimum, route.penalty), pick(zero, route.count), pick(zero, route.excess),
-            pick(waited, route.wait))
+    return WindowTerms(pick(optimum, route.penalty), pick(zero, route.count),
+                       pick(zero, route.excess), pick(waited, route.wait))
 
 
 def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
@@ -283,10 +293,10 @@ def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
     if policy == "wait":
         windows_ok = route.count == 0
     elif policy == "no_wait":
-        windows_ok = route.lo <= route.hi + TIME_TOL
+        windows_ok = route.earliest_shift <= route.latest_takeoff + TIME_TOL
     else:
-        windows_ok = route.fits
-    wait = route.wait if scan is None else window_terms(route, scan, cands, policy)[3]
+        windows_ok = route.fits_tolerance
+    wait = route.wait if scan is None else window_terms(route, scan, cands, policy).waited
     return windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
 
 
