@@ -24,12 +24,17 @@ class SearchConfig:
             ``Config.max_route_points``, else n.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding.
-        screen: moves of each of the 10 move families priced exactly per local search
+        screen: moves of each of the 11 move families priced exactly per local search
             iteration, those of largest constant-time estimated gain (None: every move;
             see :mod:`jaxga.search.local_search`).
         wide: moves of each family priced exactly when none of the screened ones improves,
-            before the local search stops (None: none; measured on factory20-open, a wide
-            pass of every move found nothing the GA did not, at 6 times the cost).
+            before the local search stops, under ``wait`` (None: none; measured on
+            factory20-open, a wide pass of every move found nothing the GA did not, at 6
+            times the cost).
+        wide_flexible: ``wide`` under ``no_wait`` and ``flexible``, whose estimates assume
+            the earliest start each tolerance window allows and so rank moves poorly: on
+            factory20-open under ``flexible`` the improving moves out of the 208.61 trap
+            rank near 20th of ~100 by estimate.
     """
 
     population: int = 16
@@ -40,6 +45,7 @@ class SearchConfig:
     nnc_share: float = 0.25
     screen: int | None = 8
     wide: int | None = None
+    wide_flexible: int | None = 32
 
     def __post_init__(self):
         def whole(x, least):
@@ -59,10 +65,17 @@ class SearchConfig:
              "None or a whole number >= 1"),
             ("wide", self.wide, self.wide is None or whole(self.wide, 1),
              "None or a whole number >= 1"),
+            ("wide_flexible", self.wide_flexible,
+             self.wide_flexible is None or whole(self.wide_flexible, 1),
+             "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:
             if not ok:
                 raise JaxgaError(f"{name}: must be {what} (got {value!r})")
+
+    def wide_for(self, policy: str) -> int | None:
+        """The wide pass's moves per family under ``policy``."""
+        return self.wide if policy == "wait" else self.wide_flexible
 
     def slots(self, n: int, max_route_points: int | None) -> int:
         """L, the padded length of a route for ``n`` points."""

@@ -64,7 +64,8 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
         split = split_optimal(tour, inst, config.policy, config.max_routes, max_points=slots)
         routes = from_split(tour, split.starts, config.max_routes + 1, slots)
         better = local_search(routes, inst, near, config.policy, config.max_routes,
-                              search.max_moves, search.screen, search.wide)
+                              search.max_moves, search.screen,
+                              search.wide_for(config.policy))
         return to_tour(better.routes, n)[0], better.routes, better.cost
 
     return jax.vmap(one)(tours)

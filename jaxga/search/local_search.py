@@ -49,6 +49,7 @@ FAMILIES = (
     Family(moves.two_opt, estimates.two_opt, False),
     *(Family(functools.partial(moves.two_opt_star, before=b),
              functools.partial(estimates.two_opt_star, before=b), not b) for b in (False, True)),
+    Family(moves.two_opt_star_swap, estimates.two_opt_star_swap, False),
 )
 
 

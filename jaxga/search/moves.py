@@ -13,7 +13,11 @@ are gathers on fixed-size arrays and are priced by re-timing only the routes the
 - 2-opt inside a route: reverse the points after ``u`` up to ``v`` (or after ``v`` up to
   ``u``), so that ``u`` and ``v`` become consecutive;
 - 2-opt*: exchange the tails of ``u``'s and ``v``'s routes, after ``v`` or from ``v`` on
-  (with ``v = 0``, ``u``'s tail opens a route of its own).
+  (with ``v = 0``, ``u``'s tail opens a route of its own);
+- 2-opt* with a swap at the cut: the tails after ``u`` and after ``v`` are exchanged as by
+  2-opt*, and ``v``'s predecessor changes sides with them (``u``'s route continues with it,
+  ``v`` stays, followed by ``u``'s tail): a 2-opt* chained with an exchange of two
+  consecutive points, which neither move alone reaches when its intermediate is infeasible.
 
 Moving a route's last points away empties it, dropping its fixed cost: that is how the
 number of UAVs falls inside the search. A move that would overflow L slots, or open more
@@ -148,6 +152,19 @@ def two_opt_star(u, v, ctx: Context, before: bool) -> Proposal:
     valid = (rv >= 0) & (ru != rv) & (la <= L) & (lb <= L)
     if before:
         valid &= v != 0
+    return _proposal(ru, rv, a, b, jnp.zeros((), bool), valid)
+
+
+def two_opt_star_swap(u, v, ctx: Context) -> Proposal:
+    """Between two routes: ``u``'s head takes ``v``'s predecessor, then ``v``'s tail after
+    ``v``; ``v``'s head up to before its predecessor takes ``v``, then ``u``'s tail."""
+    L = ctx.slots
+    ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
+    a, la = _route([_run(ru, 0, pu + 1, L), _run(rv, pv - 1, 1, L),
+                    _run(rv, pv + 1, lv - pv - 1, L)], L)
+    b, lb = _route([_run(rv, 0, pv - 1, L), _run(rv, pv, 1, L),
+                    _run(ru, pu + 1, lu - pu - 1, L)], L)
+    valid = (rv >= 0) & (v != 0) & (ru != rv) & (pv >= 1) & (la <= L) & (lb <= L)
     return _proposal(ru, rv, a, b, jnp.zeros((), bool), valid)
 
 

@@ -159,3 +159,18 @@ def two_opt_star(u, v, e: Estimator, before: bool):
     if before:
         valid &= v != 0
     return jnp.where(valid, gain, -jnp.inf)
+
+
+def two_opt_star_swap(u, v, e: Estimator):
+    """Estimated gain of :func:`jaxga.search.moves.two_opt_star_swap`, yuan."""
+    w_, s, ctx = e.ctx.where, e.sched, e.ctx
+    ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
+    lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
+    su, x, sv = s.succ[u], s.pred[v], s.succ[v]
+    px = s.pred[x]
+    gain = (_edges(e, [(u, su), (px, x), (x, v), (v, sv)], [(u, x), (x, sv), (px, v), (v, su)])
+            - _follow(s, u, x, e.inst) - _follow(s, x, sv, e.inst)
+            - _follow(s, px, v, e.inst) - _follow(s, v, su, e.inst))
+    valid = ((rv >= 0) & (v != 0) & (ru != rv) & (pv >= 1) & (pu + 1 + lv - pv <= ctx.slots)
+             & (pv + lu - pu - 1 <= ctx.slots))
+    return jnp.where(valid, gain, -jnp.inf)

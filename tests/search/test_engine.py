@@ -74,7 +74,7 @@ def test_search_config_checks_name_the_field():
     """A bad SearchConfig value is refused with the field's name and the value."""
     from jaxga.errors import JaxgaError
 
-    for field, value in [("population", 1), ("children", 0), ("screen", 0), ("nnc_share", 2.0),
-                         ("route_points", 0)]:
+    for field, value in [("population", 1), ("children", 0), ("screen", 0), ("wide_flexible", 0),
+                         ("nnc_share", 2.0), ("route_points", 0)]:
         with pytest.raises(JaxgaError, match=f"{field}: .*{value}"):
             SearchConfig(**{field: value})

@@ -24,6 +24,7 @@ MOVES = {
     "swap": mv.swap, "two_opt": mv.two_opt,
     "two_opt_star": functools.partial(mv.two_opt_star, before=False),
     "two_opt_star-before": functools.partial(mv.two_opt_star, before=True),
+    "two_opt_star_swap": mv.two_opt_star_swap,
 }
 
 
