@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+import report_time_to_target
 from common import RESULTS
 
 OUT = Path(__file__).parent.parent / "BENCHMARKS.md"
@@ -462,7 +463,12 @@ def targets_section(docs: dict[str, dict]) -> list[str]:
     return lines
 
 
-SECTIONS = {"variants": variants_section, "throughput": throughput_section,
+def time_to_target_section(doc: dict) -> list[str]:
+    """The paper study until every seed holds the best known plan (report_time_to_target)."""
+    return report_time_to_target.section(doc, _machine(doc["machine"]))
+
+
+SECTIONS = {"time_to_target": time_to_target_section, "variants": variants_section, "throughput": throughput_section,
             "peers": peers_section, "solvers": solvers_section,
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
             "scaling": scaling_section, "profile_step": profile_step_section}
@@ -476,7 +482,8 @@ def main() -> None:
             (json.loads(path.read_text()) for path in sorted(RESULTS.glob("*.json")))}
     if targets := targets_section(docs):
         lines += targets + [""]
-    for name, doc in docs.items():
+    # The search's quality first, then the engine's speed and the rest.
+    for name, doc in sorted(docs.items(), key=lambda item: item[0] != "time_to_target"):
         if name in SECTIONS:
             lines += SECTIONS[name](doc) + [""]
     OUT.write_text("\n".join(lines))

@@ -9,9 +9,10 @@ optimal). Per policy and planner:
   (the paper's GA alone): one batched ``jaxga.sweep`` call of the 16 settings x 10 seeds,
   stopped once every run holds its setting's best known cost (``stop.TargetCost`` per
   setting, rtol 1e-5) or at the call's time cap. The time to target of a setting is the
-  call's wall time (GA run time, after compilation) at the generation when the last of its
-  seeds reached the target, generations timed evenly over the call; the 16 settings share
-  that call, so the times are of the whole study, not of one setting alone.
+  call's wall time (GA run time, after compilation) at the end of the generation when the
+  last of its seeds reached the target, generations (the initial one included) timed evenly
+  over the call; the 16 settings share that call, so the times are of the whole study, not
+  of one setting alone.
 - ``OR-Tools`` (the fuzzy-window model of ``solvers.py``): one solve per setting, every
   solution it finds scored by jaxga's oracle; its time to target is the first solution within
   1e-5 of the best known cost.
@@ -68,14 +69,15 @@ def reached_at(best_history: np.ndarray, target: np.ndarray, run_s: float) -> li
         best_history: (settings, seeds, G + 1) best penalised cost per generation.
         target: (settings,) yuan. run_s: the call's GA seconds, shared out per generation.
     """
-    per_generation = run_s / max(best_history.shape[-1] - 1, 1)
+    # Generation 0 (the initial population, educated under memetic) counts as one generation.
+    per_generation = run_s / best_history.shape[-1]
     hit = best_history <= (target * (1 + RTOL))[:, None, None]
     times = []
     for runs in hit:
         if not runs.any(axis=-1).all():
             times.append(None)
         else:
-            times.append(float(np.argmax(runs, axis=-1).max()) * per_generation)
+            times.append(float(np.argmax(runs, axis=-1).max() + 1) * per_generation)
     return times
 
 
@@ -121,7 +123,7 @@ def convergence(policy: str, target: float, cap: float, limit: float, scenario, 
         r = jaxga.solve(scenario, seeds=SEEDS, policy=policy, flight_map=fm,
                         stop=stop.MaxRuntime(cap), **options)
         history = np.where(r.best_history < 1e4, r.best_history, np.nan)  # feasible only
-        seconds = np.arange(history.shape[-1]) * r.run_s / max(history.shape[-1] - 1, 1)
+        seconds = np.arange(1, history.shape[-1] + 1) * r.run_s / history.shape[-1]
         curves[planner] = {"seconds": seconds.tolist(), "median": np.nanmedian(history, 0).tolist(),
                            "low": np.nanmin(history, 0).tolist(),
                            "high": np.nanmax(history, 0).tolist()}

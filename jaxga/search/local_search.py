@@ -82,7 +82,9 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
         u, v = _pairs(near, family.to_depot)
         if screen is not None:
             rough = jax.vmap(lambda a, b: family.estimate(a, b, est))(u, v)
-            _, chosen = jax.lax.top_k(rough, min(screen, rough.shape[0]))
+            # A stable sort, not lax.top_k, which leaves the order of ties (invalid moves,
+            # equal estimates) to the backend: a run's moves must not depend on it.
+            chosen = jnp.argsort(-rough, stable=True)[: min(screen, rough.shape[0])]
             u, v = u[chosen], v[chosen]
         parts.append(jax.vmap(lambda a, b: family.propose(a, b, ctx))(u, v))
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)

@@ -45,5 +45,6 @@ def neighbours(inst: Instance, k: int) -> jax.Array:
         (n, min(k, n - 1)) int32 node indices 1..n; row u - 1 lists node u's neighbours.
     """
     k = max(1, min(k, inst.n - 1))
-    _, nearest = jax.lax.top_k(-correlation(inst), k)
+    # A stable sort: lax.top_k leaves the order of ties to the backend (see local_search).
+    nearest = jnp.argsort(correlation(inst), axis=-1, stable=True)[:, :k]
     return (nearest + 1).astype(jnp.int32)
