@@ -101,7 +101,7 @@ def _positive_or_none(name: str, value: float | None) -> None:
 
 
 GA_POPULATION, GA_GENERATIONS = 300, 200  # the paper's NIND and MAXGEN
-MEMETIC_GENERATIONS = 100  # each makes SearchConfig.children educated children
+MEMETIC_GENERATIONS = 50  # each makes SearchConfig.children educated children
 
 
 def engine_options(variant: str, population: int | None, generations: int | None,
@@ -109,7 +109,7 @@ def engine_options(variant: str, population: int | None, generations: int | None
     """(the population per run, the generations, the memetic engine's options or None) of
     a variant: the paper's GA keeps ``population`` individuals (default 300) for
     ``generations`` (default 200); ``memetic`` keeps ``search.population`` (``population``,
-    when given, replaces it) for ``generations`` (default 100)."""
+    when given, replaces it) for ``generations`` (default 50)."""
     if variant != "memetic":
         if search is not None:
             raise JaxgaError(f"search: options of the memetic variant, not of {variant!r} "

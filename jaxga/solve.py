@@ -72,7 +72,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         population: individuals per run (default: 300, the paper's NIND; ``memetic``: its
             ``search.population``).
         generations: generations per GA stage (default: 200, the paper's MAXGEN;
-            ``memetic``: 100).
+            ``memetic``: 50).
         split: ``optimal`` or ``greedy``.
         policy: timing policy (default: the scenario's).
         tournament, generation_gap, nnc_share: see :class:`~jaxga.params.Config`.

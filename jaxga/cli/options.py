@@ -57,7 +57,7 @@ GA_OPTIONS = (
             help="runs per setting, seeds K .. K+N-1 (default 1; sweep and compare: 10)"),
     _option("--seed-start", type=int, default=0, metavar="K", help="first seed (default 0)"),
     _option("--generations", type=int, metavar="G",
-            help="generations per run (default 200; memetic: 100)"),
+            help="generations per run (default 200; memetic: 50)"),
     _option("--population", type=int, metavar="N",
             help="individuals per run (default 300; memetic: 16 educated ones)"),
     _option("--split", choices=SPLITS, default="optimal",
