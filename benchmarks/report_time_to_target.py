@@ -44,21 +44,21 @@ def chart(policy: str, data: dict, path: Path) -> Path:
 def section(doc: dict, machine: str) -> list[str]:
     """Per policy: each planner's time until every seed of a setting holds its best known
     plan, and how many seeds got there; the chart of the base setting."""
-    keys = doc["settings"]
     lines = [
         f"## Time to target: the paper study until every seed holds the best known plan "
         f"({doc['scenario']}, {doc['seeds']} seeds)", "",
         f"`benchmarks/time_to_target.py`, {doc['date']}: {machine}. Targets: the best known "
         "plans of `benchmarks/reference/` (most proven optimal), within a relative "
-        f"{doc['rtol']:g}. jaxga: one batched sweep call of the 16 settings x "
+        f"{doc['rtol']:g}. jaxga: one batched call of the settings x "
         f"{doc['seeds']} seeds per planner, stopped once every run holds its setting's target "
         "or at the cap; a setting's time is the call's GA run time (after compilation) at the "
-        "generation its last seed got there, generations timed evenly, so the 16 settings "
+        "end of the generation its last seed got there (generations, the initial one included, "
+        "timed evenly), so the settings of a call "
         "share one call's time. OR-Tools (fuzzy-window model of `solvers.py`): one solve per "
         "setting, its solutions scored by jaxga's oracle; time of the first at the target.",
     ]
     for policy, data in doc["policies"].items():
-        planners = data["planners"]
+        planners, keys = data["planners"], data.get("settings", doc.get("settings"))
         names = list(planners)
         cap = f" (cap {data['cap_s']:.0f} s per call)" if "cap_s" in data else ""
         lines += ["", f"### Policy `{policy}`{cap}", "",
@@ -85,7 +85,7 @@ def section(doc: dict, machine: str) -> list[str]:
             extra = (f", call {planners[name]['run_s']:.0f} s run + "
                      f"{planners[name]['compile_s']:.0f} s compile" if "run_s" in planners[name]
                      else f", {planners[name]['time_limit_s']:g} s per setting")
-            summary.append(f"{name}: {reached}/16 settings{extra}")
+            summary.append(f"{name}: {reached}/{len(keys)} settings{extra}")
         lines += ["", "Settings at target: " + "; ".join(summary) + "."]
         path = chart(policy, data["convergence"], FIGURES / f"time-to-target-{policy}.png")
         lines += ["", f"![time to target, {policy}](benchmarks/figures/{path.name})"]

@@ -6,7 +6,7 @@ The paper study on factory20-open (16 settings, one parameter moved at a time,
 optimal). Per policy and planner:
 
 - ``memetic``, ``hybrid + descent`` (the paper's GA, then the fleet descent) and ``hybrid``
-  (the paper's GA alone): one batched ``jaxga.sweep`` call of the 16 settings x 10 seeds,
+  (the paper's GA alone): one batched ``jaxga.solve`` call of the 16 settings x 10 seeds,
   stopped once every run holds its setting's best known cost (``stop.TargetCost`` per
   setting, rtol 1e-5) or at the call's time cap. The time to target of a setting is the
   call's wall time (GA run time, after compilation) at the end of the generation when the
@@ -82,16 +82,14 @@ def reached_at(best_history: np.ndarray, target: np.ndarray, run_s: float) -> li
 
 
 def study(planner: str, policy: str, settings, targets, cap: float) -> dict:
-    """One batched sweep call of every setting and seed for one planner and policy."""
-    options = PLANNERS[planner]
-    s = jaxga.sweep(SCENARIO, {k: v[1] for k, v in PAPER_SWEEPS.items()}, seeds=SEEDS,
-                    policy=policy, stop=stop.TargetCost(targets[:, None]) | stop.MaxRuntime(cap),
-                    **options)
-    r = s.result
+    """One batched call of every setting and seed for one planner and policy."""
+    r = jaxga.solve(SCENARIO, overrides=settings, seeds=SEEDS, policy=policy,
+                    stop=stop.TargetCost(targets[:, None]) | stop.MaxRuntime(cap),
+                    **PLANNERS[planner])
     cost = r.cost
     times = reached_at(r.best_history, targets, r.run_s)
     print(f"{policy:8} {planner:17} run {r.run_s:6.1f} s, compile {r.compile_s:5.1f} s, "
-          f"settings at target {sum(t is not None for t in times)}/16")
+          f"settings at target {sum(t is not None for t in times)}/{len(times)}")
     return {"run_s": r.run_s, "compile_s": r.compile_s, "generations_done": r.generations_done,
             "time_to_target_s": times,
             "at_target": (cost <= targets[:, None] * (1 + RTOL)).sum(axis=1).tolist(),
@@ -112,16 +110,17 @@ def ortools_times(policy: str, settings, targets, limit: float, scenario, fm) ->
         best.append(min((c for _, c in costs), default=None))
         times.append(next((t for t, c in costs if c <= target * (1 + RTOL)), None))
     print(f"{policy:8} {'OR-Tools':17} settings at target "
-          f"{sum(t is not None for t in times)}/16 within {limit:g} s each")
+          f"{sum(t is not None for t in times)}/{len(times)} within {limit:g} s each")
     return {"time_to_target_s": times, "best_cost": best, "time_limit_s": limit}
 
 
-def convergence(policy: str, target: float, cap: float, limit: float, scenario, fm) -> dict:
+def convergence(policy: str, target: float, cap: float, limit: float, scenario, fm,
+                planners: list[str]) -> dict:
     """Best cost against wall time on the base setting: per planner, 10 seeds in one call."""
     curves = {}
-    for planner, options in PLANNERS.items():
+    for planner in planners:
         r = jaxga.solve(scenario, seeds=SEEDS, policy=policy, flight_map=fm,
-                        stop=stop.MaxRuntime(cap), **options)
+                        stop=stop.MaxRuntime(cap), **PLANNERS[planner])
         history = np.where(r.best_history < 1e4, r.best_history, np.nan)  # feasible only
         seconds = np.arange(1, history.shape[-1] + 1) * r.run_s / history.shape[-1]
         curves[planner] = {"seconds": seconds.tolist(), "median": np.nanmedian(history, 0).tolist(),
@@ -147,6 +146,8 @@ def main() -> None:
     parser.add_argument("--chart-cap", type=float, default=60.0,
                         help="GA seconds at most per call of the convergence chart (default 60)")
     parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--settings", default="",
+                        help="only these settings, by key (e.g. base,speed=1.5; default all)")
     parser.add_argument("--policies", default=",".join(POLICIES))
     args = parser.parse_args()
     scenario = jaxga.load_scenario(SCENARIO)
@@ -155,9 +156,12 @@ def main() -> None:
     reference = json.loads(REFERENCE.read_text())["policies"]
     settings = sweep_settings({k: v[1] for k, v in PAPER_SWEEPS.items()}, "one-at-a-time", None)
     keys = [setting_key(s, base) for s in settings]
+    if args.settings:
+        chosen = [k for k, key in enumerate(keys) if key in args.settings.split(",")]
+        settings, keys = [settings[k] for k in chosen], [keys[k] for k in chosen]
     earlier = RESULTS / "time_to_target.json"
     kept = json.loads(earlier.read_text())["policies"] if earlier.is_file() else {}
-    out = {"scenario": SCENARIO, "seeds": SEEDS, "settings": keys, "rtol": RTOL,
+    out = {"scenario": SCENARIO, "seeds": SEEDS, "rtol": RTOL,
            "policies": kept}  # a policy measured before is kept
     for policy in args.policies.split(","):
         targets = np.array([reference[policy][k]["cost"] for k in keys])
@@ -166,8 +170,8 @@ def main() -> None:
         rows["OR-Tools"] = ortools_times(policy, settings, targets, args.ortools_limit,
                                          scenario, fm)
         curves = convergence(policy, float(reference[policy]["base"]["cost"]), args.chart_cap,
-                             args.ortools_limit, scenario, fm)
-        out["policies"][policy] = {"targets": targets.tolist(), "cap_s": args.cap,
+                             args.ortools_limit, scenario, fm, args.planners.split(","))
+        out["policies"][policy] = {"settings": keys, "targets": targets.tolist(), "cap_s": args.cap,
                                    "chart_cap_s": args.chart_cap, "planners": rows,
                                    "convergence": curves}
     print(write_result("time_to_target", out))
