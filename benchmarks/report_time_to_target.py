@@ -10,7 +10,7 @@ FIGURES = Path(__file__).parent / "figures"
 
 
 def _seconds(value) -> str:
-    return "not reached" if value is None else f"{value:.1f}"
+    return "not reached" if value is None else f"{value:.2f}"
 
 
 def chart(policy: str, data: dict, path: Path) -> Path:
@@ -32,7 +32,7 @@ def chart(policy: str, data: dict, path: Path) -> Path:
             ax.step(seconds, curve["best"], where="post", color="black", label=planner)
     ax.axhline(target, color="grey", linestyle=":", label=f"best known {target:.4f}")
     ax.set(xscale="log", xlabel="wall time (s): GA run time after compilation; OR-Tools' solve",
-           ylabel="best plan cost (yuan)", ylim=(target * 0.995, target * 1.2),
+           ylabel="best plan cost (yuan)", ylim=(target * 0.9998, target * 1.0025),
            title=f"factory20-open, policy {policy}: best cost against wall time")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)

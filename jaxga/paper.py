@@ -96,12 +96,12 @@ def reproduce(*, scenarios=SCENARIOS, seeds: int = 10, population: int = 300,
         scenario = load_scenario(name)
         fm = flight_map(scenario)
         options = dict(seeds=seeds, population=population, generations=generations,
-                       flight_map=fm, variant="hybrid", descend=False)  # the paper's GA
+                       flight_map=fm, descend=False)  # the paper's GA, as it is
         tables = {
             "compare": compare(scenario, variants=PAPER_VARIANTS, **options, progress=(
                 (lambda variant, name=name: progress(_table5_label(name, variant)))
                 if progress else None)),
-            "sweep": sweep(scenario, values, **options,
+            "sweep": sweep(scenario, values, variant="hybrid", **options,
                            progress=progress(_sweep_label(name)) if progress else None),
             "paper_plan": evaluate(scenario, PAPER_ROUTES, flight_map=fm, with_paths=False),
         }

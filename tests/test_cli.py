@@ -107,14 +107,17 @@ def test_errors_are_one_line(capsys, argv, words):
         assert word in err
 
 
-def test_console_script_version_and_help():
-    """`python -m jaxga.cli --version` prints the version; --help explains the commands."""
-    out = subprocess.run([sys.executable, "-m", "jaxga.cli", "--version"], capture_output=True,
+@pytest.mark.parametrize("module", ["jaxga", "jaxga.cli"])
+def test_python_dash_m_is_the_command(module):
+    """`python -m jaxga` (and `python -m jaxga.cli`) is the jaxga command: --version prints
+    the version; evaluate's --help explains --routes and --plan."""
+    out = subprocess.run([sys.executable, "-m", module, "--version"], capture_output=True,
                          text=True, check=True).stdout
     assert out.strip() == f"jaxga {__version__}"
-    help_text = subprocess.run([sys.executable, "-m", "jaxga.cli", "evaluate", "--help"],
+    help_text = subprocess.run([sys.executable, "-m", module, "evaluate", "--help"],
                                capture_output=True, text=True, check=True).stdout
-    assert "--routes" in help_text and "reference evaluator" in help_text
+    assert "--routes" in help_text and "--plan FILE" in help_text
+    assert "reference evaluator" in help_text
 
 
 GA_SMALL = ["--population", "30", "--generations", "8"]
@@ -191,14 +194,6 @@ def test_generate_writes_a_scenario_that_solves(capsys, tmp_path):
     assert code == 0 and json.loads(out)["best"]["feasible"]
 
 
-def test_python_dash_m_jaxga_is_the_command():
-    """`python -m jaxga` is the jaxga command: its version, and evaluate's --plan in its help."""
-    out = subprocess.run([sys.executable, "-m", "jaxga", "--version"], capture_output=True,
-                         text=True, check=True).stdout
-    assert out.strip() == f"jaxga {__version__}"
-    help_text = subprocess.run([sys.executable, "-m", "jaxga", "evaluate", "--help"],
-                               capture_output=True, text=True, check=True).stdout
-    assert "--plan FILE" in help_text
 
 
 def _no_run(*args, **kwargs):

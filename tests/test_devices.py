@@ -20,14 +20,16 @@ import json, sys, jaxga
 options = json.loads(sys.argv[1])
 if "search" in options:
     options["search"] = jaxga.SearchConfig(**options["search"])
-r = jaxga.solve("factory20-open", seeds=[5, 6, 7], **options)
+r = jaxga.solve("factory20-open", **options)
 print(json.dumps({"devices": __import__("jax").local_device_count(),
                   "tours": r.tours.tolist(), "best": r.best_history.tolist()}))
 """
 RUNS = {
-    "hybrid": {"variant": "hybrid", "population": 30, "generations": 8},
-    "memetic": {"variant": "memetic", "generations": 4,
-                "search": {"population": 6, "children": 4, "max_moves": 20}},
+    "hybrid": {"variant": "hybrid", "seeds": [5, 6, 7], "population": 30, "generations": 8},
+    # the batch shape and options of tests/test_memetic.py's runs: one compilation for both
+    "memetic": {"variant": "memetic", "seeds": [5, 2], "generations": 6, "chunk": 3,
+                "overrides": [{}, {"speed": 1.5}],
+                "search": {"population": 6, "children": 4, "neighbours": 6, "max_moves": 30}},
 }
 
 
@@ -38,7 +40,7 @@ def test_one_device_equals_several(open20, variant):
     options = dict(RUNS[variant])
     if "search" in options:
         options["search"] = SearchConfig(**options["search"])
-    here = solve(open20, seeds=[5, 6, 7], **options)
+    here = solve(open20, **options)
     env = {**os.environ, "JAXGA_HOST_DEVICES": "1"}
     env.pop("XLA_FLAGS", None)
     out = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(RUNS[variant])], env=env,

@@ -14,11 +14,24 @@ from jaxga.solve import solve
 
 SMALL = SearchConfig(population=6, children=4, neighbours=6, max_moves=30)
 RUN = dict(variant="memetic", search=SMALL, generations=6, chunk=3)
+SETTINGS = [{}, {"speed": 1.5}]
 
 
 @pytest.fixture(scope="module")
 def memetic(open20):
-    return solve(open20, seeds=[5, 2], **RUN)
+    return solve(open20, seeds=[5, 2], overrides=SETTINGS, **RUN)
+
+
+def test_memetic_alone_equals_in_a_batch_and_chunking_changes_nothing(memetic, open20):
+    """A memetic run alone equals the same run inside a batch of other seeds and parameters;
+    running its generations as one chunk instead of two changes nothing."""
+    alone = solve(open20, seeds=[2], **RUN)
+    np.testing.assert_array_equal(alone.tours[0], memetic.tours[0, 1])
+    np.testing.assert_array_equal(alone.best_history[0], memetic.best_history[0, 1])
+    whole = solve(open20, seeds=[5, 2], overrides=SETTINGS, **{**RUN, "chunk": 6})
+    np.testing.assert_array_equal(whole.tours, memetic.tours)
+    np.testing.assert_array_equal(whole.best_history, memetic.best_history)
+    assert not np.array_equal(memetic.best_history[0], memetic.best_history[1])
 
 
 def test_memetic_reports_what_the_oracle_scores(memetic):
@@ -27,7 +40,7 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     assert memetic.stages == 1 and memetic.feasible.all()
     np.testing.assert_allclose(memetic.fitness, memetic.cost, rtol=3e-5)
     assert (np.diff(memetic.best_history, axis=-1) <= 0).all()
-    np.testing.assert_array_equal(memetic.best_history[:, -1], memetic.fitness)
+    np.testing.assert_array_equal(memetic.best_history[..., -1], memetic.fitness)
     assert memetic.request["search"] == {**SMALL.__dict__}
     assert memetic.request["population"] == SMALL.population
 
@@ -42,15 +55,17 @@ def test_memetic_resumes_to_the_same_result(memetic, open20, tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        solve(open20, seeds=[5, 2], checkpoint=path, progress=interrupt, **RUN)
-    resumed = solve(open20, seeds=[5, 2], checkpoint=path, resume=True, **RUN)
+        solve(open20, seeds=[5, 2], overrides=SETTINGS, checkpoint=path, progress=interrupt,
+              **RUN)
+    resumed = solve(open20, seeds=[5, 2], overrides=SETTINGS, checkpoint=path, resume=True,
+                    **RUN)
     np.testing.assert_array_equal(resumed.tours, memetic.tours)
     np.testing.assert_array_equal(resumed.best_history, memetic.best_history)
 
 
 def test_a_memetic_warm_start_is_kept(memetic, open20):
     """A memetic run warm-started from a run's best plan never ends above it."""
-    plan = memetic.plan(0)
+    plan = memetic.plan((0, 0))
     warm = solve(open20, seeds=[5, 2], initial=plan, **RUN)
     assert (warm.cost <= plan.cost + 1e-9).all()
 

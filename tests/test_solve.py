@@ -93,7 +93,7 @@ def test_json_document(batch):
 @pytest.mark.parametrize("split,policy", [("greedy", "no_wait"), ("optimal", "flexible")])
 def test_other_variant_split_and_policy_run(open20, split, policy):
     """sga with other splits and policies runs, records the policy and returns complete plans."""
-    r = solve(open20, variant="sga", split=split, policy=policy, seeds=2, **SMALL)
+    r = solve(open20, split=split, policy=policy, seeds=2, **{**SMALL, "variant": "sga"})
     assert r.config.policy == policy and r.plans[0].policy == policy
     assert r.to_json()["config"]["policy"] == policy
     for plan in r.plans:
@@ -164,9 +164,9 @@ def test_list_of_settings(open20):
 def test_variants_share_one_program(open20):
     """hybrid, aga and sga differ in data only: after one of them, the others compile nothing;
     only hybrid starts from NNC tours."""
-    solve(open20, variant="hybrid", seeds=[5], **SMALL)
+    solve(open20, seeds=[5], **SMALL)
     before = lowering_count()
-    runs = {v: solve(open20, variant=v, seeds=[5], **SMALL) for v in ("aga", "sga")}
+    runs = {v: solve(open20, seeds=[5], **{**SMALL, "variant": v}) for v in ("aga", "sga")}
     assert lowering_count() == before
     assert runs["aga"].variant == "aga"
     assert not np.array_equal(runs["aga"].mean_history, runs["sga"].mean_history)

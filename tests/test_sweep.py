@@ -95,13 +95,16 @@ def test_compare_the_variants(capsys, tmp_path, open20):
     assert [r["variant"] for r in rows] == ["hybrid", "aga", "sga"]
     for r in rows:
         assert r["cost"] <= r["median_cost"] <= r["worst_cost"]
-    code = main(["compare", "factory20-open", "--seeds", "2", "--population", "12",
-                 "--generations", "3", "--out", str(tmp_path)])
+    # The memetic program is the one test_memetic.test_cli_memetic compiles: one compilation.
+    code = main(["compare", "factory20-open", "--seeds", "2", "--population", "6",
+                 "--generations", "2", "--out", str(tmp_path)])
     out = capsys.readouterr().out
-    assert code == 0 and "memetic" in out and "sga" in out and "best routes" in out
+    variants = json.loads((tmp_path / "compare.json").read_text())["variants"]
+    assert list(variants) == list(VARIANTS)
+    infeasible = any(v["summary"]["violations"] for v in variants.values())
+    assert code == (3 if infeasible else 0)
+    assert "memetic" in out and "sga" in out and "best routes" in out
     assert_chart(tmp_path / "convergence.png")
-    assert list(json.loads((tmp_path / "compare.json").read_text())["variants"]) == list(
-        VARIANTS)
 
 
 def test_statistics():

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 
 from ..ga.crossover import order_crossover
 from ..ga.decode import split_optimal
-from ..ga.engine import Chunk
+from ..ga.engine import Chunk, advance_with
 from ..ga.instance import Instance
 from ..ga.nnc import nnc_tour
 from ..ga.selection import tournament
@@ -155,17 +155,6 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
 
 def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[MemeticState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all.
-
-    Args:
-        done: () int32 generations already run; the same for every run of a batch, so that
-            under ``vmap`` the stop stays a real branch.
-        length: generations per chunk (static).
-    """
-    def generation(state, index):
-        state = jax.lax.cond(done + index < config.generations,
-                             lambda s: step(s, inst, ga, config), lambda s: s, state)
-        return state, (state.cost.min(), state.cost.mean())
-
-    state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
-    return state, Chunk(best, mean, *best_so_far(state, inst, config))
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all (see
+    :func:`jaxga.ga.engine.advance_with`)."""
+    return advance_with(step, best_so_far, state, done, inst, ga, config, length)
