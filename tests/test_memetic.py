@@ -22,15 +22,13 @@ def memetic(open20):
     return solve(open20, seeds=[5, 2], overrides=SETTINGS, **RUN)
 
 
-def test_memetic_alone_equals_in_a_batch_and_chunking_changes_nothing(memetic, open20):
-    """A memetic run alone equals the same run inside a batch of other seeds and parameters;
-    running its generations as one chunk instead of two changes nothing."""
+def test_memetic_alone_equals_in_a_batch(memetic, open20):
+    """A memetic run alone equals the same run inside a batch of other seeds and parameters
+    (chunks are the GA's loop, ga.engine.advance_with, whose chunking tests/test_solve.py
+    checks; the resume test below crosses a chunk boundary)."""
     alone = solve(open20, seeds=[2], **RUN)
     np.testing.assert_array_equal(alone.tours[0], memetic.tours[0, 1])
     np.testing.assert_array_equal(alone.best_history[0], memetic.best_history[0, 1])
-    whole = solve(open20, seeds=[5, 2], overrides=SETTINGS, **{**RUN, "chunk": 6})
-    np.testing.assert_array_equal(whole.tours, memetic.tours)
-    np.testing.assert_array_equal(whole.best_history, memetic.best_history)
     assert not np.array_equal(memetic.best_history[0], memetic.best_history[1])
 
 
