@@ -46,7 +46,7 @@ def recorded_request(args) -> dict:
     changed = [dest for dest, default in recorded_defaults().items()
                if getattr(args, dest) != default]
     if changed:
-        raise ParameterError(f"--from: repeats the recorded run; drop "
+        raise ParameterError("--from: repeats the recorded run; drop "
                              + ", ".join(flag(dest) for dest in changed))
     try:
         document = json.loads(Path(args.repeat).read_text())
