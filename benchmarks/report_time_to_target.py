@@ -31,8 +31,12 @@ def chart(policy: str, data: dict, path: Path) -> Path:
         elif len(seconds):
             ax.step(seconds, curve["best"], where="post", color="black", label=planner)
     ax.axhline(target, color="grey", linestyle=":", label=f"best known {target:.4f}")
+    # Tall enough for every planner's final median: the differences sit in the last yuan.
+    finals = [c["median"][-1] for c in data["curves"].values()
+              if "median" in c and c["median"] and np.isfinite(c["median"][-1])]
+    top = max([target * 1.0025] + [f + 0.002 * target for f in finals])
     ax.set(xscale="log", xlabel="wall time (s): GA run time after compilation; OR-Tools' solve",
-           ylabel="best plan cost (yuan)", ylim=(target * 0.9998, target * 1.0025),
+           ylabel="best plan cost (yuan)", ylim=(target * 0.9998, top),
            title=f"factory20-open, policy {policy}: best cost against wall time")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
