@@ -169,9 +169,10 @@ def scenario_source(scenario: Scenario) -> str:
 def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settings,
            initial: list[list[list[int]]], arguments: Mapping[str, Any]) -> dict[str, Any]:
     """The JSON-able record of a request: the library version, the scenario's source and
-    fingerprint, every argument of :data:`RECORDED` (``arguments`` holds those not in
-    ``checked``), the GA parameters and, when there is one, the warm start (plans as routes
-    of point ids)."""
+    fingerprint, every argument of :data:`RECORDED` (``arguments`` holds those that
+    ``checked`` does not resolve: seeds, parameters, policy, population, generations and the
+    memetic options come from it), the GA parameters and, when there is one, the warm start
+    (plans as routes of point ids)."""
     recorded_params = (checked.settings[0] if isinstance(overrides, Mapping)
                        and not checked.settings_shape
                        else None if overrides is None else checked.settings)

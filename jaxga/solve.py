@@ -143,9 +143,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
                     scenario.n)
     ga = ga_params if ga_params is not None else variant_ga_params(variant)
     request = requests.record(scenario, checked, ga, overrides, warm_plans, {
-        "variant": variant, "population": population, "generations": generations,
-        "split": split, "tournament": tournament, "generation_gap": generation_gap,
-        "nnc_share": nnc_share, "descend": descend, "descent_attempts": descent_attempts,
+        "variant": variant, "split": split, "tournament": tournament,
+        "generation_gap": generation_gap, "nnc_share": nnc_share, "descend": descend, "descent_attempts": descent_attempts,
         "patience": patience, "time_limit": time_limit})
     batch = Batch.build(fm, config, ga, warm_tours,
                         checked.settings_shape + (len(checked.seeds),), chunk)
