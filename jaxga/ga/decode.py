@@ -87,7 +87,7 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
             opened = open_scan(cands, stops.takeoff[j] - offsets[j], policy)
             scans = _where(fresh[:, None], jax.vmap(lambda _: opened)(slots), scans)
             point = at_candidates(cands, stop, offsets[j], j, inst)
-            scans = _where(active[:, None], jax.vmap(lambda s: accumulate(s, point))(scans), scans)
+            scans = _where(active[:, None], jax.vmap(lambda s: accumulate(s, point, cands))(scans), scans)
         cost = jax.vmap(lambda r, s: route_cost(r, s, cands, inst, policy))(routes, scans)
         before = best[:-1, jnp.maximum(origin, 0)]
         through = before + jnp.where(active, cost, jnp.inf)[None, :]
@@ -134,7 +134,7 @@ def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
 
     def opened(j, stop, point):
         route = extend(empty_route(), stop, inst)
-        scan = accumulate(open_scan(cands, stop.takeoff - offsets[j], policy), point)
+        scan = accumulate(open_scan(cands, stop.takeoff - offsets[j], policy), point, cands)
         return route, scan
 
     def evaluate(j):
@@ -144,7 +144,7 @@ def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
     def step(carry, j):
         route, scan, total, count = carry
         stop, point = evaluate(j)
-        grown, grown_scan = extend(route, stop, inst), accumulate(scan, point)
+        grown, grown_scan = extend(route, stop, inst), accumulate(scan, point, cands)
         keep = is_feasible(grown, grown_scan, cands, inst, policy)
         fresh, fresh_scan = opened(j, stop, point)
         closed = route_cost(route, scan, cands, inst, policy)

@@ -18,8 +18,9 @@ windows, gathered once per tour); its penalised cost is read off when it is clos
   - ``no_wait``: one shift per route (the take-off); least excess outside tolerance, then
     least penalty, then earliest (:class:`TakeoffScan`).
   - ``flexible``: shifts non-decreasing along the route (waiting allowed, never starting
-    before arrival): a dynamic program of prefix minima over the sorted candidates
-    (:class:`StartScan`), exact as in the oracle. A route that fits no tolerance schedule
+    before arrival): a dynamic program of prefix minima over the candidates (each
+    point's least penalty so far at the shifts up to each candidate, :class:`StartScan`),
+    exact as in the oracle. A route that fits no tolerance schedule
     falls back to the ``wait`` schedule.
 """
 
@@ -153,7 +154,7 @@ def battery(route: RouteState, wait, inst: Instance):
 
 
 class Candidates(NamedTuple):
-    """The candidate shifts of a tour, shape (C,) each, C = 5n (sorted under ``flexible``)."""
+    """The candidate shifts of a tour, shape (C,) each, C = 5n, in no particular order."""
 
     shift: jax.Array    # candidate shift d, seconds
     owner: jax.Array    # int32 tour position whose window bound made it (-1: a take-off shift)
@@ -172,9 +173,6 @@ def candidates(stops: Stop, offsets, policy: str) -> Candidates | None:
     shift = jnp.concatenate([(bounds - offsets).ravel(), stops.takeoff - offsets])
     owner = jnp.concatenate([jnp.tile(jnp.arange(n), 4), jnp.full(n, -1)]).astype(jnp.int32)
     bound = jnp.concatenate([bounds.ravel(), jnp.zeros(n, bounds.dtype)])
-    if policy == "flexible":
-        order = jnp.argsort(shift, stable=True)
-        return Candidates(shift[order], owner[order], bound[order])
     return Candidates(shift, owner, bound)
 
 
@@ -213,7 +211,7 @@ class TakeoffScan(NamedTuple):
 
 
 class StartScan(NamedTuple):
-    """``flexible``: the dynamic program of one route over the sorted candidate shifts."""
+    """``flexible``: the dynamic program of one route over the candidate shifts."""
 
     best: jax.Array     # (C,) least penalty of its points so far with the last shift <= d
     first: jax.Array    # (C,) the first point's shift in that (earliest) optimum
@@ -231,29 +229,31 @@ def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
                        flagged=zero)
 
 
-def _prefix_minima(value, first) -> StartScan:
-    """Prefix minima of ``value`` (C,), each with the ``first`` entry of the earliest candidate
-    attaining it. A sequential scan: on XLA's CPU backend it is about three times faster than
-    ``cummin`` plus an arg-min gather, whose log-depth scans allocate at every level."""
-    def step(carry, candidate):
-        least, its_first = carry
-        v, f = candidate
-        lower = v < least
-        carry = (jnp.where(lower, v, least), jnp.where(lower, f, its_first))
-        return carry, carry
+def _prefix_minima(value, first, shift) -> StartScan:
+    """For each candidate, the least ``value`` (C,) over the candidates of shift at most its
+    own, with the ``first`` entry of the earliest candidate attaining it (earliest: least
+    shift, then least index, the order of a stable sort by shift).
 
-    _, (best, firsts) = jax.lax.scan(step, (jnp.asarray(jnp.inf, value.dtype), first[0]),
-                                     (value, first))
-    return StartScan(best=best, first=firsts)
+    ``value`` is a convex function of the shift (a route's least penalty so far plus a
+    point's convex window penalty, infinite outside an interval), so it falls to its least
+    value and rises after it: the minima are the values themselves up to the earliest
+    arg-min and that minimum after it. So the candidates need no sorting, and one reduction
+    replaces a sequential scan over them.
+    """
+    least = value.min()
+    j = jnp.argmin(jnp.where(value == least, shift, jnp.inf))
+    before = (shift < shift[j]) | ((shift == shift[j]) & (jnp.arange(shift.shape[0]) <= j))
+    return StartScan(best=jnp.where(before, value, least),
+                     first=jnp.where(before, first, first[j]))
 
 
-def accumulate(scan, point: PointAtCandidates):
+def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
     """Add a point (evaluated by :func:`at_candidates`) to a route's scan (None: ``wait``)."""
     if scan is None:
         return None
     if isinstance(scan, StartScan):
         value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
-        return _prefix_minima(value, scan.first)
+        return _prefix_minima(value, scan.first, cands.shift)
     return TakeoffScan(excess=scan.excess + point.excess, penalty=scan.penalty + point.penalty,
                        count=scan.count + point.count, flagged=scan.flagged + point.flagged)
 
@@ -278,8 +278,10 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str)
         k = jnp.argmin(jnp.where(cheapest, cands.shift, jnp.inf))
         return WindowTerms(scan.penalty[k], scan.count[k], scan.flagged[k],
                            jnp.zeros((), jnp.float32))
-    optimum = scan.best[-1]
-    k = jnp.argmax(scan.best <= optimum + TIME_TOL * jnp.maximum(1.0, jnp.abs(optimum)))
+    optimum = scan.best.min()
+    # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
+    near = scan.best <= optimum + TIME_TOL * jnp.maximum(1.0, jnp.abs(optimum))
+    k = jnp.argmin(jnp.where(near, cands.shift, jnp.inf))
     waited = cands.shift[k] - scan.first[k]
     pick = lambda a, b: jnp.where(route.fits_tolerance, a, b)  # noqa: E731
     zero = jnp.zeros((), jnp.float32)

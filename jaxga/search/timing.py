@@ -25,9 +25,9 @@ def route_stops(route: jax.Array, inst: Instance) -> timing.Stop:
     return timing.stops_from(previous, route, inst)
 
 
-def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array,
-                     policy: str) -> timing.Candidates:
-    """The route's own candidate shifts, shape (4 L + 1,), sorted under ``flexible``.
+def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array
+                     ) -> timing.Candidates:
+    """The route's own candidate shifts, shape (4 L + 1,).
 
     The candidates of empty slots (position >= ``size``) become copies of the take-off-at-0
     candidate: a duplicate of a candidate changes neither schedule (ties go to the earliest
@@ -42,9 +42,6 @@ def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array,
                              jnp.zeros(1, offsets.dtype)])
     bound = jnp.concatenate([jnp.where(real, bounds.ravel(), 0.0), jnp.zeros(1, offsets.dtype)])
     owner = jnp.concatenate([jnp.where(real, owner, -1), jnp.full(1, -1, jnp.int32)])
-    if policy == "flexible":
-        order = jnp.argsort(shift, stable=True)
-        return timing.Candidates(shift[order], owner[order], bound[order])
     return timing.Candidates(shift, owner, bound)
 
 
@@ -68,7 +65,7 @@ def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
         cands = scan = None
     else:
         offsets = timing.no_wait_offsets(stops)
-        cands = route_candidates(stops, offsets, size, policy)
+        cands = route_candidates(stops, offsets, size)
         scan = timing.open_scan(cands, jnp.zeros((), jnp.float32), policy)
 
     def step(carry, x):
@@ -78,7 +75,7 @@ def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
         state = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown, state)
         if scan is not None:
             point = timing.at_candidates(cands, stop, x[3], position, inst)
-            grown_scan = timing.accumulate(scan, point)
+            grown_scan = timing.accumulate(scan, point, cands)
             scan = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown_scan, scan)
         return (state, scan), None
 
