@@ -44,7 +44,10 @@ def _take(tree, j):
 
 
 def _where(mask, a, b):
-    return jax.tree.map(lambda x, y: jnp.where(mask, x, y), a, b)
+    """``a`` where ``mask`` (leading axes of every leaf), else ``b``."""
+    def pick(x, y):
+        return jnp.where(mask.reshape(mask.shape + (1,) * (x.ndim - mask.ndim)), x, y)
+    return jax.tree.map(pick, a, b)
 
 
 def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
@@ -85,9 +88,10 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
         routes = _where(active, jax.vmap(lambda r: extend(r, stop, inst))(routes), routes)
         if scans is not None:
             opened = open_scan(cands, stops.takeoff[j] - offsets[j], policy)
-            scans = _where(fresh[:, None], jax.vmap(lambda _: opened)(slots), scans)
+            scans = _where(fresh, jax.vmap(lambda _: opened)(slots), scans)
             point = at_candidates(cands, stop, offsets[j], j, inst)
-            scans = _where(active[:, None], jax.vmap(lambda s: accumulate(s, point, cands))(scans), scans)
+            scans = _where(active, jax.vmap(lambda s: accumulate(s, point, cands))(scans),
+                           scans)
         cost = jax.vmap(lambda r, s: route_cost(r, s, cands, inst, policy))(routes, scans)
         before = best[:-1, jnp.maximum(origin, 0)]
         through = before + jnp.where(active, cost, jnp.inf)[None, :]

@@ -213,8 +213,8 @@ class TakeoffScan(NamedTuple):
 class StartScan(NamedTuple):
     """``flexible``: the dynamic program of one route over the candidate shifts."""
 
-    best: jax.Array     # (C,) least penalty of its points so far with the last shift <= d
-    first: jax.Array    # (C,) the first point's shift in that (earliest) optimum
+    best: jax.Array      # (C,) least penalty of its points so far with the last shift <= d
+    earliest: jax.Array  # () least, over its points so far, of each one's earliest best shift
 
 
 def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
@@ -223,16 +223,17 @@ def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
         return None
     valid = cands.shift >= takeoff_shift
     if policy == "flexible":
-        return StartScan(best=jnp.where(valid, 0.0, jnp.inf), first=cands.shift)
+        return StartScan(best=jnp.where(valid, 0.0, jnp.inf),
+                         earliest=jnp.full((), jnp.inf, cands.shift.dtype))
     zero = jnp.zeros_like(cands.shift)
     return TakeoffScan(excess=jnp.where(valid, 0.0, jnp.inf), penalty=zero, count=zero,
                        flagged=zero)
 
 
-def _prefix_minima(value, first, shift) -> StartScan:
+def _prefix_minima(value, shift):
     """For each candidate, the least ``value`` (C,) over the candidates of shift at most its
-    own, with the ``first`` entry of the earliest candidate attaining it (earliest: least
-    shift, then least index, the order of a stable sort by shift).
+    own; and the earliest shift attaining the least value overall (earliest: least shift,
+    then least index, the order of a stable sort by shift).
 
     ``value`` is a convex function of the shift (a route's least penalty so far plus a
     point's convex window penalty, infinite outside an interval), so it falls to its least
@@ -243,8 +244,7 @@ def _prefix_minima(value, first, shift) -> StartScan:
     least = value.min()
     j = jnp.argmin(jnp.where(value == least, shift, jnp.inf))
     before = (shift < shift[j]) | ((shift == shift[j]) & (jnp.arange(shift.shape[0]) <= j))
-    return StartScan(best=jnp.where(before, value, least),
-                     first=jnp.where(before, first, first[j]))
+    return jnp.where(before, value, least), shift[j]
 
 
 def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
@@ -253,7 +253,8 @@ def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
         return None
     if isinstance(scan, StartScan):
         value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
-        return _prefix_minima(value, scan.first, cands.shift)
+        best, earliest = _prefix_minima(value, cands.shift)
+        return StartScan(best=best, earliest=jnp.minimum(scan.earliest, earliest))
     return TakeoffScan(excess=scan.excess + point.excess, penalty=scan.penalty + point.penalty,
                        count=scan.count + point.count, flagged=scan.flagged + point.flagged)
 
@@ -282,7 +283,11 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str)
     # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
     near = scan.best <= optimum + TIME_TOL * jnp.maximum(1.0, jnp.abs(optimum))
     k = jnp.argmin(jnp.where(near, cands.shift, jnp.inf))
-    waited = cands.shift[k] - scan.first[k]
+    # The earliest optimal schedule backwards: the last start at shift[k], each earlier one
+    # at the least of its own earliest best shift and the next one's (the values are convex),
+    # so the first at min(earliest, shift[k]); the UAV hovers for the difference.
+    last = cands.shift[k]
+    waited = last - jnp.minimum(scan.earliest, last)
     pick = lambda a, b: jnp.where(route.fits_tolerance, a, b)  # noqa: E731
     zero = jnp.zeros((), jnp.float32)
     return WindowTerms(pick(optimum, route.penalty), pick(zero, route.count),
