@@ -46,7 +46,8 @@ POLICIES = ("wait", "flexible")
 SEEDS = 10
 RTOL = 1e-5
 PLANNERS = {  # name: solve options
-    "memetic": {"variant": "memetic"},
+    # Up to the cap, whatever the default generations and patience.
+    "memetic": {"variant": "memetic", "generations": 100_000, "patience": 100_000},
     "hybrid + descent": {"variant": "hybrid", "descend": True},
     "hybrid": {"variant": "hybrid", "descend": False},
 }

@@ -102,6 +102,14 @@ def _positive_or_none(name: str, value: float | None) -> None:
 
 GA_POPULATION, GA_GENERATIONS = 300, 200  # the paper's NIND and MAXGEN
 MEMETIC_GENERATIONS = 50  # each makes SearchConfig.children educated children
+MEMETIC_PATIENCE = 10  # generations without a better plan in any run before memetic stops
+
+
+def default_patience(variant: str, patience: int | None) -> int | None:
+    """The stopping patience of a request: ``memetic`` stops once no run's best improved for
+    :data:`MEMETIC_PATIENCE` generations unless ``patience`` says otherwise; the paper's
+    variants run all their generations unless it is given."""
+    return MEMETIC_PATIENCE if variant == "memetic" and patience is None else patience
 
 
 def engine_options(variant: str, population: int | None, generations: int | None,

@@ -85,7 +85,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         time_limit: stop after the chunk during which this many seconds of GA have passed
             (``stop.MaxRuntime``).
         patience: stop a stage once no run's best has improved for this many generations
-            (``stop.NoImprovement``).
+            (``stop.NoImprovement``; default: none, ``memetic``: 10, checked after each
+            chunk; give ``generations`` or more to run them all).
         stop: further stopping criteria (:mod:`jaxga.stop`, e.g. ``TargetCost(302.2325) |
             MaxRuntime(60)``), checked after every chunk.
         descend: fleet descent (:mod:`jaxga.descent`) for the paper's variants: after the
@@ -126,6 +127,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         overrides = params
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
+    patience = requests.default_patience(variant, patience)
     checked = requests.check(
         scenario, variant=variant, seeds=seeds, seed_start=seed_start, overrides=overrides,
         population=population, generations=generations, split=split, policy=policy,

@@ -9,6 +9,7 @@ import pytest
 
 from jaxga.cli import main
 from jaxga.errors import JaxgaError
+from jaxga.request import MEMETIC_PATIENCE, default_patience
 from jaxga.search.config import SearchConfig
 from jaxga.solve import solve
 
@@ -41,6 +42,9 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     np.testing.assert_array_equal(memetic.best_history[..., -1], memetic.fitness)
     assert memetic.request["search"] == {**SMALL.__dict__}
     assert memetic.request["population"] == SMALL.population
+    # memetic stops on a stall by default; the paper's variants run all their generations.
+    assert memetic.request["patience"] == MEMETIC_PATIENCE
+    assert default_patience("memetic", 3) == 3 and default_patience("hybrid", None) is None
 
 
 def test_memetic_resumes_to_the_same_result(memetic, open20, tmp_path):
