@@ -232,19 +232,18 @@ def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
 
 def _prefix_minima(value, shift):
     """For each candidate, the least ``value`` (C,) over the candidates of shift at most its
-    own; and the earliest shift attaining the least value overall (earliest: least shift,
-    then least index, the order of a stable sort by shift).
+    own; and the least shift attaining the least value overall.
 
     ``value`` is a convex function of the shift (a route's least penalty so far plus a
     point's convex window penalty, infinite outside an interval), so it falls to its least
     value and rises after it: the minima are the values themselves up to the earliest
-    arg-min and that minimum after it. So the candidates need no sorting, and one reduction
-    replaces a sequential scan over them.
+    arg-min and that minimum after it. So the candidates need no sorting, and two reductions
+    replace a sequential scan over them. (Candidates of equal shift have equal values up to
+    a rounding, which is all that may tell which of them counts.)
     """
     least = value.min()
-    j = jnp.argmin(jnp.where(value == least, shift, jnp.inf))
-    before = (shift < shift[j]) | ((shift == shift[j]) & (jnp.arange(shift.shape[0]) <= j))
-    return jnp.where(before, value, least), shift[j]
+    earliest = jnp.where(value == least, shift, jnp.inf).min()
+    return jnp.where(shift <= earliest, value, least), earliest
 
 
 def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
