@@ -105,7 +105,8 @@ def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAStat
     mutated = jax.vmap(swap_mutation)(jax.random.split(k_mutate, config.offspring), children)
     children = jnp.where(mutate[:, None], mutated, children)
 
-    elite = jnp.argsort(state.cost, stable=True)[: config.elites]
+    # top-k ranks equal costs by index, as a stable sort would, at a fraction of its time.
+    elite = jax.lax.top_k(-state.cost, config.elites)[1]
     return GAState(
         population=jnp.concatenate([state.population[elite], children]),
         cost=jnp.concatenate([state.cost[elite], _fitness(children, inst, config)]),
