@@ -58,13 +58,34 @@ def throughput_section(doc: dict) -> list[str]:
         "is one decoded individual with the selection, crossover and mutation that made it; "
         "compile time is that of a fresh process without the persistent cache.",
         "",
-        "| policy | split | runs (B) | host devices | evaluations/s | run (s) | compile (s) |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for c in doc["cases"]:
+    current = [c for c in doc["cases"] if c.get("code", "current") == "current"]
+    before = {_case(c): c for c in doc["cases"] if c.get("code") == "baseline"}
+    if not before:
+        lines += ["| policy | split | runs (B) | host devices | evaluations/s | run (s) | "
+                  "compile (s) |", "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+        lines += [f"| {c['policy']} | {c['split']} | {c['runs']} | {c['devices']} | "
+                  f"{c['evaluations_per_s']:,.0f} | {c['run_s']:.2f} | {c['compile_s']:.1f} |"
+                  for c in current]
+        return lines
+    revisions = doc.get("revisions", {})
+    lines += [f"Before (`{revisions.get('baseline', '?')}`) and after "
+              f"(`{revisions.get('current', '?')}`), measured one after the other in the same "
+              "run.", "",
+              "| policy | split | runs (B) | host devices | evaluations/s before | after | "
+              "ratio | compile (s) before | after |",
+              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for c in current:
+        b = before[_case(c)]
         lines.append(f"| {c['policy']} | {c['split']} | {c['runs']} | {c['devices']} | "
-                     f"{c['evaluations_per_s']:,.0f} | {c['run_s']:.2f} | {c['compile_s']:.1f} |")
+                     f"{b['evaluations_per_s']:,.0f} | {c['evaluations_per_s']:,.0f} | "
+                     f"{c['evaluations_per_s'] / b['evaluations_per_s']:.1f}x | "
+                     f"{b['compile_s']:.1f} | {c['compile_s']:.1f} |")
     return lines
+
+
+def _case(c: dict) -> tuple:
+    return c["policy"], c["split"], c["runs"], c["devices"]
 
 
 def _load(doc: dict) -> str:
@@ -405,7 +426,7 @@ def targets_section(docs: dict[str, dict]) -> list[str]:
     """The engine's speed targets against the figures measured, and what bounds them."""
     if not {"throughput", "peers", "profile_step"} <= docs.keys():
         return []
-    cases = docs["throughput"]["cases"]
+    cases = [c for c in docs["throughput"]["cases"] if c.get("code", "current") == "current"]
     most = max(c["devices"] for c in cases)
 
     def speed(split: str) -> dict:

@@ -4,7 +4,9 @@ An evaluation is one decoded individual, with the selection, crossover and mutat
 it. Measured for batches of B = 1, 10 and 160 runs, each split, policies ``wait`` and
 ``flexible``, with compile time apart from run time, once on one XLA host device and once on
 one per core (each in its own process, as the device count is fixed at JAX's start).
-Run: ``python benchmarks/throughput.py [--generations G]``.
+With ``--baseline CHECKOUT``, the jaxga package of another checkout (e.g. a git worktree of
+an earlier commit) is measured in the same run, first, for before/after ratios.
+Run: ``python benchmarks/throughput.py [--generations G] [--baseline CHECKOUT]``.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 CASES = [("wait", "optimal", 1), ("wait", "optimal", 10), ("wait", "optimal", 160),
          ("wait", "greedy", 1), ("wait", "greedy", 10), ("wait", "greedy", 160),
@@ -47,6 +50,9 @@ def measure(generations: int) -> list[dict]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--generations", type=int, default=20)
+    parser.add_argument("--baseline", metavar="CHECKOUT",
+                        help="also measure the jaxga package of this checkout's root folder, "
+                             "first, in the same run")
     parser.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.inner:
@@ -54,16 +60,24 @@ def main() -> None:
         return
     from common import write_result
 
-    results = []
-    for devices in ("1", str(min(os.cpu_count() or 1, 8))):
-        env = {**os.environ, "JAXGA_HOST_DEVICES": devices, "JAXGA_CACHE_DIR":
-               os.environ.get("JAXGA_CACHE_DIR", os.path.expanduser("~/.cache/jaxga"))}
-        out = subprocess.run([sys.executable, __file__, "--inner", "--generations",
-                              str(args.generations)], env=env, check=True,
-                             capture_output=True, text=True)
-        results += json.loads(out.stdout)
+    root = Path(__file__).resolve().parent.parent
+    codes = [("baseline", Path(args.baseline).resolve())] if args.baseline else []
+    results, revisions = [], {}
+    for code, checkout in codes + [("current", root)]:
+        revisions[code] = subprocess.run(["git", "-C", str(checkout), "rev-parse", "--short",
+                                          "HEAD"], capture_output=True, text=True).stdout.strip()
+        for devices in ("1", str(min(os.cpu_count() or 1, 8))):
+            env = {**os.environ, "JAXGA_HOST_DEVICES": devices,
+                   "PYTHONPATH": os.pathsep.join([str(checkout), os.environ.get("PYTHONPATH", "")]),
+                   "JAXGA_CACHE_DIR": os.environ.get("JAXGA_CACHE_DIR",
+                                                     os.path.expanduser("~/.cache/jaxga"))}
+            out = subprocess.run([sys.executable, __file__, "--inner", "--generations",
+                                  str(args.generations)], env=env, check=True,
+                                 capture_output=True, text=True)
+            results += [{**case, "code": code} for case in json.loads(out.stdout)]
     path = write_result("throughput", {"scenario": "factory20-open", "population": 300,
-                                       "generations": args.generations, "cases": results})
+                                       "generations": args.generations, "revisions": revisions,
+                                       "cases": results})
     print(f"wrote {path}")
 
 

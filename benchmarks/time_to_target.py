@@ -166,12 +166,18 @@ def main() -> None:
            "policies": kept}  # a policy measured before is kept
     for policy in args.policies.split(","):
         targets = np.array([reference[policy][k]["cost"] for k in keys])
-        rows = {planner: study(planner, policy, settings, targets, args.cap)
-                for planner in args.planners.split(",")}
+        # Planners measured before on the same settings are kept beside the new ones.
+        before = kept.get(policy, {})
+        same = before.get("settings") == keys
+        rows = dict(before["planners"]) if same else {}
+        rows.update({planner: study(planner, policy, settings, targets, args.cap)
+                     for planner in args.planners.split(",")})
         rows["OR-Tools"] = ortools_times(policy, settings, targets, args.ortools_limit,
                                          scenario, fm)
         curves = convergence(policy, float(reference[policy]["base"]["cost"]), args.chart_cap,
                              args.ortools_limit, scenario, fm, args.planners.split(","))
+        if same:
+            curves["curves"] = {**before["convergence"]["curves"], **curves["curves"]}
         out["policies"][policy] = {"settings": keys, "targets": targets.tolist(), "cap_s": args.cap,
                                    "chart_cap_s": args.chart_cap, "planners": rows,
                                    "convergence": curves}
