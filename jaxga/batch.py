@@ -170,6 +170,10 @@ class Batch:
         clock = time.perf_counter()
         state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
         seconds = agreed_seconds(time.perf_counter() - clock)
+        if self.across is not None:
+            # A field the start program makes alike in every run (a zero counter) may come
+            # out replicated; the chunks' program takes every field laid over the runs.
+            state = put(state, self.across)
         rows = [fetch(x)[: self.runs] for x in (best0, mean0, tour, starts, cost)]
         return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
 

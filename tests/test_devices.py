@@ -29,7 +29,8 @@ RUNS = {
     # the batch shape and options of tests/test_memetic.py's runs: one compilation for both
     "memetic": {"variant": "memetic", "seeds": [5, 2], "generations": 6, "chunk": 3,
                 "overrides": [{}, {"speed": 1.5}],
-                "search": {"population": 6, "children": 4, "neighbours": 6, "max_moves": 30}},
+                "search": {"population": 6, "children": 4, "neighbours": 6, "max_moves": 30,
+                           "restart": 2}},
 }
 
 

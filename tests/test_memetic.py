@@ -13,7 +13,8 @@ from jaxga.request import MEMETIC_PATIENCE, default_patience
 from jaxga.search.config import SearchConfig
 from jaxga.solve import solve
 
-SMALL = SearchConfig(population=6, children=4, neighbours=6, max_moves=30)
+# restart 2: the runs restart within their 6 generations, so every test below crosses one.
+SMALL = SearchConfig(population=6, children=4, neighbours=6, max_moves=30, restart=2)
 RUN = dict(variant="memetic", search=SMALL, generations=6, chunk=3)
 SETTINGS = [{}, {"speed": 1.5}]
 

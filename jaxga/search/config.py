@@ -35,6 +35,9 @@ class SearchConfig:
             the earliest start each tolerance window allows and so rank moves poorly: on
             factory20-open under ``flexible`` the improving moves out of the 208.61 trap
             rank near 20th of ~100 by estimate.
+        restart: generations without a better best after which a run's population restarts
+            from fresh tours and its best solution (HGS's restart: a population of local
+            optima that stalls has converged; None: never).
     """
 
     population: int = 16
@@ -46,6 +49,7 @@ class SearchConfig:
     screen: int | None = 8
     wide: int | None = None
     wide_flexible: int | None = 32
+    restart: int | None = 10
 
     def __post_init__(self):
         def whole(x, least):
@@ -67,6 +71,8 @@ class SearchConfig:
              "None or a whole number >= 1"),
             ("wide_flexible", self.wide_flexible,
              self.wide_flexible is None or whole(self.wide_flexible, 1),
+             "None or a whole number >= 1"),
+            ("restart", self.restart, self.restart is None or whole(self.restart, 1),
              "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:

@@ -7,7 +7,8 @@ child split and educated, then survivor selection by HGS's biased fitness: the r
 individual's penalised cost plus, weighted by the share of non-elite survivors, the rank of
 its diversity (its mean broken-pairs distance to its closest others), so that clones and
 near-clones of good solutions give way to different ones (Vidal et al. 2012, section 3.4;
-the best solution always survives). A solution is
+the best solution always survives). A run whose best stalls for ``search.restart``
+generations restarts from fresh educated tours and its best. A solution is
 kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
 
 The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``,
@@ -47,6 +48,7 @@ class MemeticState:
     population: jax.Array  # (N, n) int32 giant tours, permutations of 0..n-1
     routes: jax.Array      # (N, R, L) int32 each tour's routes (node indices, 0: empty)
     cost: jax.Array        # (N,) float32 penalised cost of each solution, yuan
+    stalled: jax.Array     # () int32 generations since the best cost last fell (or a restart)
     key: jax.Array         # PRNG key of the next generation
 
 
@@ -71,25 +73,32 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     return jax.vmap(one)(tours)
 
 
-def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
-         initial: jax.Array | None = None) -> MemeticState:
-    """Generation 0: random tours, the first ``search.seeded()`` NNC-built when ``ga.nnc_init``
-    (the first the plain rule, the others randomised), the warm-start tours ``initial``
-    (M, n) int32, if any, in the last M places; all educated."""
-    search = config.search
-    k_nnc, k_random, k_next = jax.random.split(key, 3)
-    n, size = inst.n, search.population
-    tours = jax.vmap(lambda k: jax.random.permutation(k, n).astype(jnp.int32))(
-        jax.random.split(k_random, size))
-    seeded = search.seeded()
+def starting_tours(k_nnc: jax.Array, k_random: jax.Array, inst: Instance, ga: GAParams,
+                   policy: str, count: int, seeded: int) -> jax.Array:
+    """``count`` random tours (count, n), the first ``seeded`` NNC-built when ``ga.nnc_init``
+    (the first the plain rule, the others randomised)."""
+    tours = jax.vmap(lambda k: jax.random.permutation(k, inst.n).astype(jnp.int32))(
+        jax.random.split(k_random, count))
     if seeded:
-        built = jax.vmap(lambda k, r: nnc_tour(k, inst, ga, config.policy, r))(
+        built = jax.vmap(lambda k, r: nnc_tour(k, inst, ga, policy, r))(
             jax.random.split(k_nnc, seeded), jnp.arange(seeded) > 0)
         tours = tours.at[:seeded].set(jnp.where(ga.nnc_init, built, tours[:seeded]))
+    return tours
+
+
+def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
+         initial: jax.Array | None = None) -> MemeticState:
+    """Generation 0: :func:`starting_tours` (``search.seeded()`` of them NNC-built), the
+    warm-start tours ``initial`` (M, n) int32, if any, in the last M places; all educated."""
+    search = config.search
+    k_nnc, k_random, k_next = jax.random.split(key, 3)
+    size = search.population
+    tours = starting_tours(k_nnc, k_random, inst, ga, config.policy, size, search.seeded())
     if initial is not None and initial.shape[0]:
         tours = tours.at[size - initial.shape[0]:].set(initial)
     tours, routes, cost = educate(tours, inst, config, search)
-    return MemeticState(population=tours, routes=routes, cost=cost, key=k_next)
+    return MemeticState(population=tours, routes=routes, cost=cost,
+                        stalled=jnp.zeros((), jnp.int32), key=k_next)
 
 
 def successors(routes: jax.Array, n: int) -> jax.Array:
@@ -125,23 +134,42 @@ def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
     return jnp.argsort(biased, stable=True)[:size]
 
 
+def candidate_cost(population_cost: jax.Array, children_cost: jax.Array,
+                   restart: jax.Array) -> jax.Array:
+    """(N + C,) the costs survivor selection ranks the population (N,) and its children (C,)
+    by: their own, except on a restart, when every member of the population but its best
+    ranks last (infinite), so that it survives only if the children are too few."""
+    merged = jnp.concatenate([population_cost, children_cost])
+    index = jnp.arange(merged.shape[0])
+    dropped = restart & (index < population_cost.shape[0]) & (index != jnp.argmin(population_cost))
+    return jnp.where(dropped, jnp.inf, merged)
+
+
 def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config) -> MemeticState:
-    """One generation."""
-    del ga  # the memetic generation has no rates: every child is crossed and educated
+    """One generation. A run whose best has not improved for ``search.restart`` generations
+    restarts instead: its children are fresh :func:`starting_tours`, and only they and the
+    best solution may survive (HGS's restart; under ``vmap`` both kinds of children cost the
+    same, so the fresh ones replace the OX children rather than add to them)."""
     search = config.search
-    key, k_select, k_cross = jax.random.split(state.key, 3)
+    key, k_select, k_cross, k_nnc, k_random = jax.random.split(state.key, 5)
     parents = tournament(k_select, state.cost, 2 * search.children, 2).reshape(-1, 2)
     children = jax.vmap(order_crossover)(jax.random.split(k_cross, search.children),
                                          state.population[parents[:, 0]],
                                          state.population[parents[:, 1]])
+    restart = jnp.zeros((), bool) if search.restart is None else state.stalled >= search.restart
+    if search.restart is not None:
+        fresh = starting_tours(k_nnc, k_random, inst, ga, config.policy, search.children,
+                               min(search.seeded(), search.children))
+        children = jnp.where(restart, fresh, children)
     tours, routes, cost = educate(children, inst, config, search)
-    merged = MemeticState(population=jnp.concatenate([state.population, tours]),
-                          routes=jnp.concatenate([state.routes, routes]),
-                          cost=jnp.concatenate([state.cost, cost]), key=key)
-    succ = jax.vmap(lambda r: successors(r, inst.n))(merged.routes)
-    keep = survivors(merged.cost, succ, search.population)
-    return merged.replace(population=merged.population[keep], routes=merged.routes[keep],
-                          cost=merged.cost[keep])
+    merged_cost = jnp.concatenate([state.cost, cost])
+    merged_routes = jnp.concatenate([state.routes, routes])
+    succ = jax.vmap(lambda r: successors(r, inst.n))(merged_routes)
+    keep = survivors(candidate_cost(state.cost, cost, restart), succ, search.population)
+    improved = cost.min() < state.cost.min()
+    return MemeticState(population=jnp.concatenate([state.population, tours])[keep],
+                        routes=merged_routes[keep], cost=merged_cost[keep],
+                        stalled=jnp.where(improved | restart, 0, state.stalled + 1), key=key)
 
 
 def best_so_far(state: MemeticState, inst: Instance, config: Config):

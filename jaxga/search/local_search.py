@@ -2,8 +2,9 @@
 
 An iteration looks at every move of every point with its granular neighbours
 (:mod:`jaxga.search.moves`), prices them, and applies the best one when it lowers the
-penalised cost by more than a relative :data:`EPSILON`; the search stops at a local optimum
-or after ``max_moves`` moves (``lax.while_loop``).
+penalised cost by more than a relative :data:`EPSILON`, then also the best move on other
+routes when it still lowers the cost; the search stops at a local optimum or after
+``max_moves`` moves (``lax.while_loop``).
 
 Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each move family
 is first ranked by the constant-time estimate of :mod:`jaxga.search.screen` and only its
@@ -91,20 +92,41 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
 
 
-def _step(carry, inst: Instance, near, policy: str, max_routes: int, screen: int | None):
-    """One iteration: price the candidate moves, apply the best when it improves."""
+def _apply(routes, costs, priced: moves.Priced, m):
+    """The solution (R, L) and its route costs (R,) after priced move ``m``."""
+    ra, rb = priced.rows[m, 0], priced.rows[m, 1]
+    # Inside one route both rows are the same and carry the same new route.
+    return (routes.at[ra].set(priced.routes[m, 0]).at[rb].set(priced.routes[m, 1]),
+            costs.at[ra].set(priced.costs[m, 0]).at[rb].set(priced.costs[m, 1]))
+
+
+def _step(carry, inst: Instance, near, policy: str, max_routes: int, max_moves: int,
+          screen: int | None):
+    """One iteration: price the candidate moves, apply the best when it improves, and then
+    the best move on other routes when the solution still improves with it. Each route
+    keeps its exact cost (the two moves change different rows), so the second only saves an
+    iteration: under ``vmap`` every child waits for the one that needs the most iterations."""
     routes, costs, applied, _ = carry
     priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes, screen),
                          inst, policy, max_routes)
+
+    def total(c, r):
+        return total_cost(c, (lengths(r) > 0).sum(), inst)
+
+    slack = EPSILON * jnp.maximum(jnp.abs(total(costs, routes)), 1.0)
     best = jnp.argmax(priced.gain)
-    total = total_cost(costs, (lengths(routes) > 0).sum(), inst)
-    better = priced.gain[best] > EPSILON * jnp.maximum(jnp.abs(total), 1.0)
-    ra, rb = priced.rows[best, 0], priced.rows[best, 1]
-    # Inside one route both rows are the same and carry the same new route.
-    new_routes = routes.at[ra].set(priced.routes[best, 0]).at[rb].set(priced.routes[best, 1])
-    new_costs = costs.at[ra].set(priced.costs[best, 0]).at[rb].set(priced.costs[best, 1])
-    return _Carry(jnp.where(better, new_routes, routes), jnp.where(better, new_costs, costs),
-                  applied + better, better)
+    better = priced.gain[best] > slack
+    once_routes, once_costs = _apply(routes, costs, priced, best)
+    clash = (priced.rows == priced.rows[best, 0]) | (priced.rows == priced.rows[best, 1])
+    apart = jnp.where(clash.any(axis=1), -jnp.inf, priced.gain)
+    other = jnp.argmax(apart)
+    twice_routes, twice_costs = _apply(once_routes, once_costs, priced, other)
+    also = (better & (applied + 1 < max_moves) & (apart[other] > slack)
+            & (total(twice_costs, twice_routes) < total(once_costs, once_routes) - slack)
+            & ((lengths(twice_routes) > 0).sum() <= max_routes))
+    routes = jnp.where(also, twice_routes, jnp.where(better, once_routes, routes))
+    costs = jnp.where(also, twice_costs, jnp.where(better, once_costs, costs))
+    return _Carry(routes, costs, applied + better + also, better)
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
@@ -131,7 +153,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
             iteration).
     """
     step = functools.partial(_step, inst=inst, near=near, policy=policy,
-                             max_routes=max_routes)
+                             max_routes=max_routes, max_moves=max_moves)
 
     def narrow(carry):
         return jax.lax.while_loop(lambda c: c[3] & (c[2] < max_moves),
