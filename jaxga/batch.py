@@ -74,15 +74,16 @@ def _state_arrays(state, runs: int) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _program(function, static: dict, args):
-    """``function`` compiled for these static arguments and argument shapes, on first use;
-    with the bytes it needs on all local devices."""
+def _program(function, static: dict, args, out_shardings=None):
+    """``function`` compiled for these static arguments and argument shapes (and, if given,
+    the sharding of every output), on first use; with the bytes it needs on all local
+    devices."""
     global _lowerings
     signature = (function.__name__, tuple(sorted(static.items())), jax.tree.structure(args),
-                 tuple((x.shape, str(x.dtype)) for x in jax.tree.leaves(args)))
+                 tuple((x.shape, str(x.dtype)) for x in jax.tree.leaves(args)), out_shardings)
     if signature not in _compiled_programs:
         _lowerings += 1
-        jitted = jax.jit(function, static_argnames=tuple(static))
+        jitted = jax.jit(function, static_argnames=tuple(static), out_shardings=out_shardings)
         compiled = jitted.lower(*args, **static).compile()
         _compiled_programs[signature] = compiled, program_bytes(compiled, jax.local_device_count())
     return _compiled_programs[signature]
@@ -144,10 +145,10 @@ class Batch:
         return cls(fm, distances, ga, initial, config, batch_shape, runs, padded, across, replicated,
                    min(chunk, max(config.generations, 1)))
 
-    def _program(self, function, static: dict, args):
+    def _program(self, function, static: dict, args, out_shardings=None):
         """The compiled program, refused when the machine lacks the memory it needs."""
         clock = time.perf_counter()
-        program, needed = _program(function, static, args)
+        program, needed = _program(function, static, args, out_shardings)
         self.compile_s += time.perf_counter() - clock
         if needed > self.memory_bytes and jax.default_backend() == "cpu":
             # Host devices share the machine's memory; checked once per program, before it
@@ -166,14 +167,12 @@ class Batch:
         """Generation 0 of every run: (state, best, mean, tour, starts, cost)."""
         initial = self.initial if warm else self.initial[:0]
         args = (keys, self.distances, batched, self.ga, initial)
-        start = self._program(_start_batch, {"config": self.config}, args)
+        # Every output laid over the runs: a field alike in every run (a zero counter) could
+        # otherwise come out replicated, and the chunks' program takes it laid over the runs.
+        start = self._program(_start_batch, {"config": self.config}, args, self.across)
         clock = time.perf_counter()
         state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
         seconds = agreed_seconds(time.perf_counter() - clock)
-        if self.across is not None:
-            # A field the start program makes alike in every run (a zero counter) may come
-            # out replicated; the chunks' program takes every field laid over the runs.
-            state = put(state, self.across)
         rows = [fetch(x)[: self.runs] for x in (best0, mean0, tour, starts, cost)]
         return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
 
