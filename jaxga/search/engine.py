@@ -156,8 +156,9 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config) -> M
     children = jax.vmap(order_crossover)(jax.random.split(k_cross, search.children),
                                          state.population[parents[:, 0]],
                                          state.population[parents[:, 1]])
-    restart = jnp.zeros((), bool) if search.restart is None else state.stalled >= search.restart
+    restart = jnp.zeros((), bool)
     if search.restart is not None:
+        restart = state.stalled >= search.restart
         fresh = starting_tours(k_nnc, k_random, inst, ga, config.policy, search.children,
                                min(search.seeded(), search.children))
         children = jnp.where(restart, fresh, children)
