@@ -14,6 +14,7 @@ import pytest
 from jaxga.search.config import SearchConfig
 
 from jaxga.solve import solve
+from tests.conftest import one_device_env
 
 SCRIPT = """
 import json, sys, jaxga
@@ -32,23 +33,37 @@ RUNS = {
                 "search": {"population": 6, "children": 4, "neighbours": 6, "max_moves": 30,
                            "restart": 2}},
 }
+# Runs the one-device process makes alone, as (setting, seed) of the batch, and their options
+# there; None: the whole batch. A memetic program costs a minute to compile, so one process
+# checks both that a run alone equals the same run in a batch and that one device equals
+# several (the hybrid case checks the second on the same batch).
+ALONE = {"hybrid": None, "memetic": ((1, 1), {"seeds": [2], "overrides": {"speed": 1.5}})}
+
+
+def _solve(options: dict):
+    options = dict(options)
+    if "search" in options:
+        options["search"] = SearchConfig(**options["search"])
+    return solve("factory20-open", **options)
 
 
 @pytest.mark.parametrize("variant", RUNS)
-def test_one_device_equals_several(open20, variant):
-    """The same seeds on one host device (a fresh process) and on this process's devices (one
-    per core) give bit-identical tours and histories; an odd batch is padded and trimmed."""
-    options = dict(RUNS[variant])
-    if "search" in options:
-        options["search"] = SearchConfig(**options["search"])
-    here = solve(open20, **options)
-    env = {**os.environ, "JAXGA_HOST_DEVICES": "1"}
-    env.pop("XLA_FLAGS", None)
-    out = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(RUNS[variant])], env=env,
+def test_one_device_equals_several(variant):
+    """The same runs on one host device (a fresh process) and on this process's devices (one
+    per core) give bit-identical tours and histories, an odd batch padded and trimmed; for
+    memetic the fresh process runs one of the batch's runs alone."""
+    here = _solve(RUNS[variant])
+    there = RUNS[variant]
+    tours, best = here.tours, here.best_history
+    if ALONE[variant] is not None:
+        index, options = ALONE[variant]
+        there = {**there, **options}
+        tours, best = tours[index][None], best[index][None]
+    out = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(there)], env=one_device_env(),
                          capture_output=True, text=True, check=True)
     alone = json.loads(out.stdout.strip().splitlines()[-1])
     assert alone["devices"] == 1
-    np.testing.assert_array_equal(here.tours, np.array(alone["tours"]))
-    np.testing.assert_array_equal(here.best_history, np.array(alone["best"], dtype=np.float32))
+    np.testing.assert_array_equal(tours, np.array(alone["tours"]))
+    np.testing.assert_array_equal(best, np.array(alone["best"], dtype=np.float32))
     if (os.cpu_count() or 1) > 1 and "JAXGA_HOST_DEVICES" not in os.environ:
         assert jax.local_device_count() > 1, "this process should run over several devices"

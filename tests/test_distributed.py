@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import socket
 import subprocess
 import sys
@@ -11,6 +10,7 @@ import sys
 import numpy as np
 
 from jaxga.solve import solve
+from tests.conftest import one_device_env
 
 OPTIONS = dict(seeds=[5, 6, 7], variant="hybrid", population=20, generations=4, descend=False)
 
@@ -34,8 +34,7 @@ def test_two_processes_equal_one(open20):
     """Two processes, one host device each, share a batch of three runs (padded to the two
     devices); each gets every run's tour and history, bit-identical to this process's."""
     here = solve(open20, **OPTIONS)
-    env = {**os.environ, "JAXGA_HOST_DEVICES": "1"}
-    env.pop("XLA_FLAGS", None)
+    env = one_device_env()
     address = f"localhost:{_free_port()}"
     workers = [subprocess.Popen([sys.executable, "-c", SCRIPT, address, str(i)], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

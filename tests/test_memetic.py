@@ -1,4 +1,5 @@
-"""The memetic variant through solve() and the CLI: exact reports, chunks, resume, warm start."""
+"""The memetic variant through solve() and the CLI: exact reports, chunks, resume, warm start
+(a run alone equals the same run in a batch: tests/test_devices.py)."""
 
 from __future__ import annotations
 
@@ -24,22 +25,13 @@ def memetic(open20):
     return solve(open20, seeds=[5, 2], overrides=SETTINGS, **RUN)
 
 
-def test_memetic_alone_equals_in_a_batch(memetic, open20):
-    """A memetic run alone equals the same run inside a batch of other seeds and parameters
-    (chunks are the GA's loop, ga.engine.advance_with, whose chunking tests/test_solve.py
-    checks; the resume test below crosses a chunk boundary)."""
-    alone = solve(open20, seeds=[2], **RUN)
-    np.testing.assert_array_equal(alone.tours[0], memetic.tours[0, 1])
-    np.testing.assert_array_equal(alone.best_history[0], memetic.best_history[0, 1])
-    assert not np.array_equal(memetic.best_history[0], memetic.best_history[1])
-
-
 def test_memetic_reports_what_the_oracle_scores(memetic):
     """Each run's plan is feasible, its fitness is the oracle's cost (float32 rounding), its
     best history never rises and ends at that fitness; no descent stage runs."""
     assert memetic.stages == 1 and memetic.feasible.all()
     np.testing.assert_allclose(memetic.fitness, memetic.cost, rtol=3e-5)
     assert (np.diff(memetic.best_history, axis=-1) <= 0).all()
+    assert not np.array_equal(memetic.best_history[0], memetic.best_history[1])
     np.testing.assert_array_equal(memetic.best_history[..., -1], memetic.fitness)
     assert memetic.request["search"] == {**SMALL.__dict__}
     assert memetic.request["population"] == SMALL.population

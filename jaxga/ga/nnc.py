@@ -17,6 +17,7 @@ import jax.numpy as jnp
 
 from ..params import GAParams
 from .instance import Instance
+from .loops import varying
 from .routes import empty_route, extend, is_feasible, stops_from
 
 
@@ -65,5 +66,5 @@ def nnc_tour(key: jax.Array, inst: Instance, ga: GAParams, policy: str, randomis
 
     keys = jax.random.split(k_steps, n)
     init = (empty_route(), jnp.zeros((), jnp.int32), jnp.zeros(n, bool))
-    _, tour = jax.lax.scan(step, init, (jnp.arange(n), keys))
+    _, tour = jax.lax.scan(step, varying(init, first), (jnp.arange(n), keys))
     return tour.astype(jnp.int32)

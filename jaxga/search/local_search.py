@@ -24,6 +24,7 @@ import jax
 import jax.numpy as jnp
 
 from ..ga.instance import Instance
+from ..ga.loops import varying
 from . import moves, screen as estimates
 from .routes import lengths
 from .timing import route_costs, total_cost
@@ -164,7 +165,8 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         return step(carry, screen=wide) if screen is not None and wide is not None else carry
 
     costs = route_costs(routes, inst, policy)
-    carry = _Carry(routes, costs, jnp.zeros((), jnp.int32), jnp.ones((), bool))
+    carry = _Carry(routes, costs, *varying((jnp.zeros((), jnp.int32), jnp.ones((), bool)),
+                                           routes))
     if screen is None or wide is None:
         carry = narrow(carry)
     else:

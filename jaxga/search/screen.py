@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 
 from ..ga.instance import Instance
+from ..ga.loops import varying
 from ..ga.routes import TIME_TOL
 from .moves import Context
 
@@ -50,7 +51,8 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
             earliest = jnp.where(prev == 0, start, jnp.maximum(arrival, inst.tolerance_start[node]))
             end = (start if policy == "wait" else earliest) + inst.service[node]
             return jnp.where(active, end, clock), (start, end)
-        return jax.lax.scan(step, jnp.zeros((), jnp.float32), (route, before, route > 0))[1]
+        return jax.lax.scan(step, varying(jnp.zeros((), jnp.float32), route),
+                            (route, before, route > 0))[1]
 
     start, end = jax.vmap(times)(routes, previous)
     target = jnp.where(on, routes, n + 1).ravel()

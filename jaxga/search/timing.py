@@ -15,6 +15,7 @@ import jax.numpy as jnp
 
 from ..ga import routes as timing
 from ..ga.instance import Instance
+from ..ga.loops import varying
 from .routes import lengths
 
 
@@ -80,7 +81,7 @@ def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
         return (state, scan), None
 
     xs = (stops, active, positions) + (() if scan is None else (offsets,))
-    (state, scan), _ = jax.lax.scan(step, (timing.empty_route(), scan), xs)
+    (state, scan), _ = jax.lax.scan(step, varying((timing.empty_route(), scan), route), xs)
     cost = timing.route_cost(state, scan, cands, inst, policy)
     return jnp.where(size > 0, cost, 0.0)
 
