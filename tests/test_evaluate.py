@@ -149,12 +149,12 @@ def test_no_wait_departure_is_optimal(points, theta1, theta2):
     assert t >= 0
 
     def score(x):
-        b = x + offsets
-        return tolerance_excess(b, S, E).sum(), window_penalty(b, s, e, theta1, theta2).sum()
+        b = np.asarray(x)[..., None] + offsets
+        return (tolerance_excess(b, S, E).sum(axis=-1),
+                window_penalty(b, s, e, theta1, theta2).sum(axis=-1))
 
     best_excess, best_penalty = score(t)
-    for x in np.linspace(0, 400, 4001):
-        excess, penalty = score(x)
-        assert excess >= best_excess - 1e-7
-        if excess <= best_excess + 1e-9:
-            assert penalty >= best_penalty - 1e-7
+    excess, penalty = score(np.linspace(0, 400, 4001))
+    assert (excess >= best_excess - 1e-7).all()
+    tied = excess <= best_excess + 1e-9
+    assert (penalty[tied] >= best_penalty - 1e-7).all()

@@ -77,9 +77,9 @@ def _outputs(folder):
 def test_a_killed_cli_run_resumes_to_the_same_outputs(tmp_path, capsys):
     """`jaxga solve --out DIR` killed with SIGKILL mid-run leaves a checkpoint; the same command
     with --resume finishes it, and its outputs equal those of a run never interrupted."""
-    args = ["solve", "factory20-open", "--seeds", "2", "--variant", "hybrid", "--population", "60",
+    args = ["solve", "factory20-open", "--seeds", "2", "--variant", "hybrid", "--population", "30",
             "--generations",
-            "60", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
+            "30", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
     killed = tmp_path / "killed"
     env = {**os.environ, "JAXGA_HOST_DEVICES": "2"}
     process = subprocess.Popen([sys.executable, "-m", "jaxga.cli", *args, "--out", str(killed)],

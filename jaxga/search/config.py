@@ -24,7 +24,7 @@ class SearchConfig:
             ``Config.max_route_points``, else n.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding.
-        screen: moves of each of the 11 move families priced exactly per local search
+        screen: moves of each of the 11 kinds of move priced exactly per local search
             iteration, those of largest constant-time estimated gain (None: every move;
             see :mod:`jaxga.search.local_search`).
         wide: moves of each family priced exactly when none of the screened ones improves,

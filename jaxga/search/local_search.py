@@ -6,8 +6,8 @@ penalised cost by more than a relative :data:`EPSILON`, then also the best move 
 routes when it still lowers the cost; the search stops at a local optimum or after
 ``max_moves`` moves (``lax.while_loop``).
 
-Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each move family
-is first ranked by the constant-time estimate of :mod:`jaxga.search.screen` and only its
+Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each kind of move
+(a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the constant-time estimate of :mod:`jaxga.search.screen` and only its
 ``screen`` best moves are priced exactly (HGS prices every move in constant time; here the
 exact price is the policy's full schedule, so the estimate only chooses what to price). The
 search is then local-optimal among the screened moves, but every applied move is priced
@@ -35,23 +35,25 @@ EPSILON = 1e-6
 
 
 class Family(NamedTuple):
-    """A move family: its exact proposal, its estimate, and whether ``v`` may be the depot
-    (the first empty route)."""
+    """A move family: its exact proposal and its estimate, each called as
+    ``f(u, v, context, *variant)``, and its variants: the values of their extra arguments,
+    traced, so that one trace serves them all, and whether ``v`` may be the depot (the first
+    empty route) in each."""
 
     propose: object
     estimate: object
-    to_depot: bool
+    variants: tuple[tuple, ...]
+    to_depot: tuple[bool, ...]
 
 
 FAMILIES = (
-    *(Family(functools.partial(moves.relocate, span=s, before=b),
-             functools.partial(estimates.relocate, span=s, before=b), not b)
-      for s in (1, 2, 3) for b in (False, True)),
-    Family(moves.swap, estimates.swap, False),
-    Family(moves.two_opt, estimates.two_opt, False),
-    *(Family(functools.partial(moves.two_opt_star, before=b),
-             functools.partial(estimates.two_opt_star, before=b), not b) for b in (False, True)),
-    Family(moves.two_opt_star_swap, estimates.two_opt_star_swap, False),
+    Family(moves.relocate, estimates.relocate,
+           tuple((s, b) for s in (1, 2, 3) for b in (False, True)),
+           tuple(not b for _ in (1, 2, 3) for b in (False, True))),
+    Family(moves.swap, estimates.swap, ((),), (False,)),
+    Family(moves.two_opt, estimates.two_opt, ((),), (False,)),
+    Family(moves.two_opt_star, estimates.two_opt_star, ((False,), (True,)), (True, False)),
+    Family(moves.two_opt_star_swap, estimates.two_opt_star_swap, ((),), (False,)),
 )
 
 
@@ -63,33 +65,48 @@ class Educated(NamedTuple):
     moves: jax.Array   # () int32 moves applied
 
 
-def _pairs(near: jax.Array, to_depot: bool):
-    """(u, v) node pairs (P,) of a family: every point with each neighbour (and the depot)."""
-    n = near.shape[0]
-    targets = near if not to_depot else jnp.concatenate(
-        [near, jnp.zeros((n, 1), near.dtype)], axis=1)
-    return jnp.repeat(jnp.arange(1, n + 1, dtype=jnp.int32), targets.shape[1]), targets.ravel()
+def _pairs(near: jax.Array, to_depot: bool, padded: bool):
+    """(u, v) node pairs (P,) of a variant: every point with each neighbour, then with the
+    depot (``to_depot``) or, when ``padded``, the same number of pairs (u, 0) after all the
+    others, which no such variant accepts (so that the variants of a family share P)."""
+    n, k = near.shape
+    u = jnp.arange(1, n + 1, dtype=jnp.int32)
+    if to_depot:
+        targets = jnp.concatenate([near, jnp.zeros((n, 1), near.dtype)], axis=1)
+        return jnp.repeat(u, k + 1), targets.ravel()
+    pairs = jnp.repeat(u, k), near.ravel()
+    if padded:
+        pairs = jnp.concatenate([pairs[0], u]), jnp.concatenate([pairs[1], jnp.zeros_like(u)])
+    return pairs
 
 
 def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
                max_routes: int, screen: int | None) -> moves.Proposal:
-    """The moves to price exactly: all of them (``screen`` None), or each family's ``screen``
-    of largest estimated gain; stacked, shape (M,)."""
+    """The moves to price exactly: all of them (``screen`` None), or each variant's ``screen``
+    of largest estimated gain; stacked family by family, variant by variant, shape (M,)."""
     ctx = moves.context(routes, inst.n)
     if screen is not None:
         est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst, policy), inst,
                                   max_routes)
     parts = []
     for family in FAMILIES:
-        u, v = _pairs(near, family.to_depot)
-        if screen is not None:
-            rough = jax.vmap(lambda a, b: family.estimate(a, b, est))(u, v)
-            # XLA's CPU top-k ranks ties (invalid moves, equal estimates) by index, as a
-            # stable sort would, row by row: a run's moves do not depend on its batch. It
-            # is 15 times faster than a sort here.
-            chosen = jax.lax.top_k(rough, min(screen, rough.shape[0]))[1]
-            u, v = u[chosen], v[chosen]
-        parts.append(jax.vmap(lambda a, b: family.propose(a, b, ctx))(u, v))
+        padded = any(family.to_depot)
+        pairs = [_pairs(near, d, padded) for d in family.to_depot]
+        u, v = jnp.stack([p[0] for p in pairs]), jnp.stack([p[1] for p in pairs])
+        args = tuple(jnp.asarray(values) for values in zip(*family.variants))
+
+        def variant(us, vs, *extra, family=family):
+            if screen is not None:
+                rough = jax.vmap(lambda a, b: family.estimate(a, b, est, *extra))(us, vs)
+                # XLA's CPU top-k ranks ties (invalid moves, equal estimates) by index, as a
+                # stable sort would, row by row: a run's moves do not depend on its batch. It
+                # is 15 times faster than a sort here.
+                chosen = jax.lax.top_k(rough, min(screen, rough.shape[0]))[1]
+                us, vs = us[chosen], vs[chosen]
+            return jax.vmap(lambda a, b: family.propose(a, b, ctx, *extra))(us, vs)
+
+        proposal = jax.vmap(variant)(u, v, *args)
+        parts.append(jax.tree.map(lambda x: x.reshape(-1, *x.shape[2:]), proposal))
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
 
 

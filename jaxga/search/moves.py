@@ -98,11 +98,12 @@ def _proposal(ru, rv, a, b, same, valid):
     return Proposal(rows, jnp.stack([a, jnp.where(same, a, b)]), valid)
 
 
-def relocate(u, v, ctx: Context, span: int, before: bool) -> Proposal:
-    """Move the ``span`` points from ``u`` on to just after ``v`` (``before``: just before)."""
+def relocate(u, v, ctx: Context, span, before) -> Proposal:
+    """Move the ``span`` points from ``u`` on to just after ``v`` (``before``: just before;
+    both may be traced)."""
     L = ctx.slots
     ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
-    q = pv if before else pv + 1          # the segment goes before slot q of v's route
+    q = jnp.where(before, pv, pv + 1)     # the segment goes before slot q of v's route
     seg = _run(ru, pu, span, L)
     rest = _run(ru, pu + span, lu - pu - span, L)
     a, _ = _route([_run(ru, 0, pu, L), rest], L)
@@ -113,9 +114,8 @@ def relocate(u, v, ctx: Context, span: int, before: bool) -> Proposal:
     same = ru == rv
     inside = jnp.where(q <= pu, forward, backward)
     valid = ((rv >= 0) & (u != v) & (pu + span <= lu)
-             & ~(same & (pv >= pu) & (pv < pu + span)) & (same | (lb <= L)))
-    if before:
-        valid &= v != 0
+             & ~(same & (pv >= pu) & (pv < pu + span)) & (same | (lb <= L))
+             & ~(before & (v == 0)))
     return _proposal(ru, rv, jnp.where(same, inside, a), b, same, valid)
 
 
@@ -141,17 +141,15 @@ def two_opt(u, v, ctx: Context) -> Proposal:
     return _proposal(ru, rv, a, a, jnp.ones((), bool), (ru == rv) & (u != v) & (v != 0))
 
 
-def two_opt_star(u, v, ctx: Context, before: bool) -> Proposal:
+def two_opt_star(u, v, ctx: Context, before) -> Proposal:
     """Between two routes: ``u``'s head takes ``v``'s tail after ``v`` (``before``: from ``v``
-    on), and ``v``'s head takes ``u``'s tail."""
+    on; may be traced), and ``v``'s head takes ``u``'s tail."""
     L = ctx.slots
     ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
-    cut = pv if before else pv + 1
+    cut = jnp.where(before, pv, pv + 1)
     a, la = _route([_run(ru, 0, pu + 1, L), _run(rv, cut, lv - cut, L)], L)
     b, lb = _route([_run(rv, 0, cut, L), _run(ru, pu + 1, lu - pu - 1, L)], L)
-    valid = (rv >= 0) & (ru != rv) & (la <= L) & (lb <= L)
-    if before:
-        valid &= v != 0
+    valid = (rv >= 0) & (ru != rv) & (la <= L) & (lb <= L) & ~(before & (v == 0))
     return _proposal(ru, rv, a, b, jnp.zeros((), bool), valid)
 
 

@@ -96,13 +96,14 @@ def _edges(e: Estimator, removed, added):
                                          - sum(d[a, b] for a, b in added))
 
 
-def relocate(u, v, e: Estimator, span: int, before: bool):
+def relocate(u, v, e: Estimator, span, before):
     """Estimated gain of :func:`jaxga.search.moves.relocate`, yuan (-inf: surely invalid)."""
     w_, s, ctx, p = e.ctx.where, e.sched, e.ctx, e.inst.params
     ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
     lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
     w = e.routes[ru, jnp.minimum(pu + span - 1, ctx.slots - 1)]
-    a, b = (s.pred[v], v) if before else (v, jnp.where(v > 0, s.succ[v], 0))
+    a = jnp.where(before, s.pred[v], v)
+    b = jnp.where(before, v, jnp.where(v > 0, s.succ[v], 0))
     emptied = (s.pred[u] == 0) & (s.succ[w] == 0)
     opened = v == 0
     gain = (_edges(e, [(s.pred[u], u), (w, s.succ[w]), (a, b)],
@@ -112,9 +113,8 @@ def relocate(u, v, e: Estimator, span: int, before: bool):
     same = ru == rv
     used = (ctx.size > 0).sum()
     valid = ((rv >= 0) & (u != v) & (pu + span <= lu) & ~(same & (pv >= pu) & (pv < pu + span))
-             & (same | (lv + span <= ctx.slots)) & (used + opened - emptied <= e.max_routes))
-    if before:
-        valid &= v != 0
+             & (same | (lv + span <= ctx.slots)) & (used + opened - emptied <= e.max_routes)
+             & ~(before & (v == 0)))
     return jnp.where(valid, gain, -jnp.inf)
 
 
@@ -138,28 +138,25 @@ def two_opt(u, v, e: Estimator):
     return jnp.where((w_.row[u] == w_.row[v]) & (u != v) & (v != 0), gain, -jnp.inf)
 
 
-def two_opt_star(u, v, e: Estimator, before: bool):
+def two_opt_star(u, v, e: Estimator, before):
     """Estimated gain of :func:`jaxga.search.moves.two_opt_star`, yuan."""
     w_, s, ctx, p = e.ctx.where, e.sched, e.ctx, e.inst.params
     ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
     lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
     su = s.succ[u]
     used = (ctx.size > 0).sum()
-    if before:
-        a, b = s.pred[v], v         # u -> v, pred(v) -> succ(u)
-        change = p.fixed * ((a == 0) & (su == 0)).astype(jnp.float32)
-        cut = pv
-    else:
-        a, b = v, jnp.where(v > 0, s.succ[v], 0)  # u -> succ(v), v -> succ(u)
-        change = -p.fixed * ((v == 0) & (su > 0)).astype(jnp.float32)
-        cut = pv + 1
+    # before: u -> v, pred(v) -> succ(u); after: u -> succ(v), v -> succ(u)
+    a = jnp.where(before, s.pred[v], v)
+    b = jnp.where(before, v, jnp.where(v > 0, s.succ[v], 0))
+    change = jnp.where(before, p.fixed * ((a == 0) & (su == 0)).astype(jnp.float32),
+                       -p.fixed * ((v == 0) & (su > 0)).astype(jnp.float32))
+    cut = jnp.where(before, pv, pv + 1)
     gain = (_edges(e, [(u, su), (a, b)], [(u, b), (a, su)]) + change
             - _follow(s, u, b, e.inst) - _follow(s, a, su, e.inst))
     opened = (v == 0) & (su > 0)
     valid = ((rv >= 0) & (ru != rv) & (pu + 1 + lv - cut <= ctx.slots)
-             & (cut + lu - pu - 1 <= ctx.slots) & (used + opened <= e.max_routes))
-    if before:
-        valid &= v != 0
+             & (cut + lu - pu - 1 <= ctx.slots) & (used + opened <= e.max_routes)
+             & ~(before & (v == 0)))
     return jnp.where(valid, gain, -jnp.inf)
 
 
