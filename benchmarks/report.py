@@ -484,6 +484,29 @@ def targets_section(docs: dict[str, dict]) -> list[str]:
     return lines
 
 
+def large_section(doc: dict) -> list[str]:
+    """Large generated factories: memetic against OR-Tools and PyVRP at equal time."""
+    versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
+    lines = [f"## Large generated factories at equal time (policy `{doc['policy']}`, "
+             f"{doc['budget_s']:g} s each)", "",
+             f"`benchmarks/large.py` on {_machine(doc['machine'])}; {versions}. jaxga: "
+             f"memetic, {doc['seeds']} seeds in one call, {doc['budget_s']:g} s of GA run "
+             "time (compilation apart); the peers get the same wall time. Every plan scored "
+             "by jaxga's evaluator: cost in yuan (UAVs).", "",
+             "| factory | known plan | jaxga best | jaxga worst | OR-Tools fuzzy | PyVRP "
+             "| jaxga generations | jaxga compile s |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in doc["instances"]:
+        runs = sorted(r["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
+        lines.append(
+            f"| factory{r['points']}-s{r['seed']} | {_scored(r['known'])} | "
+            f"{_scored(runs[0])} | {_scored(runs[-1])} | "
+            f"{_scored(r['ortools_fuzzy'] if 'cost' in r['ortools_fuzzy'] else None)} | "
+            f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | "
+            f"{r['jaxga']['generations']} | {r['jaxga']['compile_s']:.0f} |")
+    return lines
+
+
 def time_to_target_section(doc: dict) -> list[str]:
     """The paper study until every seed holds the best known plan (report_time_to_target)."""
     return report_time_to_target.section(doc, _machine(doc["machine"]))
@@ -492,7 +515,8 @@ def time_to_target_section(doc: dict) -> list[str]:
 SECTIONS = {"time_to_target": time_to_target_section, "variants": variants_section, "throughput": throughput_section,
             "peers": peers_section, "solvers": solvers_section,
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
-            "scaling": scaling_section, "profile_step": profile_step_section}
+            "scaling": scaling_section, "profile_step": profile_step_section,
+            "large": large_section}
 
 
 def main() -> None:
