@@ -105,8 +105,8 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
             pred = pred.at[1:, j + 1].set(jnp.where(first < n, first, 0).astype(jnp.int32))
         return (routes, scans, origin, best, pred), None
 
-    (_, _, _, best, pred), _ = jax.lax.scan(step, varying((routes, scans, origin, best, pred), tour),
-                                            jnp.arange(n))
+    init = varying((routes, scans, origin, best, pred), tour)
+    (_, _, _, best, pred), _ = jax.lax.scan(step, init, jnp.arange(n))
     # Under the fleet limit: partitions into more routes than the run's T are candidates only
     # when no partition into T or fewer exists (routes of at most max_points points), and then
     # they pay the fleet penalty.
@@ -158,7 +158,8 @@ def split_greedy(tour, inst: Instance, policy: str) -> Decoded:
 
     route, scan = opened(0, *evaluate(0))
     init = (route, scan, jnp.zeros((), jnp.float32), jnp.ones((), jnp.int32))
-    (route, scan, total, count), new_route = jax.lax.scan(step, varying(init, tour), jnp.arange(1, n))
+    init = varying(init, tour)
+    (route, scan, total, count), new_route = jax.lax.scan(step, init, jnp.arange(1, n))
     total = total + route_cost(route, scan, cands, inst, policy) + fleet_penalty(count, inst)
     return Decoded(total, jnp.concatenate([jnp.ones(1, bool), new_route]))
 

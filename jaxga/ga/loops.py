@@ -18,7 +18,8 @@ import jax.numpy as jnp
 def varying(carry, anchor: jax.Array):
     """``carry`` (a pytree) unchanged in value, each leaf made to depend on the scalar
     ``anchor`` (any traced value of the same run), so that under ``vmap`` it is batched
-    wherever ``anchor`` is. XLA folds the select away: it costs nothing at run time."""
+    wherever ``anchor`` is. XLA's simplifier folds a select of two equal operands away, so
+    it costs nothing at run time."""
     anchor = jnp.asarray(anchor).ravel()[0]
     same = anchor == anchor  # NaN makes it False; both branches are the leaf anyway
     return jax.tree.map(lambda leaf: jnp.where(same, leaf, leaf), carry)

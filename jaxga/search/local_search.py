@@ -7,8 +7,9 @@ routes when it still lowers the cost; the search stops at a local optimum or aft
 ``max_moves`` moves (``lax.while_loop``).
 
 Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each kind of move
-(a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the constant-time estimate of :mod:`jaxga.search.screen` and only its
-``screen`` best moves are priced exactly (HGS prices every move in constant time; here the
+(a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the
+constant-time estimate of :mod:`jaxga.search.screen` and only its ``screen`` best moves are
+priced exactly (HGS prices every move in constant time; here the
 exact price is the policy's full schedule, so the estimate only chooses what to price). The
 search is then local-optimal among the screened moves, but every applied move is priced
 exactly, and the cost of each route is kept exact, so the reported cost is the oracle's cost
@@ -46,10 +47,10 @@ class Family(NamedTuple):
     to_depot: tuple[bool, ...]
 
 
+# relocate's (span, before): after a neighbour or the depot (a new route), or before one
+_RELOCATE = tuple((s, b) for s in (1, 2, 3) for b in (False, True))
 FAMILIES = (
-    Family(moves.relocate, estimates.relocate,
-           tuple((s, b) for s in (1, 2, 3) for b in (False, True)),
-           tuple(not b for _ in (1, 2, 3) for b in (False, True))),
+    Family(moves.relocate, estimates.relocate, _RELOCATE, tuple(not b for _, b in _RELOCATE)),
     Family(moves.swap, estimates.swap, ((),), (False,)),
     Family(moves.two_opt, estimates.two_opt, ((),), (False,)),
     Family(moves.two_opt_star, estimates.two_opt_star, ((False,), (True,)), (True, False)),
