@@ -5,27 +5,26 @@ from __future__ import annotations
 import copy
 import os
 
+import numpy as np
+import pytest
+
 # Before JAX starts: the tests check results, not speed, so XLA's CPU backend compiles with
-# LLVM's optimisation off, which takes a third less compile time. Results are the same bit
-# for bit (XLA keeps IEEE semantics at every level; a memetic and a hybrid run under each
-# policy were compared), and the subprocesses of the tests inherit the flag.
+# LLVM's optimisation off, about a third less XLA compile time on the memetic programs. Results
+# are the same bit for bit (a memetic and a hybrid run under each policy were compared at
+# both levels), and the subprocesses of the tests inherit the flag.
 NO_LLVM_OPT = "--xla_backend_optimization_level=0"
 if NO_LLVM_OPT not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {NO_LLVM_OPT}".strip()
+
+import jaxga  # noqa: E402  (after the flag)
+from jaxga._devices import FLAG  # noqa: E402
 
 
 def one_device_env() -> dict[str, str]:
     """This process's environment for a subprocess of one host device: JAXGA_HOST_DEVICES=1
     and XLA_FLAGS without the host-device count (its other flags kept)."""
-    from jaxga._devices import FLAG
-
     flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if not f.startswith(FLAG)]
     return {**os.environ, "JAXGA_HOST_DEVICES": "1", "XLA_FLAGS": " ".join(flags)}
-
-import numpy as np
-import pytest
-
-import jaxga
 
 
 @pytest.fixture(autouse=True, scope="session")

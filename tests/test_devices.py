@@ -34,9 +34,9 @@ RUNS = {
                            "restart": 2}},
 }
 # Runs the one-device process makes alone, as (setting, seed) of the batch, and their options
-# there; None: the whole batch. A memetic program costs a minute to compile, so one process
-# checks both that a run alone equals the same run in a batch and that one device equals
-# several (the hybrid case checks the second on the same batch).
+# there; None: the whole batch. A memetic program costs half a minute to compile, so one
+# process checks both that a run alone equals the same run in a batch and that one device
+# equals several (the hybrid case checks the second on the same batch).
 ALONE = {"hybrid": None, "memetic": ((1, 1), {"seeds": [2], "overrides": {"speed": 1.5}})}
 
 
