@@ -42,8 +42,7 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
       the first as early as it may, the second's tolerance window has closed on arrival);
       points that conflict pairwise need a UAV each, so a clique of conflicts (found
       greedily) bounds the fleet.
-    - Route length: no battery-feasible route holds more than :func:`route_points_bound`
-      points.
+    - Route length: no feasible route holds more than :func:`route_points_bound` points.
     - Workload: the points whose tolerance windows lie inside a span of time are inspected
       within it, with a flight of at least the shortest leg between two of them, so the
       span bounds how many UAVs share that work (:func:`_workload_bound`).
@@ -61,17 +60,31 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
 
 
 def route_points_bound(params: Params, distances: np.ndarray) -> int:
-    """Most points one battery-feasible route can hold: m points hover at least their m
-    shortest inspections and fly at least their m shortest legs in.
+    """Most points one feasible route can hold, the lesser of two bounds:
+
+    - battery: m points hover at least their m shortest inspections and fly at least their m
+      shortest legs in;
+    - windows: the inspections of a route follow one another, each after the previous one's
+      inspection and a leg out of it, and all start inside their tolerance windows, so the
+      m - 1 shortest (inspection + shortest leg out) of the points fit between the earliest
+      window start and the latest window end.
 
     Args:
         params: one run's parameters. distances: (n + 1, n + 1) metres, the depot first.
     """
-    entry = np.sort(_shortest_legs_in(distances)) / float(params.speed)
-    service = np.sort(np.asarray(params.service, np.float64))
+    speed = float(params.speed)
+    entry = np.sort(_shortest_legs_in(distances)) / speed
+    service = np.asarray(params.service, np.float64)
     load = (np.cumsum(entry) / float(params.cruise_limit)
-            + np.cumsum(service) / float(params.hover_limit))
-    return max(1, int(np.searchsorted(load, 1 + BATTERY_TOL, side="right")))
+            + np.cumsum(np.sort(service)) / float(params.hover_limit))
+    battery = int(np.searchsorted(load, 1 + BATTERY_TOL, side="right"))
+    legs = np.array(distances, dtype=np.float64)[1:, 1:]
+    np.fill_diagonal(legs, np.inf)
+    out = legs.min(axis=1) / speed if len(legs) > 1 else np.zeros(len(service))
+    span = (float(np.max(params.tolerance_end)) - float(np.min(params.tolerance_start))
+            + 2 * TIME_TOL)
+    windows = 1 + int(np.searchsorted(np.cumsum(np.sort(service + out)), span, side="right"))
+    return max(1, min(battery, windows))
 
 
 def _shortest_legs_in(distances: np.ndarray) -> np.ndarray:

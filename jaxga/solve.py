@@ -176,7 +176,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
 
 def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: int) -> Config:
     """``config`` with the layout choices that change no result: the bound on points per
-    route that the batteries imply (when it binds), and on CPU the decode tile."""
+    feasible route that the batteries and windows imply (when it binds), and on CPU the decode tile."""
     longest = max(route_points_bound(p, distances) for p in run_params)
     if longest < n and longest * config.max_routes >= n:
         config = dataclasses.replace(config, max_route_points=longest)

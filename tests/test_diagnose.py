@@ -159,3 +159,24 @@ def test_no_feasible_route_holds_more_points_than_the_bound(seed):
         if all(v.kind == "unvisited" for v in plan.violations):  # the route itself is fine
             longest = max(longest, size)
     assert 0 < longest <= bound
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_no_route_within_its_windows_holds_more_points_than_the_bound(seed):
+    """Random single routes, visited in the order of their windows, on instances whose
+    windows fit in a short day and whose batteries are large (so the windows decide): every
+    one that breaks no constraint of its own has at most the bound's points."""
+    rng = np.random.default_rng(seed)
+    distances, params, ids = random_problem(rng, 12, battery=1e6, fleet=12)
+    params = params.replace(**{name: np.asarray(getattr(params, name)) * 0.4 for name in (
+        "window_start", "window_end", "tolerance_start", "tolerance_end")})
+    bound = route_points_bound(params, distances)
+    assert 1 <= bound < 12
+    longest = 0
+    for _ in range(600):
+        chosen = rng.permutation(12)[:int(rng.integers(1, 13))]
+        route = list(chosen[np.argsort(np.asarray(params.window_start)[chosen])] + 1)
+        plan = evaluate_indices(distances, params, [route], policy="flexible", ids=ids)
+        if all(v.kind == "unvisited" for v in plan.violations):
+            longest = max(longest, len(route))
+    assert 0 < longest <= bound
