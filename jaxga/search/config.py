@@ -35,6 +35,10 @@ class SearchConfig:
             the earliest start each tolerance window allows and so rank moves poorly: on
             factory20-open under ``flexible`` the improving moves out of the 208.61 trap
             rank near 20th of ~100 by estimate.
+        eject: after the local search, empty the solution's smallest route by cheapest
+            insertion of its points, search again and keep the better local optimum
+            (:mod:`jaxga.search.eject`), so that a UAV fewer is reachable where every move
+            towards it alone raises the cost.
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never).
@@ -49,6 +53,7 @@ class SearchConfig:
     screen: int | None = 8
     wide: int | None = None
     wide_flexible: int | None = 32
+    eject: bool = True
     restart: int | None = 10
 
     def __post_init__(self):
@@ -72,6 +77,7 @@ class SearchConfig:
             ("wide_flexible", self.wide_flexible,
              self.wide_flexible is None or whole(self.wide_flexible, 1),
              "None or a whole number >= 1"),
+            ("eject", self.eject, isinstance(self.eject, bool), "True or False"),
             ("restart", self.restart, self.restart is None or whole(self.restart, 1),
              "None or a whole number >= 1"),
         ]

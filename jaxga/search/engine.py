@@ -28,13 +28,15 @@ from ..ga.crossover import order_crossover
 from ..ga.decode import split_optimal
 from ..ga.engine import Chunk, advance_with
 from ..ga.instance import Instance
+from ..ga.loops import varying
 from ..ga.nnc import nnc_tour
 from ..ga.selection import tournament
 from ..params import Config, GAParams
 from .config import SearchConfig
+from .eject import eject_smallest
 from .local_search import local_search
 from .neighbours import neighbours
-from .routes import from_split, to_tour
+from .routes import from_split, lengths, to_tour
 
 # HGS's defaults: individuals whose diversity counts (nClosest) and elites (nbElite).
 CLOSEST = 3
@@ -53,7 +55,10 @@ class MemeticState:
 
 
 def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig):
-    """Split each tour (B, n) optimally and improve its routes by local search.
+    """Split each tour (B, n) optimally and improve its routes by local search; with
+    ``search.eject``, then empty the smallest route of that local optimum
+    (:func:`jaxga.search.eject.eject_smallest`), search again with no more routes than are
+    left, and keep the better.
 
     Returns:
         ((B, n) int32 the tours of the educated routes, (B, R, L) int32 routes, (B,) costs).
@@ -62,13 +67,29 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     slots = search.slots(n, config.max_route_points)
     near = neighbours(inst, search.neighbours)
 
+    def improve(routes, max_routes=config.max_routes):
+        return local_search(routes, inst, near, config.policy, max_routes,
+                            search.max_moves, search.screen, search.wide_for(config.policy))
+
     def one(tour):
         split = split_optimal(tour, inst, config.policy, config.max_routes, max_points=slots)
         routes = from_split(tour, split.starts, config.max_routes + 1, slots)
-        better = local_search(routes, inst, near, config.policy, config.max_routes,
-                              search.max_moves, search.screen,
-                              search.wide_for(config.policy))
-        return to_tour(better.routes, n)[0], better.routes, better.cost
+        if not search.eject:
+            better = improve(routes)
+            return to_tour(better.routes, n)[0], better.routes, better.cost
+
+        def phase(best, ejecting):  # one trace of the local search serves both passes
+            start = jax.lax.cond(ejecting, lambda r: eject_smallest(r, inst, config.policy),
+                                 lambda r: r, best[0])
+            fleet = jnp.where(ejecting, (lengths(start) > 0).sum(), config.max_routes)
+            better = improve(start, fleet)
+            taken = better.cost < best[1]
+            return (jnp.where(taken, better.routes, best[0]),
+                    jnp.where(taken, better.cost, best[1])), None
+
+        first = (routes, varying(jnp.asarray(jnp.inf, jnp.float32), routes))
+        (routes, cost), _ = jax.lax.scan(phase, first, jnp.array([False, True]))
+        return to_tour(routes, n)[0], routes, cost
 
     return jax.vmap(one)(tours)
 

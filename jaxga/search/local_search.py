@@ -149,7 +149,7 @@ def _step(carry, inst: Instance, near, policy: str, max_routes: int, max_moves: 
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
-                 max_routes: int, max_moves: int, screen: int | None = None,
+                 max_routes: int | jax.Array, max_moves: int, screen: int | None = None,
                  wide: int | None = None) -> Educated:
     """Improve ``routes`` (R, L) by best-improvement moves until none improves.
 
@@ -164,7 +164,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         inst: the run's instance.
         near: (n, k) int32 granular neighbours.
         policy: timing policy (static).
-        max_routes: the most non-empty routes allowed (static).
+        max_routes: the most non-empty routes allowed (a number, or traced () int32).
         max_moves: the most moves applied (static).
         screen: moves of each family priced exactly per ordinary iteration, chosen by
             estimate (static; None: every move, and no wide iterations).

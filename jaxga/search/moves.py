@@ -185,7 +185,7 @@ def price(routes: jax.Array, costs: jax.Array, moves: Proposal, inst: Instance, 
         moves: stacked proposals (M,).
         inst: the run's instance.
         policy: timing policy (static).
-        max_routes: the most non-empty routes a solution may have (static).
+        max_routes: the most non-empty routes a solution may have (a number, or traced).
     """
     flat = routes.ravel()
     new = jnp.where(moves.index >= 0, flat[jnp.maximum(moves.index, 0)], 0)

@@ -87,7 +87,7 @@ class Estimator(NamedTuple):
     ctx: Context
     sched: Schedule
     inst: Instance
-    max_routes: int
+    max_routes: int | jax.Array
 
 
 def _edges(e: Estimator, removed, added):

@@ -1,0 +1,84 @@
+"""Route ejection: empty a solution's smallest route and insert its points into the other
+routes where they cost least, so that the education can reach plans with a UAV fewer.
+
+The local search empties a route one move at a time, and each move must lower the cost: a
+route of five or more points whose points cost more elsewhere than where they are is never
+emptied, however much its fixed cost would save (a plan with a UAV fewer often sits behind
+several moves that each raise the cost). Ejection takes that whole step at once: the
+smallest non-empty route's points leave it, and each in turn (in route order) goes to the
+position of least exact added cost in the other routes, even where that breaks a window or
+a battery (only a point no other route has room for goes back). The education then searches
+again from the result with no more routes than it has, so that the search repairs the
+breaks inside the smaller fleet, and keeps the better of the two local optima
+(:func:`jaxga.search.engine.educate`).
+
+Each insertion prices every position of every route exactly, by re-timing the route with
+the point inserted: R L route timings of L slots per point, L points.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from ..ga.instance import Instance
+from .routes import lengths
+from .timing import route_cost, route_costs
+
+
+def inserted(row: jax.Array, position: jax.Array, node: jax.Array) -> jax.Array:
+    """Route ``row`` (L,) with ``node`` placed at slot ``position`` and the nodes from there on
+    moved one slot later (the row must have an empty slot)."""
+    slots = jnp.arange(row.shape[0])
+    later = jnp.concatenate([jnp.zeros(1, row.dtype), row[:-1]])
+    return jnp.where(slots < position, row, jnp.where(slots == position, node, later))
+
+
+# Added to the price of a last-resort row, so that it is chosen only where no other row has
+# room (a route's cost is far below it).
+LAST_RESORT = 1e30
+
+
+def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
+                       open_rows: jax.Array, last_resort: jax.Array, inst: Instance,
+                       policy: str) -> tuple[jax.Array, jax.Array]:
+    """``node`` inserted into the solution (R, L) at the position of least added cost among
+    the rows ``open_rows`` (R,) bool that have an empty slot, the rows ``last_resort`` (R,)
+    bool only if no other has (ties: the first row, then slot); ``costs`` (R,) are the routes'
+    costs, returned updated."""
+    rows, slots = routes.shape
+    size = lengths(routes)
+    row_index, slot_index = jnp.meshgrid(jnp.arange(rows), jnp.arange(slots), indexing="ij")
+    priced = jax.vmap(jax.vmap(lambda q, j: route_cost(inserted(routes[q], j, node), inst,
+                                                      policy)))(row_index, slot_index)
+    allowed = open_rows[:, None] & (slot_index <= size[:, None]) & (size[:, None] < slots)
+    added = priced - costs[:, None] + jnp.where(last_resort, LAST_RESORT, 0.0)[:, None]
+    best = jnp.argmin(jnp.where(allowed, added, jnp.inf))
+    q, j = best // slots, best % slots
+    return routes.at[q].set(inserted(routes[q], j, node)), costs.at[q].set(priced[q, j])
+
+
+def eject_smallest(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
+    """The solution (R, L) after emptying its smallest route and inserting its points, in
+    route order, each by :func:`cheapest_insertion` into the other routes (the emptied one
+    as the last resort).
+
+    Args:
+        routes: (R, L) int32 a solution with at least one non-empty route.
+        inst: the run's instance.
+        policy: timing policy (static).
+    """
+    rows, slots = routes.shape
+    size = lengths(routes)
+    smallest = jnp.argmin(jnp.where(size > 0, size, slots + 1))
+    ejected = routes[smallest]
+    routes = routes.at[smallest].set(0)
+    emptied = jnp.arange(rows) == smallest
+    open_rows = (size > 0) | emptied  # never a spare row
+
+    def insert(carry, node):
+        grown = cheapest_insertion(*carry, node, open_rows, emptied, inst, policy)
+        return jax.tree.map(lambda a, b: jnp.where(node > 0, a, b), grown, carry), None
+
+    (routes, _), _ = jax.lax.scan(insert, (routes, route_costs(routes, inst, policy)), ejected)
+    return routes
