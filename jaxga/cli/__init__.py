@@ -16,11 +16,11 @@ from .. import __version__
 from .._devices import enable_compilation_cache
 from ..errors import JaxgaError
 from ..scenario_io import shipped_scenarios
-from . import compare, evaluate, generate, info, paper, solve, sweep
+from . import compare, evaluate, export, generate, info, paper, solve, sweep
 from .options import EXIT_ERROR, Parser
 from .outputs import checkpoints
 
-COMMANDS = (info, evaluate, solve, sweep, compare, paper, generate)  # in the order of --help
+COMMANDS = (info, evaluate, solve, sweep, compare, paper, generate, export)  # in the order of --help
 EXIT_INTERRUPTED = 130
 
 
