@@ -89,6 +89,8 @@ def section(doc: dict, machine: str) -> list[str]:
             extra = (f", call {planners[name]['run_s']:.0f} s run + "
                      f"{planners[name]['compile_s']:.0f} s compile" if "run_s" in planners[name]
                      else f", {planners[name]['time_limit_s']:g} s per setting")
+            when = planners[name].get("date")
+            extra += f", measured {when}" if when and when != doc["date"] else ""
             summary.append(f"{name}: {reached}/{len(keys)} settings{extra}")
         lines += ["", "Settings at target: " + "; ".join(summary) + "."]
         path = chart(policy, data["convergence"], FIGURES / f"time-to-target-{policy}.png")

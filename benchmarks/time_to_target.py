@@ -26,6 +26,7 @@ Run: ``python benchmarks/time_to_target.py [--cap SECONDS] [--ortools-limit SECO
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 from pathlib import Path
 
@@ -161,7 +162,11 @@ def main() -> None:
         chosen = [k for k, key in enumerate(keys) if key in args.settings.split(",")]
         settings, keys = [settings[k] for k in chosen], [keys[k] for k in chosen]
     earlier = RESULTS / "time_to_target.json"
-    kept = json.loads(earlier.read_text())["policies"] if earlier.is_file() else {}
+    earlier_doc = json.loads(earlier.read_text()) if earlier.is_file() else {"policies": {}}
+    kept = earlier_doc["policies"]
+    for data in kept.values():  # each row keeps the date it was measured on
+        for row in data["planners"].values():
+            row.setdefault("date", earlier_doc["date"])
     out = {"scenario": SCENARIO, "seeds": SEEDS, "rtol": RTOL,
            "policies": kept}  # a policy measured before is kept
     for policy in args.policies.split(","):
@@ -170,10 +175,11 @@ def main() -> None:
         before = kept.get(policy, {})
         same = before.get("settings") == keys
         rows = dict(before["planners"]) if same else {}
-        rows.update({planner: study(planner, policy, settings, targets, args.cap)
-                     for planner in args.planners.split(",")})
-        rows["OR-Tools"] = ortools_times(policy, settings, targets, args.ortools_limit,
-                                         scenario, fm)
+        today = datetime.date.today().isoformat()
+        rows.update({planner: {**study(planner, policy, settings, targets, args.cap),
+                               "date": today} for planner in args.planners.split(",")})
+        rows["OR-Tools"] = {**ortools_times(policy, settings, targets, args.ortools_limit,
+                                            scenario, fm), "date": today}
         curves = convergence(policy, float(reference[policy]["base"]["cost"]), args.chart_cap,
                              args.ortools_limit, scenario, fm, args.planners.split(","))
         if same:
