@@ -39,6 +39,9 @@ from .search.config import SearchConfig
 from .stop import Criterion, from_options
 
 BASE_SEED = 0
+# The bound on points per route is rounded up to a multiple of this, so that a sweep's
+# nearby parameter values (which move the bound by a point or two) share one program.
+ROUTE_POINTS_STEP = 8
 
 
 def run_key(seed: int) -> jax.Array:
@@ -176,8 +179,10 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
 
 def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: int) -> Config:
     """``config`` with the layout choices that change no result: the bound on points per
-    feasible route that the batteries and windows imply (when it binds), and on CPU the decode tile."""
+    feasible route that the batteries and windows imply, rounded up to a multiple of
+    :data:`ROUTE_POINTS_STEP` (when it binds), and on CPU the decode tile."""
     longest = max(route_points_bound(p, distances) for p in run_params)
+    longest = -(-longest // ROUTE_POINTS_STEP) * ROUTE_POINTS_STEP
     if longest < n and longest * config.max_routes >= n:
         config = dataclasses.replace(config, max_route_points=longest)
     if jax.default_backend() == "cpu":
