@@ -131,9 +131,10 @@ def successors(routes: jax.Array, n: int) -> jax.Array:
 
 
 def broken_pairs(succ: jax.Array) -> jax.Array:
-    """(M, M) float32 broken-pairs distance of M solutions given by their successors
-    (M, n + 1): the share of points whose successor differs."""
-    return (succ[:, None, 1:] != succ[None, :, 1:]).mean(axis=-1)
+    """(M, M) int32 broken-pairs distance of M solutions given by their successors
+    (M, n + 1): the number of points whose successor differs (a count, so that sums of
+    distances are exact in any order)."""
+    return (succ[:, None, 1:] != succ[None, :, 1:]).sum(axis=-1, dtype=jnp.int32)
 
 
 def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
@@ -145,10 +146,10 @@ def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
         succ: (M, n + 1) int32 successors of each solution (:func:`successors`).
         size: survivors (static).
     """
-    m = cost.shape[0]
-    distance = broken_pairs(succ) + jnp.eye(m) * 2.0  # never one's own closest
+    m, n = cost.shape[0], succ.shape[1] - 1
+    distance = broken_pairs(succ) + jnp.eye(m, dtype=jnp.int32) * (n + 1)  # never one's own
     closest = -jax.lax.top_k(-distance, min(CLOSEST, m - 1))[0]
-    diversity = closest.mean(axis=1)
+    diversity = closest.sum(axis=1)  # the mean's order, exactly
     rank = lambda x: jnp.argsort(jnp.argsort(x, stable=True), stable=True)  # noqa: E731
     biased = rank(cost) + (1.0 - min(ELITES, size) / size) * rank(-diversity)
     biased = jnp.where(jnp.arange(m) == jnp.argmin(cost), -1.0, biased)

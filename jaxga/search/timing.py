@@ -10,6 +10,8 @@ tour's 5 n.
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
@@ -91,10 +93,17 @@ def route_costs(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
     return jax.vmap(lambda r: route_cost(r, inst, policy))(routes)
 
 
+def ordered_sum(values: jax.Array) -> jax.Array:
+    """The sum of ``values`` (R,) added in index order. XLA's CPU reductions may add in an
+    order that depends on the shape of the whole batch (a sum over a solution's routes gave
+    other last bits in a batch of 80 runs than alone); a chain of adds keeps one order."""
+    return functools.reduce(jnp.add, [values[k] for k in range(values.shape[0])])
+
+
 def total_cost(costs: jax.Array, used: jax.Array, inst: Instance) -> jax.Array:
     """Penalised cost of a solution from its route costs (R,) and its number of non-empty
-    routes: their sum plus the fleet penalty."""
-    return costs.sum() + timing.fleet_penalty(used, inst)
+    routes: their sum (:func:`ordered_sum`) plus the fleet penalty."""
+    return ordered_sum(costs) + timing.fleet_penalty(used, inst)
 
 
 def solution_cost(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:

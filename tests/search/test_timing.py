@@ -12,7 +12,7 @@ import pytest
 from jaxga.ga.instance import make_instance
 from jaxga.params import POLICIES
 from jaxga.search.routes import from_split, to_tour
-from jaxga.search.timing import route_costs, solution_cost
+from jaxga.search.timing import ordered_sum, route_costs, solution_cost
 from tests.search.conftest import oracle, problems, route_oracle, rows_of
 
 SLOTS = 12
@@ -81,3 +81,17 @@ def test_tour_round_trip():
         routes = from_split(jnp.asarray(tour), jnp.asarray(starts), 5, 6)
         back, back_starts = to_tour(routes, 15)
         assert (np.asarray(back) == tour).all() and (np.asarray(back_starts) == starts).all()
+
+
+def test_a_solutions_total_is_the_same_in_any_batch():
+    """The total over a solution's routes adds in one order whatever the batch: vmapped over
+    1280 solutions it equals each solution's total alone, bit for bit (a plain XLA sum over
+    the routes did not: it changed the last bits of a memetic run's costs in batches of 80
+    runs), and it is the sum."""
+    rng = np.random.default_rng(3)
+    costs = jnp.asarray(rng.uniform(0, 400, (1280, 6)).astype(np.float32))
+    batched = jax.jit(jax.vmap(ordered_sum))
+    together = np.asarray(batched(costs))
+    alone = np.array([np.asarray(batched(costs[k:k + 1]))[0] for k in range(0, 1280, 40)])
+    np.testing.assert_array_equal(together[::40], alone)
+    np.testing.assert_allclose(together, np.asarray(costs, np.float64).sum(axis=1), rtol=1e-6)
