@@ -44,14 +44,26 @@ def obstacle_table(ob: Obstacle) -> dict:
     return {"center": list(ob.center), "radius": ob.radius, "z": list(ob.z), "kind": ob.kind}
 
 
+PATHS = ("grid", "smooth")
+
+
 @dataclasses.dataclass(frozen=True)
 class Grid:
-    """The 3D occupancy grid: ``shape`` cells of ``resolution`` metres along x, y, z."""
+    """The 3D occupancy grid: ``shape`` cells of ``resolution`` metres along x, y, z.
+
+    ``max_altitude`` and ``min_altitude`` (metres, None: no limit) confine flight to the cells
+    whose centres lie between them, except that a UAV climbs and descends straight above the
+    depot and each point (:func:`altitude_blocked`). ``paths``: ``grid`` (shortest paths of
+    grid moves) or ``smooth`` (those paths shortened by line-of-sight shortcuts).
+    """
 
     shape: tuple[int, int, int]
     resolution: float
     obstacles: tuple[Obstacle, ...] = ()
     connectivity: int = 26
+    max_altitude: float | None = None
+    min_altitude: float | None = None
+    paths: str = "grid"
 
     @property
     def extent(self) -> tuple[float, float, float]:
@@ -83,6 +95,25 @@ def occupancy(grid: Grid) -> np.ndarray:
             z_lo = max(0, int(np.floor(ob.z[0] / r)))
             z_hi = min(grid.shape[2], max(0, int(np.ceil(ob.z[1] / r))))
             blocked[:, :, z_lo:z_hi] |= disk[:, :, None]
+    return blocked
+
+
+def altitude_blocked(grid: Grid, node_cells: np.ndarray) -> np.ndarray:
+    """Cells closed by the altitude limits, as a bool array of the grid's shape: those whose
+    centre lies above ``max_altitude``, and those whose centre lies below ``min_altitude``
+    except the column above each node's cell (``node_cells`` (m, 3)) up to the first cell
+    at or above it, where a UAV takes off, lands or comes down to inspect."""
+    centre = (np.arange(grid.shape[2]) + 0.5) * grid.resolution
+    closed = np.zeros(grid.shape[2], dtype=bool)
+    if grid.max_altitude is not None:
+        closed |= centre > grid.max_altitude
+    low = np.zeros(grid.shape[2], dtype=bool)
+    if grid.min_altitude is not None:
+        low = centre < grid.min_altitude
+    blocked = np.broadcast_to(closed | low, grid.shape).copy()
+    top = int(np.argmin(low)) if not low.all() else grid.shape[2]
+    for x, y, z in np.asarray(node_cells):
+        blocked[x, y, z:top + 1] = closed[z:top + 1]
     return blocked
 
 

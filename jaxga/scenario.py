@@ -127,6 +127,9 @@ class Scenario:
                 "resolution": self.grid.resolution,
                 "connectivity": self.grid.connectivity,
                 "obstacles": [obstacle_table(ob) for ob in self.grid.obstacles],
+                **{name: getattr(self.grid, name) for name in ("max_altitude", "min_altitude")
+                   if getattr(self.grid, name) is not None},
+                **({"paths": self.grid.paths} if self.grid.paths != "grid" else {}),
             }
         elif self.distances is None:
             document["grid"] = {"metric": "euclidean"}

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ScenarioError
-from .grid import Box, Cylinder, Grid, Obstacle, cell_of, occupancy, reachable
+from .grid import (PATHS, Box, Cylinder, Grid, Obstacle, altitude_blocked, cell_of, occupancy,
+                   reachable)
 from .scenario import Costs, Fleet
 
 OBSTACLE_KINDS = ("building", "no_fly")
@@ -138,7 +139,8 @@ class DocumentChecks:
     def grid(self, value: Any) -> Grid:
         """The ``[grid]`` table of a grid scenario."""
         g = self.table(value, "grid", required=("shape", "resolution"),
-                       optional=("obstacles", "connectivity", "metric"))
+                       optional=("obstacles", "connectivity", "metric", "max_altitude",
+                                 "min_altitude", "paths"))
         shape = self.vector(g["shape"], "grid.shape", 3, integer=True, minimum=1)
         if math.prod(int(s) for s in shape) > MAX_CELLS:
             raise self.fail("grid.shape", f"at most {MAX_CELLS} cells in all", g["shape"])
@@ -150,7 +152,14 @@ class DocumentChecks:
             self.obstacle(ob, f"grid.obstacles[{k}]")
             for k, ob in enumerate(self.array(g.get("obstacles", []), "grid.obstacles"))
         )
-        return Grid(tuple(int(s) for s in shape), resolution, obstacles, connectivity)
+        limits = {name: self.number(g[name], f"grid.{name}", minimum=0.0, maximum=MAX_LENGTH)
+                  for name in ("max_altitude", "min_altitude") if name in g}
+        if limits.get("min_altitude", 0.0) > limits.get("max_altitude", math.inf):
+            raise self.fail("grid.min_altitude", "must not exceed grid.max_altitude = "
+                            f"{limits['max_altitude']:g}", g["min_altitude"])
+        paths = self.choice(g.get("paths", "grid"), "grid.paths", PATHS)
+        return Grid(tuple(int(s) for s in shape), resolution, obstacles, connectivity,
+                    paths=paths, **limits)
 
     def fleet(self, value: Any) -> Fleet:
         """The ``[fleet]`` table."""
@@ -247,7 +256,13 @@ def check_placement(grid: Grid, positions: np.ndarray, labels: list[str], *, sou
                 f"{where}{label}: position {position.tolist()} lies inside an obstacle "
                 f"(cell {list(cell)} is blocked)"
             )
+        centre = (cell[2] + 0.5) * grid.resolution
+        if grid.max_altitude is not None and centre > grid.max_altitude:
+            raise ScenarioError(
+                f"{where}{label}: position {position.tolist()} lies above grid.max_altitude "
+                f"{grid.max_altitude:g} m (its cell's centre is at {centre:g} m)")
         cells.append(cell)
+    blocked = blocked | altitude_blocked(grid, np.asarray(cells))
     region = reachable(blocked, cells[0])
     for label, position, cell in zip(labels[1:], positions[1:], cells[1:]):
         if not region[cell]:

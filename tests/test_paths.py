@@ -1,0 +1,122 @@
+"""Altitude limits and smoothed (any-angle) paths on the grid."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import jaxga
+from jaxga.distances import compute_flight_map, line_of_sight
+from jaxga.errors import ScenarioError
+from jaxga.grid import Box, Grid, altitude_blocked, occupancy
+from jaxga.scenario_io import scenario_from_document
+
+
+def _free_path(fm, blocked, i, j) -> None:
+    """Every segment of path i -> j keeps to free cells (sampled finely)."""
+    waypoints = fm.path(i, j) / fm.resolution
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        t = np.linspace(0.0, 1.0, 200)[:, None]
+        cells = np.floor(a + t * (b - a)).astype(int)
+        assert not blocked[tuple(cells.T)].any()
+
+
+def _nodes(grid, rng, count):
+    free = np.argwhere(~occupancy(grid) & (np.arange(grid.shape[2]) < 2)[None, None, :])
+    return free[rng.choice(len(free), size=count, replace=False)] + 0.5
+
+
+def test_line_of_sight_blocks_corner_cutting():
+    blocked = np.zeros((4, 4, 1), dtype=bool)
+    blocked[1, 0, 0] = True
+    assert not line_of_sight(blocked, np.array([0, 0, 0]), np.array([1, 1, 0]))  # a corner
+    assert line_of_sight(blocked, np.array([0, 1, 0]), np.array([3, 1, 0]))
+    assert not line_of_sight(blocked, np.array([0, 0, 0]), np.array([3, 1, 0]))
+    assert line_of_sight(blocked, np.array([0, 1, 0]), np.array([3, 3, 0]))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_smooth_paths_are_never_longer_and_never_cut_a_blocked_cell(seed):
+    """On a grid with walls, every smoothed distance is at most the grid one, at least the
+    straight line between the cells, symmetric, and its path crosses no blocked cell; some
+    paths get shorter."""
+    rng = np.random.default_rng(seed)
+    walls = (Box((10.0, 0.0, 0.0), (12.0, 25.0, 6.0)), Box((22.0, 10.0, 0.0), (24.0, 40.0, 6.0)))
+    grid = Grid((36, 40, 6), 1.0, walls)
+    nodes = _nodes(grid, rng, 10)
+    plain = compute_flight_map(grid, nodes)
+    smooth = compute_flight_map(dataclasses.replace(grid, paths="smooth"), nodes)
+    straight = np.linalg.norm(np.floor(nodes)[:, None] - np.floor(nodes)[None], axis=-1)
+    assert (smooth.distances <= plain.distances + 1e-9).all()
+    assert (smooth.distances >= straight - 1e-9).all()
+    np.testing.assert_array_equal(smooth.distances, smooth.distances.T)
+    assert (smooth.distances < plain.distances - 1e-6).sum() > 10
+    blocked = occupancy(grid)
+    for i in range(len(nodes)):
+        for j in range(i + 1, len(nodes)):
+            _free_path(smooth, blocked, i, j)
+            length = np.linalg.norm(np.diff(smooth.path(i, j), axis=0), axis=1).sum()
+            assert length == pytest.approx(smooth.distances[i, j])
+
+
+def test_max_altitude_is_honoured_by_every_path():
+    """With a wall lower than the grid, flying over it is shorter; under a max altitude below
+    the wall's top, no waypoint of any path lies above the limit and the paths go round."""
+    wall = (Box((10.0, 0.0, 0.0), (12.0, 30.0, 4.0)),)
+    nodes = np.array([[2.5, 5.5, 0.5], [20.5, 5.5, 0.5], [5.5, 20.5, 1.5], [25.5, 15.5, 0.5]])
+    free = compute_flight_map(Grid((30, 40, 10), 1.0, wall), nodes)
+    low = Grid((30, 40, 10), 1.0, wall, max_altitude=3.0)
+    capped = compute_flight_map(low, nodes)
+    assert (capped.distances >= free.distances - 1e-9).all()
+    assert capped.distances[0, 1] > free.distances[0, 1]
+    blocked = occupancy(low) | altitude_blocked(low, np.floor(nodes).astype(int))
+    for i in range(4):
+        for j in range(i + 1, 4):
+            assert (capped.path(i, j)[:, 2] <= 3.0).all()
+            _free_path(capped, blocked, i, j)
+
+
+def test_min_altitude_leaves_a_column_above_each_node():
+    grid = Grid((6, 6, 8), 1.0, min_altitude=3.0)
+    blocked = altitude_blocked(grid, np.array([[1, 1, 0]]))
+    assert blocked[2, 2, :3].all() and not blocked[2, 2, 3:].any()
+    assert not blocked[1, 1, :].any()
+    fm = compute_flight_map(grid, np.array([[1.5, 1.5, 0.5], [4.5, 4.5, 0.5]]))
+    path = fm.path(0, 1)
+    away = np.linalg.norm(path[:, :2] - path[:1, :2], axis=1) > 0
+    home = np.linalg.norm(path[:, :2] - path[-1:, :2], axis=1) > 0
+    assert (path[away & home, 2] >= 3.0).all()
+
+
+def test_scenario_keys_are_validated_and_kept(tiny_document):
+    tiny_document["grid"].update(max_altitude=4.0, min_altitude=1.0, paths="smooth")
+    scenario = scenario_from_document(tiny_document)
+    assert (scenario.grid.max_altitude, scenario.grid.min_altitude, scenario.grid.paths) == (
+        4.0, 1.0, "smooth")
+    again = scenario_from_document(scenario.to_document())
+    assert again.grid == scenario.grid
+    for change, field in [({"paths": "curvy"}, "grid.paths"),
+                          ({"min_altitude": 4.5}, "grid.min_altitude"),
+                          ({"max_altitude": -1.0}, "grid.max_altitude")]:
+        bad = {**tiny_document, "grid": {**tiny_document["grid"], **change}}
+        with pytest.raises(ScenarioError, match=field):
+            scenario_from_document(bad)
+    high = {**tiny_document, "grid": {**tiny_document["grid"], "max_altitude": 0.2}}
+    with pytest.raises(ScenarioError, match="max_altitude"):
+        scenario_from_document(high)
+
+
+def test_smooth_paths_shorten_factory20():
+    """On factory20, smoothed paths shorten the total over every pair (by 4.3 % when
+    written) and the distance of a plan."""
+    scenario = jaxga.load_scenario("factory20")
+    smooth = dataclasses.replace(scenario, grid=dataclasses.replace(scenario.grid,
+                                                                    paths="smooth"))
+    plain = jaxga.flight_map(scenario).distances
+    shortened = jaxga.flight_map(smooth, use_cache=False).distances
+    assert (shortened <= plain + 1e-9).all() and shortened.sum() < plain.sum()
+    routes = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
+    assert (jaxga.evaluate(smooth, routes, flight_map=jaxga.flight_map(smooth)).distance
+            < jaxga.evaluate(scenario, routes).distance)
