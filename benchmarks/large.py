@@ -1,4 +1,4 @@
-"""Large generated factories: jaxga's memetic search against OR-Tools and PyVRP at equal time.
+"""Large generated factories: jaxga's memetic search against OR-Tools and PyVRP, a budget each.
 
 Instances: ``jaxga generate``'s factories of ``--points`` points (default 100 and 200), one per
 ``--instances`` seed, policy ``wait``, each with the generator's known feasible plan. Planners,

@@ -487,15 +487,17 @@ def targets_section(docs: dict[str, dict]) -> list[str]:
 def large_section(doc: dict) -> list[str]:
     """Large generated factories: memetic against OR-Tools and PyVRP at equal time."""
     versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
-    lines = [f"## Large generated factories at equal time (policy `{doc['policy']}`, "
-             f"{doc['budget_s']:g} s each)", "",
+    lines = [f"## Large generated factories, a budget of {doc['budget_s']:g} s each (policy "
+             f"`{doc['policy']}`)", "",
              f"`benchmarks/large.py` on {_machine(doc['machine'])}; {versions}. jaxga: "
-             f"memetic, {doc['seeds']} seeds in one call, {doc['budget_s']:g} s of GA run "
-             "time (compilation apart); the peers get the same wall time. Every plan scored "
-             "by jaxga's evaluator: cost in yuan (UAVs).", "",
+             f"memetic, {doc['seeds']} seeds in one call, a time limit of {doc['budget_s']:g} s "
+             "of GA run time (compilation apart), checked after each chunk of 10 generations, "
+             "so the run ends with the chunk in which the limit passed (its GA seconds are "
+             "shown); the peers get the budget of wall time. Every plan scored by jaxga's "
+             "evaluator: cost in yuan (UAVs).", "",
              "| factory | known plan | jaxga best | jaxga worst | OR-Tools fuzzy | PyVRP "
-             "| jaxga generations | jaxga compile s |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "| jaxga generations | jaxga GA s | jaxga compile s |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in doc["instances"]:
         runs = sorted(r["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
         lines.append(
@@ -503,7 +505,8 @@ def large_section(doc: dict) -> list[str]:
             f"{_scored(runs[0])} | {_scored(runs[-1])} | "
             f"{_scored(r['ortools_fuzzy'] if 'cost' in r['ortools_fuzzy'] else None)} | "
             f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | "
-            f"{r['jaxga']['generations']} | {r['jaxga']['compile_s']:.0f} |")
+            f"{r['jaxga']['generations']} | {r['jaxga']['run_s']:.0f} | "
+            f"{r['jaxga']['compile_s']:.0f} |")
     return lines
 
 

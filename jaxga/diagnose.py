@@ -33,7 +33,7 @@ class Finding:
 
 
 def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
-    """Fewest UAVs any feasible plan can use: the larger of two bounds.
+    """Fewest UAVs any feasible plan can use: the largest of four bounds.
 
     - Batteries: each UAV's holds ``flight / alpha + hover / delta <= 1``; summed over the
       fleet, the inspections hover ``sum(A_i)`` seconds and every point is flown into at least

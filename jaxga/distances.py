@@ -352,7 +352,8 @@ def cache_dir() -> Path:
 
 def cache_key(grid: Grid, positions: np.ndarray) -> str:
     """Hash of everything that changes a flight map: the grid, its obstacles, the resolution,
-    the connectivity and the cells of the nodes (positions within one cell share a result)."""
+    the connectivity, the altitude limits and the kind of paths, and the cells of the nodes
+    (positions within one cell share a result)."""
     cells = [cell_of(grid, p) for p in positions]
     # An obstacle's kind blocks the same cells, so it does not count.
     obstacles = [{k: v for k, v in obstacle_table(ob).items() if k != "kind"}

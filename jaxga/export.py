@@ -7,9 +7,9 @@ docs/export.md for the columns, the features and the mission items.
 
 Local coordinates are metres: x east, y north, z up from the grid's corner. GeoJSON (RFC
 7946) and QGroundControl need the site's ``origin`` (latitude and longitude in degrees of
-that corner, and its altitude above mean sea level in metres); positions are converted by
-the local tangent-plane approximation on the WGS84 equator radius, which is exact to
-millimetres over a factory's few hundred metres.
+that corner, and its altitude in metres); positions are converted on the plane tangent to
+the WGS84 ellipsoid at the origin, with its meridian and prime-vertical radii of curvature
+there, which keeps the error within millimetres over a factory's few hundred metres.
 """
 
 from __future__ import annotations
@@ -25,11 +25,12 @@ from .distances import FlightMap
 from .errors import JaxgaError
 from .grid import Box
 from .output import write_csv, write_json
-from .plan import Plan
+from .plan import Plan, Route, Visit
 from .scenario import Scenario
 
 FORMATS = ("csv", "geojson", "qgc")
-EARTH_RADIUS_M = 6378137.0  # WGS84 semi-major axis
+WGS84_A = 6378137.0  # semi-major axis, metres
+WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 CIRCLE_SIDES = 32  # a cylinder's footprint in GeoJSON
 UAV_TYPE = "default"  # the one UAV type of a scenario's fleet
 
@@ -67,12 +68,23 @@ class Origin:
                              f"[-180, 180] (got {text!r})")
         return cls(lat, lon, alt)
 
+    def radii(self) -> tuple[float, float]:
+        """Metres per radian of latitude (the meridian radius M) and of longitude (N cos lat,
+        N the prime-vertical radius) at the origin."""
+        s = math.sin(math.radians(self.lat))
+        w = 1.0 - WGS84_E2 * s * s
+        meridian = WGS84_A * (1.0 - WGS84_E2) / w**1.5
+        return meridian, WGS84_A / math.sqrt(w) * math.cos(math.radians(self.lat))
+
     def geodetic(self, xyz: np.ndarray) -> np.ndarray:
-        """(k, 3) local metres (x east, y north, z up) as (k, 3) longitude, latitude (degrees)
-        and altitude above mean sea level (metres)."""
+        """(k, 3) local metres (x east, y north, z up; (k, 2) means z = 0) as (k, 3) longitude,
+        latitude (degrees) and altitude (metres, the origin's plus z)."""
         xyz = np.atleast_2d(np.asarray(xyz, dtype=np.float64))
-        lat = self.lat + np.degrees(xyz[:, 1] / EARTH_RADIUS_M)
-        lon = self.lon + np.degrees(xyz[:, 0] / (EARTH_RADIUS_M * math.cos(math.radians(self.lat))))
+        if xyz.shape[1] == 2:
+            xyz = np.concatenate([xyz, np.zeros((len(xyz), 1))], axis=1)
+        north, east = self.radii()
+        lat = self.lat + np.degrees(xyz[:, 1] / north)
+        lon = self.lon + np.degrees(xyz[:, 0] / east)
         return np.stack([lon, lat, self.alt + xyz[:, 2]], axis=1)
 
 
@@ -86,19 +98,26 @@ class Leg:
     to: int
 
 
+def visits_of(route: Route) -> dict[int, Visit]:
+    """A route's visits by point id."""
+    return {v.point: v for v in route.schedule}
+
+
 def legs(plan: Plan, route: int, scenario: Scenario, fm: FlightMap) -> list[Leg]:
     """The legs of route ``route`` (0-based) of ``plan``, each timed from its departure (the
     take-off, or the end of the inspection before) to its arrival (the next arrival, or the
     landing), at constant speed along its waypoints."""
     r = plan.routes[route]
     index = {int(pid): k for k, pid in enumerate(scenario.node_ids)}
-    visits = {v.point: v for v in r.schedule}
+    visits = visits_of(r)
     out = []
     for a, b in zip(r.points[:-1], r.points[1:]):
         waypoints = fm.path(index[a], index[b])
         if len(waypoints) == 0:
             raise JaxgaError(f"scenario {scenario.name}: its nodes have no positions, so a "
                              "plan of it cannot be exported")
+        if waypoints.shape[1] == 2:  # a flat scenario without a grid flies at z = 0
+            waypoints = np.concatenate([waypoints, np.zeros((len(waypoints), 1))], axis=1)
         leaves = r.depart if a == 0 else visits[a].end
         arrives = r.return_ if b == 0 else visits[b].arrival
         run = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(waypoints, axis=0),
@@ -115,7 +134,7 @@ def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
     inspection, else empty)."""
     rows = []
     for u, r in enumerate(plan.routes):
-        visits = {v.point: v for v in r.schedule}
+        visits = visits_of(r)
 
         def row(xyz, t, event, point="", u=u):
             return {"uav": u + 1, "type": UAV_TYPE, "depot": 0, "x": round(float(xyz[0]), 6),
@@ -151,8 +170,17 @@ def _footprint(obstacle) -> list[tuple[float, float]]:
 
 
 def _heights(obstacle) -> tuple[float, float]:
+    """An obstacle's lowest and highest z, metres."""
     return ((obstacle.min[2], obstacle.max[2]) if isinstance(obstacle, Box)
             else tuple(obstacle.z))
+
+
+def _full_height(obstacle, grid) -> bool:
+    """Whether an obstacle spans every height a UAV may fly at (a geofence has no height
+    range, so a zone that can be flown over or under is no fence)."""
+    low, high = _heights(obstacle)
+    top = grid.extent[2] if grid.max_altitude is None else min(grid.extent[2], grid.max_altitude)
+    return low <= 0.0 and high >= top
 
 
 def _lon_lat(origin: Origin, xy: Sequence[tuple[float, float]]) -> list[list[float]]:
@@ -181,9 +209,10 @@ def geojson(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> di
         feature({"type": "LineString", "coordinates": [_position(origin, w) for w in path]},
                 kind="route", uav=u + 1, type=UAV_TYPE, depot=0, distance_m=r.distance,
                 depart_s=r.depart, return_s=r.return_, battery=r.battery)
+        visits = visits_of(r)
         for leg in route_legs:
             if leg.to:
-                v = next(v for v in r.schedule if v.point == leg.to)
+                v = visits[leg.to]
                 feature({"type": "Point", "coordinates": _position(origin, leg.waypoints[-1])},
                         kind="inspection", uav=u + 1, point=v.point, arrival_s=v.arrival,
                         start_s=v.start, end_s=v.end, wait_s=v.wait, early_s=v.early,
@@ -197,7 +226,9 @@ def geojson(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> di
     return {"type": "FeatureCollection", "features": features}
 
 
-def _item(command: int, params: Sequence[float], frame: int, jump: int) -> dict:
+def _item(command: int, params: Sequence[float | None], frame: int, jump: int) -> dict:
+    """A QGroundControl mission item: MAVLink ``command`` with its 7 ``params`` (latitude,
+    longitude and altitude last), in ``frame``, numbered ``jump`` (from 1)."""
     return {"type": "SimpleItem", "autoContinue": True, "command": command, "doJumpId": jump,
             "frame": frame, "params": [float(p) if p is not None else None for p in params],
             "AMSLAltAboveTerrain": None, "Altitude": params[6], "AltitudeMode": 1}
@@ -206,13 +237,14 @@ def _item(command: int, params: Sequence[float], frame: int, jump: int) -> dict:
 def qgc_plans(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> list[dict]:
     """One QGroundControl ``.plan`` document per UAV: take-off, the path's waypoints, at each
     point a waypoint that holds for the wait (when there is one) and a loiter for the
-    inspection's length, the path home and a return to launch; the no-fly zones as geofence
-    exclusion polygons (cylinders as circles). Home is the ground under the depot, and
-    altitudes are metres above it (``MAV_FRAME_GLOBAL_RELATIVE_ALT``), those of the path: the
-    take-off climbs to the depot cell's centre, where the path starts."""
+    inspection's length, the path home and a return to launch; the no-fly zones that span
+    every flyable height as geofence exclusion polygons (cylinders as circles). Home is the
+    ground under the depot, and altitudes are metres above it
+    (``MAV_FRAME_GLOBAL_RELATIVE_ALT``), those of the path: the take-off climbs to the depot
+    cell's centre, where the path starts."""
     fence = {"version": 2, "polygons": [], "circles": []}
     for obstacle in (scenario.grid.obstacles if scenario.grid is not None else ()):
-        if obstacle.kind != "no_fly":
+        if obstacle.kind != "no_fly" or not _full_height(obstacle, scenario.grid):
             continue
         if isinstance(obstacle, Box):
             ring = [[lat, lon] for lon, lat in _lon_lat(origin, _footprint(obstacle)[:-1])]
@@ -242,7 +274,7 @@ def qgc_plans(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> 
             if leg.to == 0:
                 add(MAV_CMD_NAV_WAYPOINT, leg.waypoints[-1])
                 continue
-            v = next(v for v in r.schedule if v.point == leg.to)
+            v = visits_of(r)[leg.to]
             if v.wait > 0:
                 add(MAV_CMD_NAV_WAYPOINT, leg.waypoints[-1], p1=round(v.wait, 3))
             add(MAV_CMD_NAV_LOITER_TIME, leg.waypoints[-1], p1=round(v.end - v.start, 3))

@@ -220,7 +220,8 @@ def arguments_of(request: Mapping[str, Any]) -> tuple[str, str, dict[str, Any]]:
         arguments = {name: values[name] for name in RECORDED}
         arguments["overrides"] = arguments.pop("params")
         if arguments["search"] is not None:
-            arguments["search"] = SearchConfig(**arguments["search"])
+            # A record made before route ejection existed ran without it.
+            arguments["search"] = SearchConfig(**{"eject": False, **arguments["search"]})
         arguments["ga_params"] = GAParams(**{k: np.asarray(v)
                                              for k, v in request["ga_params"].items()})
         if request.get("initial"):

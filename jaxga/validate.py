@@ -268,7 +268,9 @@ def check_placement(grid: Grid, positions: np.ndarray, labels: list[str], *, sou
         if not region[cell]:
             raise ScenarioError(
                 f"{where}{label}: position {position.tolist()} cannot be reached from the "
-                "depot (obstacles enclose it)"
+                "depot (obstacles" + (" or the altitude limits" if grid.max_altitude is not None
+                                      or grid.min_altitude is not None else "")
+                + " enclose it)"
             )
     return np.asarray(cells, dtype=int)
 

@@ -180,3 +180,22 @@ def test_no_route_within_its_windows_holds_more_points_than_the_bound(seed):
         if all(v.kind == "unvisited" for v in plan.violations):
             longest = max(longest, len(route))
     assert 0 < longest <= bound
+
+
+def test_the_window_bound_is_tight_where_the_inspections_just_fit():
+    """Four points 1 s apart (and from the depot), 10 s inspections, every tolerance window
+    [5, 27]: three inspections fit (starts 5, 16, 27), a fourth never does, and the bound
+    says 3."""
+    rng = np.random.default_rng(0)
+    _, params, ids = random_problem(rng, 4, battery=1e6, fleet=4)
+    distances = np.ones((5, 5)) - np.eye(5)
+    window = np.full(4, 5.0), np.full(4, 27.0)
+    params = params.replace(speed=np.float64(1.0), service=np.full(4, 10.0),
+                            window_start=window[0], tolerance_start=window[0],
+                            window_end=window[1], tolerance_end=window[1])
+    assert route_points_bound(params, distances) == 3
+    three = evaluate_indices(distances, params, [[1, 2, 3]], policy="wait", ids=ids)
+    assert [v.kind for v in three.violations] == ["unvisited"]
+    for order in itertools.permutations(range(1, 5)):
+        plan = evaluate_indices(distances, params, [list(order)], policy="flexible", ids=ids)
+        assert any(v.kind in ("early", "late") for v in plan.violations)

@@ -13,7 +13,8 @@ import pytest
 import jaxga
 from jaxga.cli import main
 from jaxga.errors import JaxgaError
-from jaxga.export import EARTH_RADIUS_M, Origin, export, flight_rows, geojson as to_geojson, qgc_plans
+from jaxga.export import Origin, export, flight_rows, qgc_plans
+from jaxga.export import geojson as to_geojson
 from jaxga.grid import Box, occupancy
 
 ROUTES = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
@@ -28,9 +29,19 @@ def planned(factory20):
 
 def _local(origin: Origin, lon, lat, alt):
     """Inverse of Origin.geodetic: local metres."""
-    return np.array([math.radians(lon - origin.lon) * EARTH_RADIUS_M
-                     * math.cos(math.radians(origin.lat)),
-                     math.radians(lat - origin.lat) * EARTH_RADIUS_M, alt - origin.alt])
+    north, east = origin.radii()
+    return np.array([math.radians(lon - origin.lon) * east,
+                     math.radians(lat - origin.lat) * north, alt - origin.alt])
+
+
+def test_origin_radii_are_the_wgs84_degree_lengths():
+    """Metres per degree of latitude and of longitude at 45 degrees and at the equator, as
+    published for WGS84 (111,131.78 / 78,846.84 and 110,574.28 / 111,319.49 m)."""
+    for lat, expected in [(45.0, (111131.78, 78846.84)), (0.0, (110574.28, 111319.49))]:
+        per_degree = np.array(Origin(lat, 10.0, 0.0).radii()) * math.pi / 180
+        np.testing.assert_allclose(per_degree, expected, atol=0.05)
+    (lon, lat, alt), = Origin(45.0, 10.0, 4.0).geodetic([[78846.84 / 1000, 111131.78 / 1000]])
+    assert (lon, lat, alt) == pytest.approx((10.001, 45.001, 4.0), abs=1e-9)
 
 
 def test_csv_rows_follow_the_schedule_along_free_cells(planned):
@@ -115,11 +126,31 @@ def test_qgc_missions_have_the_published_structure(planned):
         assert all(i["type"] == "SimpleItem" and len(i["params"]) == 7 for i in items)
         loiters = [i["params"][0] for i in items if i["command"] == 19]
         assert loiters == pytest.approx([v.end - v.start for v in route.schedule])
+        holds = [i["params"][0] for i in items if i["command"] == 16 and i["params"][0] > 0]
+        assert holds == pytest.approx([v.wait for v in route.schedule if v.wait > 0], abs=1e-3)
+        # Every position is on the path: back to local metres (altitude above the ground).
+        flown = np.array([_local(ORIGIN, i["params"][5], i["params"][4], ORIGIN.alt)[:2]
+                          .tolist() + [i["params"][6]] for i in items[:-1]])
+        on_path = np.abs(flown[:, None, :] - route.path[None, :, :]).max(axis=2).min(axis=1)
+        assert on_path.max() < 1e-3
         fence = doc["geoFence"]
         assert fence["version"] == 2
         assert len(fence["polygons"]) == sum(isinstance(o, Box) for o in no_fly)
         assert all(not p["inclusion"] and len(p["polygon"]) == 4 for p in fence["polygons"])
         assert len(fence["circles"]) == len(no_fly) - len(fence["polygons"])
+
+
+def test_a_no_fly_zone_that_can_be_flown_over_is_no_geofence(tiny_document):
+    tiny_document["grid"]["obstacles"] += [
+        {"min": [14.0, 8.0, 0.0], "max": [18.0, 12.0, 5.0], "kind": "no_fly"},
+        {"min": [2.0, 15.0, 0.0], "max": [6.0, 18.0, 2.0], "kind": "no_fly"}]
+    scenario = jaxga.scenario_io.scenario_from_document(tiny_document)
+    fm = jaxga.flight_map(scenario, use_cache=False)
+    plan = jaxga.evaluate(scenario, [[1, 2], [3]], flight_map=fm)
+    fence = qgc_plans(plan, scenario, fm, ORIGIN)[0]["geoFence"]
+    assert len(fence["polygons"]) == 1
+    assert [lat for lat, _ in fence["polygons"][0]["polygon"]] == pytest.approx(
+        [ORIGIN.lat + math.degrees(y / ORIGIN.radii()[0]) for y in (8.0, 8.0, 12.0, 12.0)])
 
 
 def test_export_needs_an_origin_for_the_globe(planned, tmp_path):
@@ -149,3 +180,27 @@ def test_cli_export_writes_each_format(planned, tmp_path, capsys):
     capsys.readouterr()
     assert main(base + ["--format", "qgc", "--origin", "north"]) == 2
     assert "--origin" in capsys.readouterr().err
+
+
+def test_cli_export_uses_the_plans_request(planned, tmp_path, capsys):
+    """The scenario and parameters come from the plan's request: a changed scenario is
+    refused, a solve of several settings needs --set, and --set's speed is the one flown."""
+    plan, scenario, _ = planned
+    path = tmp_path / "plan.json"
+    base = ["export", str(path), "--format", "csv", "--out", str(tmp_path)]
+
+    def write(request):
+        path.write_text(json.dumps({**plan.to_dict(), "request": request}))
+
+    write({"scenario": {"source": "factory20", "fingerprint": "0" * 16}, "params": None})
+    assert main(base) == 2 and "changed since" in capsys.readouterr().err
+    source = {"source": "factory20", "fingerprint": scenario.fingerprint()}
+    write({"scenario": source, "params": [{"speed": 1.5}, {"speed": 3.0}]})
+    assert main(base) == 2 and "--set" in capsys.readouterr().err
+    assert main(base + ["--set", "speed=1.5"]) == 0
+    with open(tmp_path / "waypoints.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["uav"] == "1"]
+    xyz = np.array([[float(r[k]) for k in "xyz"] for r in rows])
+    t = np.array([float(r["t"]) for r in rows])
+    step, dt = np.linalg.norm(np.diff(xyz, axis=0), axis=1), np.diff(t)
+    np.testing.assert_allclose(step[step > 0] / dt[step > 0], 1.5, rtol=1e-4)

@@ -109,8 +109,8 @@ def test_scenario_keys_are_validated_and_kept(tiny_document):
 
 
 def test_smooth_paths_shorten_factory20():
-    """On factory20, smoothed paths shorten the total over every pair (by 4.3 % when
-    written) and the distance of a plan."""
+    """On factory20, smoothed paths shorten the total over every pair and the distance of a
+    plan (docs/model.md gives the amounts)."""
     scenario = jaxga.load_scenario("factory20")
     smooth = dataclasses.replace(scenario, grid=dataclasses.replace(scenario.grid,
                                                                     paths="smooth"))

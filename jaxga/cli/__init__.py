@@ -20,7 +20,7 @@ from . import compare, evaluate, export, generate, info, paper, solve, sweep
 from .options import EXIT_ERROR, Parser
 from .outputs import checkpoints
 
-COMMANDS = (info, evaluate, solve, sweep, compare, paper, generate, export)  # in the order of --help
+COMMANDS = (info, evaluate, solve, sweep, compare, paper, generate, export)  # --help's order
 EXIT_INTERRUPTED = 130
 
 

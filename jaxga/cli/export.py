@@ -7,14 +7,14 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ..distances import flight_map
-from ..errors import RouteError
+from ..errors import ParameterError, RouteError
 from ..evaluate import evaluate
 from ..export import FORMATS, Origin, export
 from ..params import params_from_scenario, with_overrides
 from ..plan import routes_from_plan
 from ..scenario_io import load_scenario
 from .outputs import check_folder, wrote
-from .options import scenario_help
+from .options import parse_sets, scenario_help
 
 
 def add(sub) -> None:
@@ -41,6 +41,9 @@ def add(sub) -> None:
     parser.add_argument("--scenario", metavar="SCENARIO",
                         help="the plan's scenario (default: the one its request names); "
                              + scenario_help())
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="the plan's parameters (default: those its request recorded, "
+                             "when the solve ran one setting)")
     parser.add_argument("--out", metavar="DIR",
                         help="folder to write into (default: the plan file's folder)")
     parser.set_defaults(run=run)
@@ -68,9 +71,20 @@ def run(args) -> int:
         raise RouteError(f"{args.plan}: names no scenario (no request.scenario.source); "
                          "give --scenario")
     scenario = load_scenario(source)
+    recorded = (request.get("scenario") or {}).get("fingerprint")
+    if recorded and not args.scenario and scenario.fingerprint() != recorded:
+        raise RouteError(f"{args.plan}: the scenario {source} changed since the plan was made "
+                         f"(fingerprint {scenario.fingerprint()}, recorded {recorded}); give "
+                         "--scenario to export onto it anyway")
     params = params_from_scenario(scenario)
-    if isinstance(request.get("params"), Mapping):  # a single setting's overrides
-        params = with_overrides(params, request["params"])
+    setting = request.get("params")
+    if args.set:
+        params = with_overrides(params, parse_sets(args.set))
+    elif isinstance(setting, Mapping):  # the one setting the solve ran
+        params = with_overrides(params, setting)
+    elif isinstance(setting, list):
+        raise ParameterError(f"{args.plan}: its solve ran {len(setting)} parameter settings; "
+                             "name the plan's with --set NAME=VALUE")
     fm = flight_map(scenario)
     plan = evaluate(scenario, routes, params=params, policy=document.get("policy"),
                     flight_map=fm)

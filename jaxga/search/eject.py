@@ -34,26 +34,22 @@ def inserted(row: jax.Array, position: jax.Array, node: jax.Array) -> jax.Array:
     return jnp.where(slots < position, row, jnp.where(slots == position, node, later))
 
 
-# Added to the price of a last-resort row, so that it is chosen only where no other row has
-# room (a route's cost is far below it).
-LAST_RESORT = 1e30
-
-
 def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
                        open_rows: jax.Array, last_resort: jax.Array, inst: Instance,
                        policy: str) -> tuple[jax.Array, jax.Array]:
     """``node`` inserted into the solution (R, L) at the position of least added cost among
     the rows ``open_rows`` (R,) bool that have an empty slot, the rows ``last_resort`` (R,)
     bool only if no other has (ties: the first row, then slot); ``costs`` (R,) are the routes'
-    costs, returned updated."""
+    costs, returned updated. Some open row must have room."""
     rows, slots = routes.shape
     size = lengths(routes)
     row_index, slot_index = jnp.meshgrid(jnp.arange(rows), jnp.arange(slots), indexing="ij")
     priced = jax.vmap(jax.vmap(lambda q, j: route_cost(inserted(routes[q], j, node), inst,
                                                       policy)))(row_index, slot_index)
     allowed = open_rows[:, None] & (slot_index <= size[:, None]) & (size[:, None] < slots)
-    added = priced - costs[:, None] + jnp.where(last_resort, LAST_RESORT, 0.0)[:, None]
-    best = jnp.argmin(jnp.where(allowed, added, jnp.inf))
+    preferred = allowed & ~last_resort[:, None]
+    chosen = jnp.where(preferred.any(), preferred, allowed)
+    best = jnp.argmin(jnp.where(chosen, priced - costs[:, None], jnp.inf))
     q, j = best // slots, best % slots
     return routes.at[q].set(inserted(routes[q], j, node)), costs.at[q].set(priced[q, j])
 

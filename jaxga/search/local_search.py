@@ -82,7 +82,7 @@ def _pairs(near: jax.Array, to_depot: bool, padded: bool):
 
 
 def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
-               max_routes: int, screen: int | None) -> moves.Proposal:
+               max_routes: int | jax.Array, screen: int | None) -> moves.Proposal:
     """The moves to price exactly: all of them (``screen`` None), or each variant's ``screen``
     of largest estimated gain; stacked family by family, variant by variant, shape (M,)."""
     ctx = moves.context(routes, inst.n)
@@ -119,8 +119,8 @@ def _apply(routes, costs, priced: moves.Priced, m):
             costs.at[ra].set(priced.costs[m, 0]).at[rb].set(priced.costs[m, 1]))
 
 
-def _step(carry, inst: Instance, near, policy: str, max_routes: int, max_moves: int,
-          screen: int | None):
+def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
+          max_moves: int, screen: int | None):
     """One iteration: price the candidate moves, apply the best when it improves, and then
     the best move on other routes when the solution still improves with it. Each route
     keeps its exact cost (the two moves change different rows), so the second only saves an

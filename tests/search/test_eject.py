@@ -31,12 +31,12 @@ def _programs(policy):
         starts = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS).starts
         return from_split(tour, starts, MAX_ROUTES + 1, SLOTS)
 
-    def insert(routes, node, open_rows, inst):
+    def insert(routes, node, open_rows, last_resort, inst):
         return cheapest_insertion(routes, route_costs(routes, inst, policy), node, open_rows,
-                                  jnp.zeros_like(open_rows), inst, policy)
+                                  last_resort, inst, policy)
 
     return (jax.jit(jax.vmap(split, in_axes=(0, None))),
-            jax.jit(jax.vmap(insert, in_axes=(0, 0, 0, None))),
+            jax.jit(jax.vmap(insert, in_axes=(0, 0, 0, 0, None))),
             jax.jit(jax.vmap(lambda r, inst: eject_smallest(r, inst, policy),
                              in_axes=(0, None))))
 
@@ -53,8 +53,9 @@ def _solutions(scenario, policy, rng):
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
 def test_cheapest_insertion_takes_the_oracles_cheapest_position(scenarios, policy):
     """A point taken out of a split random tour goes back where the oracle's added route cost
-    is least (within float32 rounding), into an open row with room, and the returned route
-    cost is the oracle's."""
+    is least (within float32 rounding) among the open rows with room that are not a last
+    resort, or, when none is, among the last-resort rows; the returned route cost is the
+    oracle's."""
     rng = np.random.default_rng(7)
     insert = _programs(policy)[1]
     for name in ("factory20-open", "factory20"):
@@ -65,14 +66,19 @@ def test_cheapest_insertion_takes_the_oracles_cheapest_position(scenarios, polic
             taken = np.where(routes == nodes[:, None, None], 0, routes)
             taken = np.stack([[np.concatenate([r[r > 0], r[r == 0]]) for r in s] for s in taken])
             open_rows = rng.uniform(size=(len(routes), MAX_ROUTES + 1)) < 0.7
-            open_rows[np.arange(len(routes)), (routes == nodes[:, None, None]).any(axis=2)
-                      .argmax(axis=1)] = True  # the point's own row has room
+            own = (routes == nodes[:, None, None]).any(axis=2).argmax(axis=1)
+            open_rows[np.arange(len(routes)), own] = True  # the point's own row has room
+            last_resort = np.zeros_like(open_rows)
+            last_resort[np.arange(len(routes)), own] = rng.uniform(size=len(routes)) < 0.5
             out_routes, out_costs = jax.tree.map(np.asarray, insert(
-                jnp.asarray(taken), jnp.asarray(nodes, jnp.int32), jnp.asarray(open_rows), inst))
-            for before, after, costs, node, rows in zip(taken, out_routes, out_costs, nodes,
-                                                        open_rows):
+                jnp.asarray(taken), jnp.asarray(nodes, jnp.int32), jnp.asarray(open_rows),
+                jnp.asarray(last_resort), inst))
+            for before, after, costs, node, rows, resort in zip(
+                    taken, out_routes, out_costs, nodes, open_rows, last_resort):
+                room = rows & ((before > 0).sum(axis=1) < SLOTS)
+                considered = room & ~resort if (room & ~resort).any() else room
                 added = []
-                for q in np.flatnonzero(rows):
+                for q in np.flatnonzero(considered):
                     route = [int(x) for x in before[q] if x]
                     if len(route) == SLOTS:
                         continue
@@ -81,7 +87,7 @@ def test_cheapest_insertion_takes_the_oracles_cheapest_position(scenarios, polic
                         grown = route[:j] + [int(node)] + route[j:]
                         added.append(route_oracle(distances, params, grown, policy, ids) - base)
                 changed = np.flatnonzero((after != before).any(axis=1))
-                assert len(changed) == 1 and rows[changed[0]]
+                assert len(changed) == 1 and considered[changed[0]]
                 q = changed[0]
                 route = [int(x) for x in after[q] if x]
                 assert sorted(route) == sorted([int(x) for x in before[q] if x] + [int(node)])
