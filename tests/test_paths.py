@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import jaxga
-from jaxga.distances import compute_flight_map, line_of_sight
+from jaxga.distances import compute_flight_map
+from jaxga.smoothing import line_of_sight
 from jaxga.errors import ScenarioError
 from jaxga.grid import Box, Grid, altitude_blocked, occupancy
 from jaxga.scenario_io import scenario_from_document
