@@ -236,16 +236,24 @@ def routes_from_plan(document: Any, source: str = "the document") -> list[list[i
     return out
 
 
+def read_document(path: str | Path) -> Any:
+    """The JSON document in the file ``path``.
+
+    Raises:
+        RouteError: the file cannot be read or is not JSON.
+    """
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise RouteError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise RouteError(f"{path}: not JSON ({exc})") from None
+
+
 def read_routes(path: str | Path) -> list[list[int]]:
     """The routes of the plan document in the JSON file ``path`` (see :func:`routes_from_plan`).
 
     Raises:
         RouteError: the file cannot be read, is not JSON, or holds no plan.
     """
-    try:
-        document = json.loads(Path(path).read_text())
-    except OSError as exc:
-        raise RouteError(f"{path}: cannot be read: {exc.strerror or exc}") from None
-    except ValueError as exc:
-        raise RouteError(f"{path}: not JSON ({exc})") from None
-    return routes_from_plan(document, str(path))
+    return routes_from_plan(read_document(path), str(path))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -11,7 +10,7 @@ from ..errors import ParameterError, RouteError
 from ..evaluate import evaluate
 from ..export import FORMATS, Origin, export
 from ..params import params_from_scenario, with_overrides
-from ..plan import routes_from_plan
+from ..plan import read_document, routes_from_plan
 from ..scenario_io import load_scenario
 from .outputs import check_folder, wrote
 from .options import parse_sets, scenario_help
@@ -49,22 +48,10 @@ def add(sub) -> None:
     parser.set_defaults(run=run)
 
 
-def _document(path: str) -> dict:
-    try:
-        document = json.loads(Path(path).read_text())
-    except OSError as exc:
-        raise RouteError(f"{path}: cannot be read: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise RouteError(f"{path}: not JSON ({exc})") from None
-    if not isinstance(document, Mapping):
-        raise RouteError(f"{path}: not a plan document (a JSON object)")
-    return document
-
-
 def run(args) -> int:
     """Schedule the plan's routes again and write them in the chosen format."""
-    document = _document(args.plan)
-    routes = routes_from_plan(document, args.plan)
+    document = read_document(args.plan)
+    routes = routes_from_plan(document, args.plan)  # refuses anything but a plan document
     request = document.get("request") if isinstance(document.get("request"), Mapping) else {}
     source = args.scenario or (request.get("scenario") or {}).get("source")
     if not source:
