@@ -33,7 +33,7 @@ class Finding:
 
 
 def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
-    """Fewest UAVs any feasible plan can use: the largest of four bounds.
+    """Fewest UAVs any feasible plan can use: the largest of five bounds.
 
     - Batteries: each UAV's holds ``flight / alpha + hover / delta <= 1``; summed over the
       fleet, the inspections hover ``sum(A_i)`` seconds and every point is flown into at least
@@ -42,6 +42,7 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
       the first as early as it may, the second's tolerance window has closed on arrival);
       points that conflict pairwise need a UAV each, so a clique of conflicts (found
       greedily) bounds the fleet.
+    - Capacity: the loads summed, over one UAV's capacity.
     - Route length: no feasible route holds more than :func:`route_points_bound` points.
     - Workload: the points whose tolerance windows lie inside a span of time are inspected
       within it, with a flight of at least the shortest leg between two of them, so the
@@ -55,15 +56,18 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
     flight = entry.sum() / float(params.speed)
     load = flight / float(params.cruise_limit) + np.sum(params.service) / float(params.hover_limit)
     longest = route_points_bound(params, distances)
-    return max(1, math.ceil(load - BATTERY_TOL), len(_conflict_clique(params, distances)),
+    carried = float(np.sum(params.load)) / float(params.capacity)
+    return max(1, math.ceil(load - BATTERY_TOL), math.ceil(carried - BATTERY_TOL),
+               len(_conflict_clique(params, distances)),
                math.ceil(len(entry) / longest), _workload_bound(params, distances))
 
 
 def route_points_bound(params: Params, distances: np.ndarray) -> int:
-    """Most points one feasible route can hold, the lesser of two bounds:
+    """Most points one feasible route can hold, the least of three bounds:
 
     - battery: m points hover at least their m shortest inspections and fly at least their m
       shortest legs in;
+    - capacity: m points carry at least their m smallest loads;
     - windows: the inspections of a route follow one another, each after the previous one's
       inspection and a leg out of it, and all start inside their tolerance windows, so the
       m - 1 shortest (inspection + shortest leg out) of the points fit between the earliest
@@ -84,7 +88,10 @@ def route_points_bound(params: Params, distances: np.ndarray) -> int:
     span = (float(np.max(params.tolerance_end)) - float(np.min(params.tolerance_start))
             + 2 * TIME_TOL)
     windows = 1 + int(np.searchsorted(np.cumsum(np.sort(service + out)), span, side="right"))
-    return max(1, min(battery, windows))
+    carried = np.cumsum(np.sort(np.asarray(params.load, np.float64)))
+    capacity = int(np.searchsorted(carried, float(params.capacity) * (1 + BATTERY_TOL),
+                                   side="right"))
+    return max(1, min(battery, windows, capacity))
 
 
 def _shortest_legs_in(distances: np.ndarray) -> np.ndarray:
@@ -160,6 +167,9 @@ def point_findings(params: Params, distances: np.ndarray, ids) -> list[Finding]:
                 f"the round trip to it alone uses {100 * battery[k]:.0f} % of a battery "
                 f"({d[0, k + 1] + d[k + 1, 0]:.1f} m of flight, {p['service'][k]:g} s of "
                 "inspection)")))
+        if p["load"][k] > p["capacity"] * (1 + BATTERY_TOL):
+            findings.append(Finding(int(point), (
+                f"its load {p['load'][k]:g} exceeds a UAV's capacity {p['capacity']:g}")))
     return findings
 
 

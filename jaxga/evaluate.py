@@ -166,9 +166,12 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
     battery = flight_s / float(p["cruise_limit"]) + hover_s / float(p["hover_limit"])
     if battery > 1.0 + TIME_EPS:
         violations.append(Violation("battery", battery - 1.0))
+    load = float(p["load"][pts].sum())
+    if load > float(p["capacity"]) * (1.0 + TIME_EPS):
+        violations.append(Violation("capacity", load / float(p["capacity"]) - 1.0))
     route = Route(points=(0, *[v.point for v in visits], 0), distance=distance, flight_s=flight_s,
                   hover_s=hover_s, battery=battery, depart=depart, return_=float(returned),
-                  schedule=tuple(visits))
+                  schedule=tuple(visits), load=load)
     return route, violations
 
 

@@ -42,6 +42,8 @@ class Params:
         tolerance_start: tolerance window starts S_i, seconds.
         tolerance_end: tolerance window ends E_i, seconds.
         service: inspection times A_i, seconds.
+        capacity: load one UAV may carry (a route over it is a violation, like the battery).
+        load: what each point's visit loads onto its UAV, units of ``capacity``.
     """
 
     speed: chex.Array
@@ -58,11 +60,15 @@ class Params:
     tolerance_start: chex.Array
     tolerance_end: chex.Array
     service: chex.Array
+    capacity: chex.Array
+    load: chex.Array
 
 
 def params_from_scenario(scenario) -> Params:
-    """The scenario's own parameters as float64 NumPy arrays."""
+    """The scenario's own parameters as float64 NumPy arrays. Without a capacity, the fleet's
+    ``capacity`` is the total load (at least 1), which no route exceeds."""
     f, c = scenario.fleet, scenario.costs
+    load = scenario.loads
     scalar = lambda x: np.asarray(x, dtype=np.float64)  # noqa: E731
     return Params(
         speed=scalar(f.speed),
@@ -79,6 +85,8 @@ def params_from_scenario(scenario) -> Params:
         tolerance_start=scalar(scenario.tolerances[:, 0]),
         tolerance_end=scalar(scenario.tolerances[:, 1]),
         service=scalar(scenario.service),
+        capacity=scalar(max(load.sum(), 1.0) if f.capacity is None else f.capacity),
+        load=scalar(load),
     )
 
 
@@ -94,6 +102,7 @@ _OVERRIDES: dict[str, tuple[tuple[str, ...], bool, float, bool]] = {
     "cruise_limit": (("cruise_limit",), False, 0.0, True),
     "hover_limit": (("hover_limit",), False, 0.0, True),
     "service": (("service",), False, 0.0, False),
+    "capacity": (("capacity",), False, 0.0, True),
     "energy_scale": (("flight_per_m", "hover_per_s"), True, 0.0, False),
     "penalty_scale": (("early_per_s", "late_per_s"), True, 0.0, False),
 }

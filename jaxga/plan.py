@@ -50,7 +50,7 @@ class Visit:
 class Violation:
     """A broken constraint. ``kind`` is one of ``early`` / ``late`` (start outside the tolerance
     window, ``amount`` seconds), ``battery`` (``amount``: fraction above a full battery),
-    ``fleet`` (``amount``: UAVs above the fleet size), ``unvisited`` and ``repeated`` (a point
+    ``capacity`` (``amount``: fraction of the capacity above it), ``fleet`` (``amount``: UAVs above the fleet size), ``unvisited`` and ``repeated`` (a point
     not inspected, or inspected more than once)."""
 
     kind: str
@@ -70,6 +70,7 @@ class Violation:
             "early": f"starts {self.amount:.1f} s before its tolerance window",
             "late": f"starts {self.amount:.1f} s after its tolerance window",
             "battery": f"needs {100 * (1 + self.amount):.1f} % of a battery",
+            "capacity": f"carries {100 * (1 + self.amount):.1f} % of a UAV's capacity",
             "fleet": f"{self.amount:g} more UAV(s) than the fleet has",
             "unvisited": "is not inspected",
             "repeated": f"is inspected {self.amount + 1:g} times",
@@ -91,6 +92,7 @@ class Route:
         return_: landing time, seconds.
         schedule: the visits in order.
         path: A* waypoints depot to depot, metres, shape (k, 3); None when not computed.
+        load: the points' loads summed, units of the fleet's capacity.
     """
 
     points: tuple[int, ...]
@@ -102,6 +104,7 @@ class Route:
     return_: float
     schedule: tuple[Visit, ...]
     path: np.ndarray | None = None
+    load: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -160,6 +163,7 @@ class Plan:
                     "flight_s": r.flight_s,
                     "hover_s": r.hover_s,
                     "battery": r.battery,
+                    "load": r.load,
                     "depart": r.depart,
                     "return": r.return_,
                     "schedule": [dataclasses.asdict(v) for v in r.schedule],

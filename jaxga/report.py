@@ -55,19 +55,21 @@ def scenario_summary(scenario) -> str:
         where,
         f"depot      {depot}",
         f"fleet      {f.size} UAVs at {f.speed:g} m/s; battery: {f.cruise_limit:g} s flight, "
-        f"{f.hover_limit:g} s hover",
+        f"{f.hover_limit:g} s hover" + ("" if f.capacity is None else f"; capacity {f.capacity:g}"),
         f"costs      {c.fixed:g} yuan/UAV, {c.flight_per_m:g} yuan/m, {c.hover_per_s:g} yuan/s "
         f"inspecting; early {c.early_per_s:g} yuan/s, late {c.late_per_s:g} yuan/s",
         f"timing     policy {scenario.policy}",
         "",
     ]
+    loaded = scenario.load is not None
     rows = [
         [int(i), ", ".join(f"{x:g}" for x in p) or "-", f"[{w[0]:g}, {w[1]:g}]",
-         f"[{t[0]:g}, {t[1]:g}]", float(a)]
-        for i, p, w, t, a in zip(scenario.ids, positions, scenario.windows,
-                                 scenario.tolerances, scenario.service)
+         f"[{t[0]:g}, {t[1]:g}]", float(a)] + ([float(q)] if loaded else [])
+        for i, p, w, t, a, q in zip(scenario.ids, positions, scenario.windows,
+                                    scenario.tolerances, scenario.service, scenario.loads)
     ]
-    table = format_table(["id", "position (m)", "window (s)", "tolerance (s)", "service (s)"],
+    table = format_table(["id", "position (m)", "window (s)", "tolerance (s)", "service (s)"]
+                         + (["load"] if loaded else []),
                          rows, title=f"{scenario.n} inspection points")
     return "\n".join(lines) + table
 
@@ -82,14 +84,16 @@ def distance_table(ids: np.ndarray, distances: np.ndarray) -> str:
 def plan_report(plan: Plan) -> str:
     """The plan's routes, per-UAV figures, schedule, cost split and violations as text."""
     out = []
+    loaded = any(r.load > 0 for r in plan.routes)
     route_rows = [
         [k + 1, "-".join(map(str, r.points)), r.distance, r.depart, r.return_, r.flight_s,
-         r.hover_s, f"{100 * r.battery:.1f} %"]
+         r.hover_s, f"{100 * r.battery:.1f} %"] + ([r.load] if loaded else [])
         for k, r in enumerate(plan.routes)
     ]
     out.append(format_table(
         ["uav", "route", "distance (m)", "depart (s)", "return (s)", "flight (s)", "hover (s)",
-         "battery"], route_rows, title=f"{plan.uavs} UAV(s), policy {plan.policy}"))
+         "battery"] + (["load"] if loaded else []), route_rows,
+        title=f"{plan.uavs} UAV(s), policy {plan.policy}"))
     visit_rows = [
         [k + 1, v.point, v.arrival, v.start, v.wait, v.end,
          f"{v.early:.1f} early" if v.early > 0 else (f"{v.late:.1f} late" if v.late > 0 else "on time"),

@@ -191,7 +191,8 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
               "search": None if search is None else dataclasses.asdict(search)}
     return {
         "jaxga": __version__,
-        "scenario": {"source": scenario_source(scenario), "fingerprint": scenario.fingerprint()},
+        "scenario": {"source": scenario_source(scenario), "fingerprint": scenario.fingerprint(),
+                     **({} if scenario.reader is None else {"reader": scenario.reader})},
         **{name: values[name] for name in RECORDED},
         "ga_params": {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(ga).items()},
         **({"initial": initial} if initial else {}),
@@ -205,15 +206,14 @@ def identity(request: Mapping[str, Any], chunk: int) -> str:
                         "chunk": chunk if request["patience"] else None})
 
 
-def arguments_of(request: Mapping[str, Any]) -> tuple[str, str, dict[str, Any]]:
-    """(scenario source, recorded fingerprint, :func:`jaxga.solve` keyword arguments) of a
-    request record.
+def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
+    """The :func:`jaxga.solve` keyword arguments of a request record (:func:`read_recorded`
+    reads its scenario).
 
     Raises:
         JaxgaError: the record is incomplete.
     """
     try:
-        source, recorded = request["scenario"]["source"], request["scenario"]["fingerprint"]
         # Records from before descent attempts existed made one attempt; none had a warm
         # start or the memetic variant.
         values = {"descent_attempts": 1, "search": None, **request}
@@ -228,7 +228,36 @@ def arguments_of(request: Mapping[str, Any]) -> tuple[str, str, dict[str, Any]]:
             arguments["initial"] = request["initial"]
     except (KeyError, TypeError) as exc:
         raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
-    return source, recorded, arguments
+    return arguments
+
+
+def read_recorded(request: Mapping[str, Any]) -> Scenario:
+    """The scenario a request record names, read as it was (a document, or by its reader),
+    and checked against the recorded fingerprint.
+
+    Raises:
+        JaxgaError: the record names no scenario, an unknown reader, or the scenario changed.
+    """
+    from .scenario_io import load_scenario
+    from .solomon import read_solomon
+
+    try:
+        entry = request["scenario"]
+        source, recorded = entry["source"], entry["fingerprint"]
+        reader = dict(entry.get("reader") or {})
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
+    kind = reader.pop("format", None)
+    if kind is None:
+        scenario = load_scenario(source)
+    elif kind == "solomon":
+        scenario = read_solomon(source, **reader)
+    else:
+        raise JaxgaError(f"request: scenario reader {kind!r} is unknown (known: solomon)")
+    if scenario.fingerprint() != recorded:
+        raise JaxgaError(f"request: the scenario {source} changed since the run (fingerprint "
+                         f"{scenario.fingerprint()}, recorded {recorded})")
+    return scenario
 
 
 Routes = Sequence[Sequence[int]]

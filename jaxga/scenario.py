@@ -26,12 +26,14 @@ from .grid import Grid, obstacle_table
 @dataclasses.dataclass(frozen=True)
 class Fleet:
     """At most ``size`` identical UAVs flying at ``speed`` m/s with battery limits ``cruise_limit``
-    (alpha, seconds of flight) and ``hover_limit`` (delta, seconds of hover)."""
+    (alpha, seconds of flight) and ``hover_limit`` (delta, seconds of hover), each carrying at
+    most ``capacity`` units of the points' ``load`` (None: no limit)."""
 
     size: int
     speed: float
     cruise_limit: float
     hover_limit: float
+    capacity: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +67,12 @@ class Scenario:
         service: inspection times ``A``, seconds, shape (n,).
         distances: the given distance matrix, metres, float64 (n + 1, n + 1), the depot first;
             None when the distances come from the grid or the positions.
+        load: what each point's visit loads onto its UAV (units of ``fleet.capacity``), shape
+            (n,); None when no point has a load.
         source: where the scenario came from (a path or ``"<memory>"``), for messages.
+        reader: how to read ``source`` again when it is not a scenario document (for
+            example ``{"format": "solomon", ...}``, :func:`jaxga.read_solomon`'s options);
+            None for a document.
     """
 
     name: str
@@ -80,7 +87,13 @@ class Scenario:
     tolerances: np.ndarray
     service: np.ndarray
     distances: np.ndarray | None = None
+    load: np.ndarray | None = None
     source: str = "<memory>"
+    reader: dict[str, Any] | None = None
+
+    def with_source(self, source: str, reader: dict[str, Any] | None = None) -> Scenario:
+        """The same scenario, read from ``source`` by ``reader`` (see the attributes)."""
+        return dataclasses.replace(self, source=source, reader=reader)
 
     @property
     def n(self) -> int:
@@ -103,6 +116,11 @@ class Scenario:
     def node_labels(self) -> list[str]:
         """The depot and the points as messages name them: ``depot``, ``point 7``..."""
         return ["depot"] + [f"point {int(i)}" for i in self.ids]
+
+    @property
+    def loads(self) -> np.ndarray:
+        """Each point's load, shape (n,): zeros when the scenario has none."""
+        return np.zeros(self.n) if self.load is None else self.load
 
     @property
     def metric(self) -> str:
@@ -138,9 +156,10 @@ class Scenario:
         if self.depot is not None:
             document["depot"] = {"position": self.depot.tolist()}
         positions = self.positions if self.positions is not None else [None] * self.n
+        loads = [None] * self.n if self.load is None else self.load
         return {
             **document,
-            "fleet": dataclasses.asdict(self.fleet),
+            "fleet": {k: v for k, v in dataclasses.asdict(self.fleet).items() if v is not None},
             "costs": dataclasses.asdict(self.costs),
             "timing": {"policy": self.policy},
             "points": [
@@ -150,9 +169,10 @@ class Scenario:
                     "window": w.tolist(),
                     "tolerance": t.tolist(),
                     "service": float(a),
+                    **({} if q is None else {"load": float(q)}),
                 }
-                for i, p, w, t, a in zip(
-                    self.ids, positions, self.windows, self.tolerances, self.service
+                for i, p, w, t, a, q in zip(
+                    self.ids, positions, self.windows, self.tolerances, self.service, loads
                 )
             ],
         }

@@ -29,7 +29,8 @@ from .errors import ScenarioError
 from .grid import Grid
 from .params import POLICIES
 from .scenario import Costs, Fleet, Scenario
-from .validate import MAX_ID, METRICS, DocumentChecks, check_placement, check_windows
+from .validate import (MAX_ID, MAX_LOAD, METRICS, DocumentChecks, check_placement,
+                       check_windows)
 
 MATRIX_SOURCE = "scenario_from_matrices"
 
@@ -108,7 +109,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     t = check.table(top.get("timing", {}), "timing", optional=("policy",))
     policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
 
-    ids, positions, windows, tolerances, service = _read_points(check, top["points"], depot)
+    ids, positions, windows, tolerances, service, load = _read_points(check, top["points"], depot)
     distances = (check.matrix(top["distances"], "distances", len(ids) + 1) if metric == "matrix"
                  else None)
     def located(values):  # positions exist exactly when the depot has one
@@ -118,7 +119,9 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
         name=name, grid=grid, depot=located(depot), fleet=fleet, costs=costs, policy=policy,
         ids=np.asarray(ids, dtype=int), positions=located(positions),
         windows=np.asarray(windows, dtype=float), tolerances=np.asarray(tolerances, dtype=float),
-        service=np.asarray(service, dtype=float), distances=distances, source=source,
+        service=np.asarray(service, dtype=float), distances=distances,
+        load=None if all(q is None for q in load) else np.array([q or 0.0 for q in load]),
+        source=source,
     )
     if grid is not None:
         check_placement(grid, scenario.node_positions, scenario.node_labels, source=source)
@@ -160,12 +163,13 @@ def _read_depot(check: DocumentChecks, top: dict[str, Any], metric: str) -> list
 
 
 def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -> tuple[list, ...]:
-    """``(ids, positions, windows, tolerances, service)`` of the points, in file order. Points
-    have positions of the depot's length exactly when the depot has one."""
+    """``(ids, positions, windows, tolerances, service, load)`` of the points, in file order
+    (a load None where a point gives none). Points have positions of the depot's length
+    exactly when the depot has one."""
     raw_points = check.array(value, "points")
     if not raw_points:
         raise ScenarioError(f"{check.source}: points: at least one inspection point is needed")
-    ids, positions, windows, tolerances, service = [], [], [], [], []
+    ids, positions, windows, tolerances, service, load = [], [], [], [], [], []
     seen: dict[int, int] = {}
     for k, p in enumerate(raw_points):
         field = f"points[{k}]"
@@ -173,7 +177,7 @@ def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -
             raise ScenarioError(f"{check.source}: {field}.position: the depot has no position, "
                                 "so no point may have one (give every node a position, or none)")
         p = check.table(p, field, required=("id", "window", "service")
-                        + (() if depot is None else ("position",)), optional=("tolerance",))
+                        + (() if depot is None else ("position",)), optional=("tolerance", "load"))
         pid = int(check.number(p["id"], f"{field}.id", integer=True, minimum=1, maximum=MAX_ID))
         if pid in seen:
             raise ScenarioError(
@@ -190,13 +194,16 @@ def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -
         windows.append(window)
         tolerances.append(tolerance)
         service.append(check.number(p["service"], f"{field}.service", minimum=0.0))
-    return ids, positions, windows, tolerances, service
+        load.append(check.number(p["load"], f"{field}.load", minimum=0.0, maximum=MAX_LOAD)
+                    if "load" in p else None)
+    return ids, positions, windows, tolerances, service, load
 
 
 def scenario_from_matrices(distances: Any, windows: Any, service: Any, *,
                            fleet: Mapping[str, float] | Fleet, costs: Mapping[str, float] | Costs,
                            tolerances: Any = None, positions: Any = None, ids: Any = None,
-                           policy: str = "wait", name: str = "matrices") -> Scenario:
+                           load: Any = None, policy: str = "wait", name: str = "matrices"
+                           ) -> Scenario:
     """A scenario given by its distance matrix, without a grid (as PyVRP or OR-Tools take one).
 
     Travel time is distance / ``fleet["speed"]``: a separate duration matrix is not supported.
@@ -210,12 +217,14 @@ def scenario_from_matrices(distances: Any, windows: Any, service: Any, *,
         windows: (n, 2) seconds, the agreed windows ``[s, e]``.
         service: (n,) seconds of inspection.
         fleet: the ``[fleet]`` keys ``size``, ``speed`` (m/s), ``cruise_limit`` and
-            ``hover_limit`` (seconds), as a mapping or a :class:`Fleet`.
+            ``hover_limit`` (seconds), and optionally ``capacity``, as a mapping or a
+            :class:`Fleet`.
         costs: the ``[costs]`` keys ``fixed``, ``flight_per_m``, ``hover_per_s``,
             ``early_per_s`` and ``late_per_s`` (yuan), as a mapping or a :class:`Costs`.
         tolerances: (n, 2) seconds, the maximum tolerance windows; default ``windows``.
         positions: (n + 1, 2) or (n + 1, 3) metres, the depot first; only for the route map.
         ids: (n,) point ids >= 1; default 1..n.
+        load: (n,) each point's load (units of ``fleet["capacity"]``); default none.
         policy: ``"wait"`` (default), ``"no_wait"`` or ``"flexible"``.
         name: the scenario's name.
 
@@ -240,6 +249,8 @@ def scenario_from_matrices(distances: Any, windows: Any, service: Any, *,
     ids = list(range(1, n + 1)) if ids is None else _argument("ids", ids, (n,))
     if positions is not None:
         positions = _argument("positions", positions, (n + 1, None))
+    if load is not None:
+        load = _argument("load", load, (n,))
     document = {
         "name": name,
         "distances": distances,
@@ -249,7 +260,8 @@ def scenario_from_matrices(distances: Any, windows: Any, service: Any, *,
         "timing": {"policy": policy},
         "points": [
             {"id": ids[k], **({} if positions is None else {"position": positions[k + 1]}),
-             "window": windows[k], "tolerance": tolerances[k], "service": service[k]}
+             "window": windows[k], "tolerance": tolerances[k], "service": service[k],
+             **({} if load is None else {"load": load[k]})}
             for k in range(n)
         ],
     }
@@ -275,7 +287,7 @@ def _argument(name: str, value: Any, shape: tuple[int | None, ...]) -> list:
 def _table(value: Any) -> Any:
     """A :class:`Fleet` or :class:`Costs` (or a mapping) as its document table."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return dataclasses.asdict(value)
+        return {k: v for k, v in dataclasses.asdict(value).items() if v is not None}
     return dict(value) if isinstance(value, Mapping) else value
 
 

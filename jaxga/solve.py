@@ -241,9 +241,4 @@ def repeat(request: Mapping[str, Any], **options) -> Result:
     Raises:
         JaxgaError: the record is incomplete, or the scenario changed since the run.
     """
-    source, recorded, arguments = requests.arguments_of(request)
-    scenario = load_scenario(source)
-    if scenario.fingerprint() != recorded:
-        raise JaxgaError(f"request: the scenario {source} changed since the run (fingerprint "
-                         f"{scenario.fingerprint()}, recorded {recorded})")
-    return solve(scenario, **arguments, **options)
+    return solve(requests.read_recorded(request), **requests.arguments_of(request), **options)

@@ -32,6 +32,7 @@ METRICS = ("grid", "euclidean")
 MAX_CELLS = 2**24  # the occupancy grid and the search's tables grow with it (factory20: 500 000)
 MAX_LENGTH = 1e9  # metres, for coordinates and radii: in cells (/ MIN_RESOLUTION) still finite
 MIN_RESOLUTION = 1e-6
+MAX_LOAD = 1e15  # loads and capacities: their sums stay exact enough in the float32 engine
 MAX_ID = 2**31 - 1  # ids are read as floats (exact below 2**53) into int64 arrays
 
 
@@ -163,12 +164,15 @@ class DocumentChecks:
 
     def fleet(self, value: Any) -> Fleet:
         """The ``[fleet]`` table."""
-        f = self.table(value, "fleet", required=("size", "speed", "cruise_limit", "hover_limit"))
+        f = self.table(value, "fleet", required=("size", "speed", "cruise_limit", "hover_limit"),
+                       optional=("capacity",))
         return Fleet(
             size=int(self.number(f["size"], "fleet.size", integer=True, minimum=1)),
             speed=self.number(f["speed"], "fleet.speed", positive=True),
             cruise_limit=self.number(f["cruise_limit"], "fleet.cruise_limit", positive=True),
             hover_limit=self.number(f["hover_limit"], "fleet.hover_limit", positive=True),
+            capacity=(self.number(f["capacity"], "fleet.capacity", positive=True,
+                                  maximum=MAX_LOAD) if "capacity" in f else None),
         )
 
     def costs(self, value: Any) -> Costs:

@@ -82,10 +82,12 @@ def rng():
     return np.random.default_rng(0)
 
 
-def random_problem(rng, n, *, slack=1.0, fleet=3, hard_share=0.2, battery=3000.0):
+def random_problem(rng, n, *, slack=1.0, fleet=3, hard_share=0.2, battery=3000.0,
+                   capacity_share=0.5):
     """A random instance without a grid: (distances (n+1, n+1) metres, float64 Params, ids).
 
-    ``slack`` scales the tolerance margins; small values make most tours infeasible.
+    ``slack`` scales the tolerance margins; small values make most tours infeasible. Loads are
+    whole numbers 0..9, and a UAV carries ``capacity_share`` of their sum.
     """
     from jaxga.distances import octile
     from jaxga.params import Params
@@ -101,7 +103,9 @@ def random_problem(rng, n, *, slack=1.0, fleet=3, hard_share=0.2, battery=3000.0
                     cruise_limit=f(battery), hover_limit=f(battery * 4 / 3),
                     window_start=f(start), window_end=f(end),
                     tolerance_start=f(np.maximum(start - margin[0], 0)),
-                    tolerance_end=f(end + margin[1]), service=f(rng.choice([20.0, 40.0, 60.0], n)))
+                    tolerance_end=f(end + margin[1]), service=f(rng.choice([20.0, 40.0, 60.0], n)),
+                    capacity=f(0.0), load=f(rng.integers(0, 10, n)))
+    params = params.replace(capacity=f(max(capacity_share * params.load.sum(), 1.0)))
     return distances, params, np.arange(n + 1)
 
 

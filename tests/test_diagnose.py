@@ -187,7 +187,7 @@ def test_the_window_bound_is_tight_where_the_inspections_just_fit():
     [5, 27]: three inspections fit (starts 5, 16, 27), a fourth never does, and the bound
     says 3."""
     rng = np.random.default_rng(0)
-    _, params, ids = random_problem(rng, 4, battery=1e6, fleet=4)
+    _, params, ids = random_problem(rng, 4, battery=1e6, fleet=4, capacity_share=1.0)
     distances = np.ones((5, 5)) - np.eye(5)
     window = np.full(4, 5.0), np.full(4, 27.0)
     params = params.replace(speed=np.float64(1.0), service=np.full(4, 10.0),

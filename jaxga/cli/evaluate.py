@@ -10,8 +10,7 @@ from ..evaluate import evaluate
 from ..params import OVERRIDE_NAMES, POLICIES, params_from_scenario, with_overrides
 from ..plan import Plan, parse_routes, read_routes
 from ..report import plan_report
-from ..scenario_io import load_scenario
-from .options import EXIT_INFEASIBLE, parse_sets, scenario_map, scenario_parent
+from .options import EXIT_INFEASIBLE, parse_sets, read_scenario, scenario_map, scenario_parent
 
 
 def add(sub) -> None:
@@ -42,7 +41,7 @@ def add(sub) -> None:
 
 def run(args) -> int:
     """Evaluate the routes and print the plan (exit 3 when it may not be flown)."""
-    scenario = load_scenario(args.scenario)
+    scenario = read_scenario(args)
     params = with_overrides(params_from_scenario(scenario), parse_sets(args.set))
     routes = parse_routes(args.routes) if args.routes is not None else _plan_routes(args.plan)
     plan = evaluate(scenario, routes, params=params, policy=args.policy,

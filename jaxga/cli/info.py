@@ -7,8 +7,7 @@ import json
 from ..diagnose import check_scenario, fleet_lower_bound
 from ..params import params_from_scenario
 from ..report import distance_table, scenario_summary
-from ..scenario_io import load_scenario
-from .options import scenario_map, scenario_parent
+from .options import read_scenario, scenario_map, scenario_parent
 
 
 def add(sub) -> None:
@@ -23,7 +22,7 @@ def add(sub) -> None:
 
 def run(args) -> int:
     """Print the scenario, its distances and the feasibility checks (or their document)."""
-    scenario = load_scenario(args.scenario)
+    scenario = read_scenario(args)
     fm = scenario_map(args, scenario)
     params = params_from_scenario(scenario)
     findings = check_scenario(scenario, flight_map=fm)

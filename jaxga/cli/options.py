@@ -21,6 +21,7 @@ from ..params import (OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_sc
 from ..progress import Progress, ProgressDisplay, Task, wanted
 from ..scenario import Scenario
 from ..scenario_io import load_scenario, shipped_scenarios
+from ..solomon import OBJECTIVES, ROUNDINGS, read_solomon
 from ..request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check, engine_options
 from . import outputs
 from .outputs import CHECKPOINT
@@ -106,13 +107,41 @@ def scenario_help() -> str:
 
 
 def output_parent() -> Parser:
-    """``--json`` and ``--no-cache``, shared by the commands that read a scenario."""
+    """``--json``, ``--no-cache`` and how SCENARIO is read, shared by the commands that read
+    a scenario."""
     parent = Parser(add_help=False)
     parent.add_argument("--json", action="store_true",
                         help="print one JSON document on stdout instead of tables")
     parent.add_argument("--no-cache", action="store_true",
                         help="recompute the A* distances instead of reading the on-disk cache")
+    group = parent.add_argument_group(
+        "scenario format", "SCENARIO is a scenario TOML file unless --format says otherwise "
+                           "(docs/solomon.md)")
+    group.add_argument("--format", choices=("toml", "solomon"), default="toml",
+                       help="toml (default) or solomon: a Solomon VRPTW instance file")
+    group.add_argument("--customers", type=int, metavar="N",
+                       help="solomon: keep the first N customers (the 25- and 50-customer "
+                            "versions); default all")
+    group.add_argument("--distances", choices=ROUNDINGS, default="exact",
+                       help="solomon: exact (double precision, default) or truncated to one "
+                            "decimal")
+    group.add_argument("--objective", choices=OBJECTIVES, default="hierarchical",
+                       help="solomon: hierarchical (fewest vehicles, then distance; default) "
+                            "or distance")
     return parent
+
+
+def read_scenario(args) -> Scenario:
+    """SCENARIO, read as --format says."""
+    if args.format == "solomon":
+        return read_solomon(args.scenario, customers=args.customers, distances=args.distances,
+                            objective=args.objective)
+    solomon_only = [name for name, default in (("customers", None), ("distances", "exact"),
+                                               ("objective", "hierarchical"))
+                    if getattr(args, name) != default]
+    if solomon_only:
+        raise ParameterError(f"--{solomon_only[0]}: only for --format solomon")
+    return load_scenario(args.scenario)
 
 
 def scenario_parent() -> Parser:
@@ -231,7 +260,7 @@ class Run(NamedTuple):
 def prepare_run(args) -> Run:
     """Load SCENARIO and check the GA options, --set and --out, before any run; warn about
     what no plan can satisfy."""
-    scenario = load_scenario(args.scenario)
+    scenario = read_scenario(args)
     overrides = parse_sets(args.set)
     check_ga(args, scenario, overrides)
     checkpoint = outputs.prepare(args)

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..errors import ParameterError
 from ..progress import Task
 from ..report import plan_report, runs_table
-from ..scenario_io import load_scenario
+from ..request import read_recorded
 from ..solve import repeat, solve
 from . import outputs
 from .options import (EXIT_INFEASIBLE, flag, ga_parent, generations, output_parent, prepare_run,
@@ -69,7 +69,7 @@ def _repeat(args):
     """Run the recorded request again."""
     request = recorded_request(args)
     checkpoint = outputs.prepare(args)
-    scenario = load_scenario(request["scenario"]["source"])
+    scenario = read_recorded(request)
     runs = len(request.get("seeds", [])) or 1
     generations = int(request.get("generations", 0))
     with progress(args, f"solve {scenario.name}", [Task("", runs, generations)],

@@ -7,11 +7,10 @@ import sys
 
 from ..progress import Task
 from ..report import sweep_table
-from ..scenario_io import load_scenario
 from ..sweep import MODES, sweep, sweep_settings
 from . import outputs
 from .options import (EXIT_INFEASIBLE, check_ga, ga_parent, generations, parse_param, parse_sets,
-                      progress, scenario_map, scenario_parent, seeds, solve_options, variant_parent,
+                      progress, read_scenario, scenario_map, scenario_parent, seeds, solve_options, variant_parent,
                       warn_findings)
 
 
@@ -40,7 +39,7 @@ def add(sub) -> None:
 def run(args) -> int:
     """Sweep, write --out, print the summary per setting; exit 3 when some setting has no
     feasible plan."""
-    scenario = load_scenario(args.scenario)
+    scenario = read_scenario(args)
     values = dict(parse_param(p) for p in args.param)
     base = parse_sets(args.set)
     settings = sweep_settings(values, args.mode, base)

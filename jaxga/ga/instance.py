@@ -24,6 +24,7 @@ class Instance(NamedTuple):
     tolerance_start: jax.Array  # (n+1,) S_i
     tolerance_end: jax.Array  # (n+1,) E_i
     service: jax.Array        # (n+1,) A_i, seconds
+    load: jax.Array           # (n+1,) each visit's load, units of params.capacity
     params: Params            # the run's scalars (and per-point fields, by point)
     weight: jax.Array         # () yuan per violation, see jaxga.penalty
     horizon: jax.Array        # () seconds, see jaxga.penalty
@@ -47,6 +48,7 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
         tolerance_start=by_node(params.tolerance_start),
         tolerance_end=by_node(params.tolerance_end),
         service=by_node(params.service),
+        load=by_node(params.load),
         params=params,
         weight=violation_weight(jnp, distances, params),
         horizon=horizon(jnp, params),

@@ -33,9 +33,12 @@ import jax.numpy as jnp
 
 from .instance import Instance
 
-# float32 slack: seconds for starts against window bounds, a fraction for the battery.
+# float32 slack: seconds for starts against window bounds, a fraction for the battery (and the
+# capacity), and the share of a route's penalty within which schedules count as equally good
+# (a sum of L float32 penalties carries a few L ulps of rounding).
 TIME_TOL = 1e-3
 BATTERY_TOL = 1e-6
+PENALTY_RTOL = 1e-5
 
 
 class Stop(NamedTuple):
@@ -52,6 +55,7 @@ class Stop(NamedTuple):
     tolerance_start: jax.Array
     tolerance_end: jax.Array
     service: jax.Array
+    load: jax.Array      # what the visit loads onto the UAV
 
 
 def stops_along(tour, inst: Instance) -> Stop:
@@ -70,7 +74,7 @@ def stops_from(previous, nodes, inst: Instance) -> Stop:
         home=inst.distances[nodes, 0],
         window_start=inst.window_start[nodes], window_end=inst.window_end[nodes],
         tolerance_start=inst.tolerance_start[nodes], tolerance_end=inst.tolerance_end[nodes],
-        service=inst.service[nodes],
+        service=inst.service[nodes], load=inst.load[nodes],
     )
 
 
@@ -88,6 +92,7 @@ class RouteState(NamedTuple):
     home: jax.Array     # metres from the last point back to the depot
     dist: jax.Array     # metres flown so far, return leg excluded
     service: jax.Array  # seconds of inspection
+    load: jax.Array     # load carried, units of params.capacity
     wait: jax.Array     # seconds hovered before starts (wait schedule)
     clock: jax.Array    # end of the last inspection under the wait schedule, seconds
     offset: jax.Array   # end of the last inspection without any waiting, after take-off
@@ -103,7 +108,7 @@ def empty_route() -> RouteState:
     """A route with no point yet."""
     zero = jnp.zeros((), jnp.float32)
     return RouteState(jnp.zeros((), jnp.int32), zero, zero, zero, zero, zero, zero, zero, zero,
-                      zero, zero, jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool))
+                      zero, zero, zero, jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool))
 
 
 def window_penalty(start, stop: Stop, inst: Instance):
@@ -134,7 +139,7 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
     return RouteState(
         size=route.size + 1, home=stop.home,
         dist=route.dist + jnp.where(first, stop.takeoff_metres, stop.leg_metres),
-        service=route.service + stop.service,
+        service=route.service + stop.service, load=route.load + stop.load,
         wait=route.wait + (start - arrival), clock=start + stop.service,
         offset=offset + stop.service,
         penalty=route.penalty + window_penalty(start, stop, inst),
@@ -280,7 +285,7 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str)
                            jnp.zeros((), jnp.float32))
     optimum = scan.best.min()
     # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
-    near = scan.best <= optimum + TIME_TOL * jnp.maximum(1.0, jnp.abs(optimum))
+    near = scan.best <= optimum + PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(optimum))
     k = jnp.argmin(jnp.where(near, cands.shift, jnp.inf))
     # The earliest optimal schedule backwards: the last start at shift[k], each earlier one
     # at the least of its own earliest best shift and the next one's (the values are convex),
@@ -293,6 +298,13 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str)
                        pick(zero, route.excess), pick(waited, route.wait))
 
 
+def overload(route: RouteState, inst: Instance):
+    """How far the route's load exceeds the capacity, as a fraction of it (0 within it, with
+    the battery's slack)."""
+    over = route.load / inst.params.capacity - 1.0
+    return jnp.where(over > BATTERY_TOL, over, 0.0)
+
+
 def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
     """Whether the closed route breaks no constraint. Without a scan, a ``flexible`` route's
     battery is judged by its wait schedule."""
@@ -303,7 +315,8 @@ def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
     else:
         windows_ok = route.fits_tolerance
     wait = route.wait if scan is None else window_terms(route, scan, cands, policy).waited
-    return windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
+    return (windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
+            & (overload(route, inst) == 0.0))
 
 
 def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
@@ -312,10 +325,11 @@ def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
     penalty, count, excess, wait = window_terms(route, scan, cands, policy)
     use = battery(route, wait, inst)
     over = use > 1.0 + BATTERY_TOL
+    overloaded = overload(route, inst)
     cost = (p.fixed + p.flight_per_m * (route.dist + route.home) + p.hover_per_s * route.service
             + penalty)
-    size = excess / inst.horizon + jnp.where(over, use - 1.0, 0.0)
-    return cost + inst.weight * (count + over + size)
+    size = excess / inst.horizon + jnp.where(over, use - 1.0, 0.0) + overloaded
+    return cost + inst.weight * (count + over + (overloaded > 0) + size)
 
 
 def fleet_penalty(routes, inst: Instance):

@@ -15,7 +15,8 @@ OVERRIDES = [{}, {"speed": 1.5, "penalty_scale": 2.0}, {"service": 20.0, "fleet"
 
 def problems(scenario, rng, count):
     """``count`` (distances, float64 params) pairs of ``scenario`` under random overrides,
-    every other one with relaxed tolerance windows so that feasible routes occur too."""
+    every other one with relaxed tolerance windows so that feasible routes occur too, and
+    every third with random loads and a capacity of a third of their sum."""
     import jaxga
 
     distances = jaxga.flight_map(scenario).distances
@@ -26,6 +27,9 @@ def problems(scenario, rng, count):
         if k % 2:
             params = params.replace(tolerance_start=np.zeros_like(params.tolerance_start),
                                     tolerance_end=params.tolerance_end + 900.0)
+        if k % 3 == 2:
+            load = rng.integers(0, 10, params.load.shape).astype(np.float64)
+            params = params.replace(load=load, capacity=np.float64(max(load.sum() / 3, 1.0)))
         out.append((distances, params))
     return out
 
