@@ -49,5 +49,7 @@ def write_result(name: str, data: dict) -> Path:
     path = RESULTS / f"{name}.json"
     document = {"name": name, "date": datetime.date.today().isoformat(), "machine": machine(),
                 **data}
-    path.write_text(json.dumps(document, indent=1) + "\n")
+    partial = path.with_suffix(".json.partial")
+    partial.write_text(json.dumps(document, indent=1) + "\n")
+    partial.replace(path)  # atomic: a reader never sees half a file
     return path

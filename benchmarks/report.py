@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+import report_solomon
 import report_time_to_target
 from common import RESULTS
 
@@ -519,7 +520,9 @@ SECTIONS = {"time_to_target": time_to_target_section, "variants": variants_secti
             "peers": peers_section, "solvers": solvers_section,
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
             "scaling": scaling_section, "profile_step": profile_step_section,
-            "large": large_section}
+            "large": large_section,
+            **{f"solomon{n}": (lambda doc: report_solomon.section(doc, _machine(doc["machine"])))
+               for n in (25, 50, 100)}}
 
 
 def main() -> None:

@@ -47,6 +47,7 @@ from .search.config import SearchConfig as SearchConfig
 from .scenario_io import scenario_from_matrices as scenario_from_matrices
 from .scenario_io import shipped_scenarios as shipped_scenarios
 from .result import Result as Result
+from .solomon import read_solomon as read_solomon
 from .solve import repeat as repeat
 from .solve import solve as solve
 from .sweep import Sweep as Sweep
@@ -85,6 +86,7 @@ __all__ = [
     "load_scenario",
     "params_from_scenario",
     "read_routes",
+    "read_solomon",
     "repeat",
     "scenario_from_matrices",
     "routes_from_plan",

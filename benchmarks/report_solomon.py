@@ -1,0 +1,123 @@
+"""The BENCHMARKS.md sections of ``solomon.py``: a summary per class, every instance, a chart."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+FIGURES = Path(__file__).parent / "figures"
+PLANNERS = (("jaxga", "jaxga best of 4"), ("pyvrp", "PyVRP"), ("ortools", "OR-Tools"))
+
+
+def best_seed(record: dict) -> dict:
+    """jaxga's best seed: feasible first, then fewest vehicles, then least distance."""
+    return min(record["jaxga"]["seeds"],
+               key=lambda s: (not s["feasible"], s["vehicles"], s["distance"]))
+
+
+def plan_of(record: dict, planner: str) -> dict | None:
+    """A planner's scored plan of an instance (None: no plan, or not run)."""
+    if planner == "jaxga":
+        return best_seed(record)
+    return (record.get(planner) or {}).get("plan")
+
+
+def gap(plan: dict | None, reference: dict) -> float | None:
+    """Distance gap to the reference, percent (None without a feasible plan)."""
+    if plan is None or not plan["feasible"]:
+        return None
+    return 100.0 * (plan["distance"] - reference["distance"]) / reference["distance"]
+
+
+def _cell(plan: dict | None, reference: dict) -> str:
+    if plan is None:
+        return "none"
+    if not plan["feasible"]:
+        return f"{plan['vehicles']} / {plan['distance']:.2f} (infeasible)"
+    return f"{plan['vehicles']} / {plan['distance']:.2f} ({gap(plan, reference):+.2f} %)"
+
+
+def summary(records: list[dict], planners) -> list[dict]:
+    """Per class and planner: instances, feasible plans, plans at the reference vehicles,
+    vehicles above it in sum, and the mean distance gap of the feasible plans."""
+    rows = []
+    for cls in dict.fromkeys(r["class"] for r in records):
+        mine = [r for r in records if r["class"] == cls]
+        for planner, _ in planners:
+            plans = [(plan_of(r, planner), r["reference"]) for r in mine]
+            ok = [(p, ref) for p, ref in plans if p is not None and p["feasible"]]
+            gaps = [gap(p, ref) for p, ref in ok]
+            rows.append({"class": cls, "planner": planner, "instances": len(mine),
+                         "feasible": len(ok),
+                         "vehicles_at": sum(p["vehicles"] <= ref["vehicles"] for p, ref in ok),
+                         "vehicles_above": sum(max(p["vehicles"] - ref["vehicles"], 0)
+                                               for p, ref in ok),
+                         "mean_gap": float(np.mean(gaps)) if gaps else None})
+    return rows
+
+
+def chart(rows: list[dict], planners, title: str, path: Path) -> Path:
+    """Mean distance gap per class (bars per planner)."""
+    from matplotlib.figure import Figure
+
+    classes = list(dict.fromkeys(r["class"] for r in rows))
+    fig = Figure(figsize=(8, 4.2), layout="constrained")
+    ax = fig.subplots()
+    width = 0.8 / len(planners)
+    for k, (planner, label) in enumerate(planners):
+        values = [next((r["mean_gap"] for r in rows if r["class"] == c and r["planner"] == planner
+                        and r["mean_gap"] is not None), np.nan) for c in classes]
+        ax.bar(np.arange(len(classes)) + (k - (len(planners) - 1) / 2) * width, values, width,
+               label=label)
+    ax.axhline(0.0, color="black", linewidth=0.8)
+    ax.set(xticks=np.arange(len(classes)), xticklabels=classes, title=title,
+           ylabel="mean distance gap to the reference (%)")
+    ax.legend()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def section(doc: dict, machine: str) -> list[str]:
+    """The section of one ``solomon<customers>.json``."""
+    records, customers = doc["instances"], doc["customers"]
+    planners = [p for p in PLANNERS if p[0] == "jaxga" or any(p[0] in r for r in records)]
+    reference = ("best known values (`bks.csv`, hierarchical: vehicles, then distance; double "
+                 "precision)" if customers == 100 else
+                 "the literature's values of the cut (`optimal_small.csv`: distance objective, "
+                 "distances truncated to one decimal)")
+    versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
+    lines = [f"## Solomon VRPTW, {customers} customers, {doc['budget_s']:g} s per planner", "",
+             f"`benchmarks/solomon.py --customers {customers}` on {machine}"
+             + (f"; {versions}" if len(planners) > 1 else "") + f". Against {reference}. "
+             f"jaxga: memetic, {doc['seeds']} seeds in one call, a time limit of "
+             f"{doc['budget_s']:g} s of GA run time checked after every generation (the run "
+             "ends with the generation in which it passed: its GA seconds are shown), "
+             "compilation apart"
+             + ("; the peers get the budget of wall time" if len(planners) > 1 else "")
+             + ". Every plan scored by jaxga's evaluator: vehicles / distance (gap).", ""]
+    rows = summary(records, planners)
+    lines += ["| class | planner | instances | feasible | vehicles at reference | vehicles "
+              "above it, in sum | mean distance gap |",
+              "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+    label = dict(planners)
+    for r in rows:
+        shown = "-" if r["mean_gap"] is None else f"{r['mean_gap']:+.2f} %"
+        lines.append(f"| {r['class']} | {label[r['planner']]} | {r['instances']} | "
+                     f"{r['feasible']} | {r['vehicles_at']} | {r['vehicles_above']} | {shown} |")
+    figure = chart(rows, planners, f"Solomon, {customers} customers: distance gap per class",
+                   FIGURES / f"solomon-{customers}.png")
+    lines += ["", f"![distance gap per class](benchmarks/figures/{figure.name})", "",
+              "| instance | reference | " + " | ".join(label for _, label in planners)
+              + " | jaxga worst of 4 | jaxga generations | jaxga GA s |",
+              "| --- | ---: | " + " | ".join("---:" for _ in planners) + " | ---: | ---: | ---: |"]
+    for r in records:
+        ref = r["reference"]
+        worst = max(r["jaxga"]["seeds"], key=lambda s: (not s["feasible"], s["vehicles"],
+                                                        s["distance"]))
+        lines.append(f"| {r['instance']} | {ref['vehicles']} / {ref['distance']:.2f} | "
+                     + " | ".join(_cell(plan_of(r, p), ref) for p, _ in planners)
+                     + f" | {_cell(worst, ref)} | {r['jaxga']['generations']} | "
+                     f"{r['jaxga']['run_s']:.0f} |")
+    return lines
