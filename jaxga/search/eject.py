@@ -12,8 +12,11 @@ again from the result with no more routes than it has, so that the search repair
 breaks inside the smaller fleet, and keeps the better of the two local optima
 (:func:`jaxga.search.engine.educate`).
 
-Each insertion prices every position of every route exactly, by re-timing the route with
-the point inserted: R L route timings of L slots per point, L points.
+Each insertion prices positions exactly, by re-timing the route with the point inserted:
+every position of every route when there are at most :data:`PRICED` of them (R L route
+timings of L slots per point), else the :data:`PRICED` positions of least detour (the metres
+the point adds between its two neighbours), so that the work per point stays bounded as R
+and L grow; the points inserted are only the ejected route's.
 """
 
 from __future__ import annotations
@@ -24,6 +27,9 @@ import jax.numpy as jnp
 from ..ga.instance import Instance
 from .routes import lengths
 from .timing import route_cost, route_costs
+
+# Insertion positions priced exactly per ejected point (factory20's 6 x 20 are all of them).
+PRICED = 128
 
 
 def inserted(row: jax.Array, position: jax.Array, node: jax.Array) -> jax.Array:
@@ -40,18 +46,25 @@ def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
     """``node`` inserted into the solution (R, L) at the position of least added cost among
     the rows ``open_rows`` (R,) bool that have an empty slot, the rows ``last_resort`` (R,)
     bool only if no other has (ties: the first row, then slot); ``costs`` (R,) are the routes'
-    costs, returned updated. Some open row must have room."""
+    costs, returned updated. Some open row must have room. With more than :data:`PRICED`
+    positions, the least added cost among the :data:`PRICED` of least detour."""
     rows, slots = routes.shape
     size = lengths(routes)
     row_index, slot_index = jnp.meshgrid(jnp.arange(rows), jnp.arange(slots), indexing="ij")
-    priced = jax.vmap(jax.vmap(lambda q, j: route_cost(inserted(routes[q], j, node), inst,
-                                                      policy)))(row_index, slot_index)
     allowed = open_rows[:, None] & (slot_index <= size[:, None]) & (size[:, None] < slots)
     preferred = allowed & ~last_resort[:, None]
-    chosen = jnp.where(preferred.any(), preferred, allowed)
-    best = jnp.argmin(jnp.where(chosen, priced - costs[:, None], jnp.inf))
-    q, j = best // slots, best % slots
-    return routes.at[q].set(inserted(routes[q], j, node)), costs.at[q].set(priced[q, j])
+    chosen = jnp.where(preferred.any(), preferred, allowed).ravel()
+    q, j = row_index.ravel(), slot_index.ravel()
+    if rows * slots > PRICED:
+        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), 0)
+        d = inst.distances
+        detour = (d[before, node] + d[node, routes] - d[before, routes]).ravel()
+        picked = jax.lax.top_k(jnp.where(chosen, -detour, -jnp.inf), PRICED)[1]
+        q, j, chosen = q[picked], j[picked], chosen[picked]
+    priced = jax.vmap(lambda a, b: route_cost(inserted(routes[a], b, node), inst, policy))(q, j)
+    best = jnp.argmin(jnp.where(chosen, priced - costs[q], jnp.inf))
+    row, slot = q[best], j[best]
+    return routes.at[row].set(inserted(routes[row], slot, node)), costs.at[row].set(priced[best])
 
 
 def eject_smallest(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
@@ -72,9 +85,10 @@ def eject_smallest(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
     emptied = jnp.arange(rows) == smallest
     open_rows = (size > 0) | emptied  # never a spare row
 
-    def insert(carry, node):
-        grown = cheapest_insertion(*carry, node, open_rows, emptied, inst, policy)
-        return jax.tree.map(lambda a, b: jnp.where(node > 0, a, b), grown, carry), None
+    def insert(k, carry):
+        return cheapest_insertion(*carry, ejected[k], open_rows, emptied, inst, policy)
 
-    (routes, _), _ = jax.lax.scan(insert, (routes, route_costs(routes, inst, policy)), ejected)
+    # A loop over the ejected points only (under vmap, as many as the batch's largest).
+    routes, _ = jax.lax.fori_loop(0, size[smallest], insert,
+                                  (routes, route_costs(routes, inst, policy)))
     return routes

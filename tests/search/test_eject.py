@@ -119,3 +119,45 @@ def test_ejection_moves_the_smallest_route_and_keeps_every_point(scenarios, poli
                 assert len(rows_of(after)) == len(rows_of(before)) - 1
                 emptied += 1
     assert emptied > 8
+
+
+def test_screened_insertion_takes_the_cheapest_of_the_least_detours(scenarios, monkeypatch):
+    """With more positions than it prices, an insertion prices those of least detour (the
+    metres added between the point's neighbours, float32 as in the engine) and takes the
+    oracle's cheapest of them; the route cost it returns is the oracle's."""
+    from jaxga.search import eject
+
+    monkeypatch.setattr(eject, "PRICED", 16)
+    policy, rng = "wait", np.random.default_rng(9)
+    insert = jax.jit(jax.vmap(lambda r, node, inst: eject.cheapest_insertion(
+        r, route_costs(r, inst, policy), node, jnp.ones(MAX_ROUTES + 1, bool),
+        jnp.zeros(MAX_ROUTES + 1, bool), inst, policy), in_axes=(0, 0, None)))
+    scenario = scenarios["factory20-open"]
+    for distances, params, inst, routes in _solutions(scenario, policy, rng):
+        nodes = rng.integers(1, 21, len(routes))
+        taken = np.where(routes == nodes[:, None, None], 0, routes)
+        taken = np.stack([[np.concatenate([r[r > 0], r[r == 0]]) for r in s] for s in taken])
+        out_routes, out_costs = jax.tree.map(np.asarray, insert(
+            jnp.asarray(taken), jnp.asarray(nodes, jnp.int32), inst))
+        d = np.asarray(inst.distances)
+        for before, after, costs, node in zip(taken, out_routes, out_costs, nodes):
+            positions = [(q, j) for q in range(MAX_ROUTES + 1)
+                         for j in range((before[q] > 0).sum() + 1) if (before[q] > 0).sum() < SLOTS]
+            detour = [d[before[q, j - 1] if j else 0, node] + d[node, before[q, j]]
+                      - d[before[q, j - 1] if j else 0, before[q, j]] for q, j in positions]
+            shortlist = [positions[k] for k in np.argsort(detour, kind="stable")[:16]]
+
+            def added(q, j):
+                route = [int(x) for x in before[q] if x]
+                return (route_oracle(distances, params, route[:j] + [int(node)] + route[j:],
+                                     policy, scenario.node_ids)
+                        - (route_oracle(distances, params, route, policy, scenario.node_ids)
+                           if route else 0.0))
+
+            (q,) = np.flatnonzero((after != before).any(axis=1))
+            route = [int(x) for x in after[q] if x]
+            j = route.index(int(node))
+            assert (q, j) in shortlist
+            assert costs[q] == pytest.approx(route_oracle(distances, params, route, policy,
+                                                          scenario.node_ids), rel=3e-5, abs=1e-3)
+            assert added(q, j) <= min(added(*p) for p in shortlist) + 1e-3
