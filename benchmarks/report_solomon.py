@@ -38,42 +38,53 @@ def _cell(plan: dict | None, reference: dict) -> str:
     return f"{plan['vehicles']} / {plan['distance']:.2f} ({gap(plan, reference):+.2f} %)"
 
 
-def summary(records: list[dict], planners) -> list[dict]:
-    """Per class and planner: instances, feasible plans, plans at the reference vehicles,
-    vehicles above it in sum, and the mean distance gap of the feasible plans."""
+def summary(records: list[dict], planners, hierarchical: bool) -> list[dict]:
+    """Per class and planner: instances, feasible plans, plans at the reference (no more
+    vehicles when ``hierarchical``, and no longer), vehicles above the reference in sum, and
+    the mean distance gap over the plans that are comparable: with the reference's vehicles
+    under the hierarchical objective, every feasible plan under the distance objective."""
     rows = []
     for cls in dict.fromkeys(r["class"] for r in records):
         mine = [r for r in records if r["class"] == cls]
         for planner, _ in planners:
             plans = [(plan_of(r, planner), r["reference"]) for r in mine]
             ok = [(p, ref) for p, ref in plans if p is not None and p["feasible"]]
-            gaps = [gap(p, ref) for p, ref in ok]
+            same = [(p, ref) for p, ref in ok
+                    if not hierarchical or p["vehicles"] == ref["vehicles"]]
+            gaps = [gap(p, ref) for p, ref in same]
             rows.append({"class": cls, "planner": planner, "instances": len(mine),
                          "feasible": len(ok),
-                         "vehicles_at": sum(p["vehicles"] <= ref["vehicles"] for p, ref in ok),
+                         "at_reference": sum(
+                             (not hierarchical or p["vehicles"] <= ref["vehicles"])
+                             and p["distance"] <= ref["distance"] + 0.005 for p, ref in ok),
                          "vehicles_above": sum(max(p["vehicles"] - ref["vehicles"], 0)
                                                for p, ref in ok),
+                         "compared": len(same),
                          "mean_gap": float(np.mean(gaps)) if gaps else None})
     return rows
 
 
-def chart(rows: list[dict], planners, title: str, path: Path) -> Path:
-    """Mean distance gap per class (bars per planner)."""
+def chart(rows: list[dict], planners, title: str, ylabel: str, path: Path) -> Path:
+    """Per class, bars per planner: the mean distance gap, and the vehicles above the
+    reference summed."""
     from matplotlib.figure import Figure
 
     classes = list(dict.fromkeys(r["class"] for r in rows))
-    fig = Figure(figsize=(8, 4.2), layout="constrained")
-    ax = fig.subplots()
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    gaps, extra = fig.subplots(1, 2)
     width = 0.8 / len(planners)
     for k, (planner, label) in enumerate(planners):
-        values = [next((r["mean_gap"] for r in rows if r["class"] == c and r["planner"] == planner
-                        and r["mean_gap"] is not None), np.nan) for c in classes]
-        ax.bar(np.arange(len(classes)) + (k - (len(planners) - 1) / 2) * width, values, width,
-               label=label)
-    ax.axhline(0.0, color="black", linewidth=0.8)
-    ax.set(xticks=np.arange(len(classes)), xticklabels=classes, title=title,
-           ylabel="mean distance gap to the reference (%)")
-    ax.legend()
+        mine = {r["class"]: r for r in rows if r["planner"] == planner}
+        x = np.arange(len(classes)) + (k - (len(planners) - 1) / 2) * width
+        gaps.bar(x, [np.nan if mine[c]["mean_gap"] is None else mine[c]["mean_gap"]
+                     for c in classes], width, label=label)
+        extra.bar(x, [mine[c]["vehicles_above"] for c in classes], width, label=label)
+    gaps.axhline(0.0, color="black", linewidth=0.8)
+    gaps.set(xticks=np.arange(len(classes)), xticklabels=classes, ylabel=ylabel)
+    extra.set(xticks=np.arange(len(classes)), xticklabels=classes,
+              ylabel="vehicles above the reference, summed over the class")
+    gaps.legend()
+    fig.suptitle(title)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
@@ -97,16 +108,27 @@ def section(doc: dict, machine: str) -> list[str]:
              "compilation apart"
              + ("; the peers get the budget of wall time" if len(planners) > 1 else "")
              + ". Every plan scored by jaxga's evaluator: vehicles / distance (gap).", ""]
-    rows = summary(records, planners)
-    lines += ["| class | planner | instances | feasible | vehicles at reference | vehicles "
-              "above it, in sum | mean distance gap |",
+    hierarchical = customers == 100
+    rows = summary(records, planners, hierarchical)
+    compared = ("over the plans with the reference's vehicles (how many)" if hierarchical
+                else "over the feasible plans")
+    lines += [f"Per class: plans at the reference value or better ({'vehicles, then distance' if hierarchical else 'distance'}), vehicles above the reference summed over "
+              f"the class, and the mean distance gap {compared}.", "",
+              "| class | planner | instances | feasible | at reference | vehicles above it, "
+              "in sum | mean distance gap |",
               "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     label = dict(planners)
     for r in rows:
         shown = "-" if r["mean_gap"] is None else f"{r['mean_gap']:+.2f} %"
+        if hierarchical:
+            shown += f" ({r['compared']})"
         lines.append(f"| {r['class']} | {label[r['planner']]} | {r['instances']} | "
-                     f"{r['feasible']} | {r['vehicles_at']} | {r['vehicles_above']} | {shown} |")
-    figure = chart(rows, planners, f"Solomon, {customers} customers: distance gap per class",
+                     f"{r['feasible']} | {r['at_reference']} | {r['vehicles_above']} | "
+                     f"{shown} |")
+    figure = chart(rows, planners, f"Solomon, {customers} customers, {doc['budget_s']:g} s "
+                                   "per planner: against the reference, per class",
+                   "mean distance gap (%)" + (", plans with the reference's vehicles"
+                                              if hierarchical else ""),
                    FIGURES / f"solomon-{customers}.png")
     lines += ["", f"![distance gap per class](benchmarks/figures/{figure.name})", "",
               "| instance | reference | " + " | ".join(label for _, label in planners)
