@@ -53,10 +53,8 @@ def read_solomon(path: str | Path, *, customers: int | None = None, distances: s
         ScenarioError: the file cannot be read or is not in the format, naming the file and
             the line; or an argument is out of range.
 
-    Examples:
-        >>> s = read_solomon("../shared/data/solomon/C101.txt", customers=25)  # doctest: +SKIP
-        >>> s.n, s.fleet.size, s.fleet.capacity
-        (25, 25, 200.0)
+    Example: ``read_solomon("C101.txt", customers=25)`` is C101's 25-customer version: 25
+    points, a fleet of 25 with capacity 200.
     """
     source = str(path)
     if distances not in ROUNDINGS:

@@ -18,7 +18,8 @@ from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.ga.decode import decode, routes_of
 from jaxga.ga.instance import make_instance
 from jaxga.params import POLICIES, SPLITS, with_overrides
-from jaxga.scenario_io import load_scenario, scenario_from_document, to_toml
+from jaxga.scenario_io import load_scenario, scenario_from_document
+from jaxga.toml_text import to_toml
 from jaxga.search.timing import solution_cost
 from tests.conftest import random_problem
 
@@ -129,14 +130,13 @@ def test_checks_before_a_run(open20):
     assert str(finding) == "point 5: its load 13 exceeds a UAV's capacity 12"
 
 
-@pytest.mark.parametrize("variant", ["hybrid", "memetic"])
-def test_solve_respects_the_capacity(open20, variant):
+def test_solve_respects_the_capacity(open20):
     """With a capacity that takes more UAVs than the windows do, every run's plan carries at
     most the capacity on each route and is feasible; a capacity swept in one batch gives
-    plans for each value."""
+    plans for each value. (The memetic search under a capacity: tests/test_solomon.py.)"""
     scenario = _loaded(open20, capacity=40.0)
-    result = jaxga.solve(scenario, variant=variant, seeds=2, overrides={"capacity": [40.0, 60.0]},
-                         generations=3, population=16 if variant == "memetic" else 60)
+    result = jaxga.solve(scenario, variant="hybrid", seeds=2,
+                         overrides={"capacity": [40.0, 60.0]}, generations=3, population=60)
     for index, capacity in enumerate([40.0, 60.0]):
         for seed in range(2):
             plan = result.plan((index, seed))

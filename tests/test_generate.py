@@ -15,7 +15,8 @@ from jaxga.generate import format_routes, generate, scenario_text, write_scenari
 from jaxga.grid import cell_of, occupancy, reachable
 from jaxga.plan import parse_routes
 from jaxga.params import POLICIES
-from jaxga.scenario_io import load_scenario, scenario_from_document, to_toml
+from jaxga.scenario_io import load_scenario, scenario_from_document
+from jaxga.toml_text import to_toml
 
 SMALL = (40, 40, 20)  # cells: a small map keeps the shortest-path part of each test well under a second
 CASES = [(5, 0), (5, 1), (20, 2), (50, 3)]  # (points, seed)

@@ -13,7 +13,8 @@ import jaxga
 from jaxga.errors import ScenarioError
 from jaxga.plots import route_map
 from jaxga.report import scenario_summary
-from jaxga.scenario_io import load_scenario, scenario_from_document, to_toml
+from jaxga.scenario_io import load_scenario, scenario_from_document
+from jaxga.toml_text import to_toml
 
 PAPER_ROUTES = [[2, 16, 6, 3, 4, 13], [14, 5, 11, 19, 7, 18, 8, 10, 17], [15, 12, 9, 20, 1]]
 

@@ -64,8 +64,10 @@ def test_bad_files_and_arguments_are_named(tmp_path):
 
 def test_solve_from_the_command_line_reaches_the_optimum(capsys, tmp_path):
     """``jaxga solve --format solomon`` on C101's 25-customer cut (distance objective,
-    truncated distances) finds the optimum of the literature, 3 vehicles and 191.3; the
-    record repeats from its file; the Solomon options are refused without --format."""
+    truncated distances) finds the optimum of the literature, 3 vehicles and 191.3, with no
+    route over the capacity (the memetic search under a capacity that binds: 460 units of
+    load, 200 a vehicle); the record repeats from its file; the Solomon options are refused
+    without --format."""
     code, out, _ = run(capsys, "solve", str(C101), "--format", "solomon", "--customers", "25",
                        "--distances", "truncated", "--objective", "distance", "--seeds", "1",
                        "--generations", "4", "--json", "--quiet")
@@ -73,6 +75,7 @@ def test_solve_from_the_command_line_reaches_the_optimum(capsys, tmp_path):
     document = json.loads(out)
     plan = document["best"]
     assert (plan["uavs"], round(plan["distance"], 1), plan["feasible"]) == (3, 191.3, True)
+    assert max(route["load"] for route in plan["routes"]) <= 200
     assert document["request"]["scenario"]["reader"] == {
         "format": "solomon", "customers": 25, "distances": "truncated", "objective": "distance"}
     (tmp_path / "run.json").write_text(out)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..grid import Grid, obstacle_table
 from ..output import write_text
-from ..scenario_io import to_toml
+from ..toml_text import to_toml
 from .options import Options
 
 # Table 3 of the paper, as in factory20.
