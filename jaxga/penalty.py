@@ -1,8 +1,9 @@
 """The infeasibility penalty that lets the GA rank plans that may not be flown (docs/algorithm.md).
 
-A violation (a start outside its tolerance window, a route over its battery, a fleet over
-its size) adds ``weight`` plus ``weight`` times its size: seconds outside the window divided
-by ``horizon``, the battery's excess fraction, the number of UAVs above the fleet size.
+A violation (a start outside its tolerance window, a route over its battery or its capacity,
+a fleet over its size) adds ``weight`` plus ``weight`` times its size: seconds outside the
+window divided by ``horizon``, the battery's or the capacity's excess fraction, the number of
+UAVs above the fleet size.
 ``weight`` exceeds a bound on the cost of any feasible plan under the run's own parameters,
 so every infeasible plan ranks below every feasible one under any sweep setting, and among
 infeasible plans the nearer ones rank higher.

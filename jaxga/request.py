@@ -231,32 +231,48 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
     return arguments
 
 
-def read_recorded(request: Mapping[str, Any]) -> Scenario:
-    """The scenario a request record names, read as it was (a document, or by its reader),
-    and checked against the recorded fingerprint.
+def read_source(entry: Mapping[str, Any]) -> Scenario:
+    """The scenario a record's ``scenario`` entry names, read as it was: a document by its
+    source, or by its ``reader`` (:func:`jaxga.read_solomon`'s options); no fingerprint check.
 
     Raises:
-        JaxgaError: the record names no scenario, an unknown reader, or the scenario changed.
+        JaxgaError: the entry names no source, or an unknown reader or reader option.
     """
     from .scenario_io import load_scenario
     from .solomon import read_solomon
 
     try:
-        entry = request["scenario"]
-        source, recorded = entry["source"], entry["fingerprint"]
+        source = entry["source"]
         reader = dict(entry.get("reader") or {})
     except (KeyError, TypeError, AttributeError) as exc:
         raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
     kind = reader.pop("format", None)
     if kind is None:
-        scenario = load_scenario(source)
-    elif kind == "solomon":
-        scenario = read_solomon(source, **reader)
-    else:
+        return load_scenario(source)
+    if kind != "solomon":
         raise JaxgaError(f"request: scenario reader {kind!r} is unknown (known: solomon)")
-    if scenario.fingerprint() != recorded:
-        raise JaxgaError(f"request: the scenario {source} changed since the run (fingerprint "
-                         f"{scenario.fingerprint()}, recorded {recorded})")
+    try:
+        return read_solomon(source, **reader)
+    except TypeError:
+        raise JaxgaError(f"request: the solomon reader takes customers, distances and objective "
+                         f"(the record gives {sorted(reader)})") from None
+
+
+def read_recorded(request: Mapping[str, Any]) -> Scenario:
+    """The scenario a request record names (:func:`read_source`), checked against the
+    recorded fingerprint.
+
+    Raises:
+        JaxgaError: the record names no scenario, an unknown reader, or the scenario changed.
+    """
+    entry = request.get("scenario") if isinstance(request, Mapping) else None
+    if not isinstance(entry, Mapping) or "fingerprint" not in entry:
+        raise JaxgaError("request: not a record of a solve() call (missing 'scenario')")
+    scenario = read_source(entry)
+    if scenario.fingerprint() != entry["fingerprint"]:
+        raise JaxgaError(f"request: the scenario {entry['source']} changed since the run "
+                         f"(fingerprint {scenario.fingerprint()}, recorded "
+                         f"{entry['fingerprint']})")
     return scenario
 
 

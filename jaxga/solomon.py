@@ -77,6 +77,14 @@ def read_solomon(path: str | Path, *, customers: int | None = None, distances: s
         matrix = np.floor(matrix * 10.0 + 1e-9) / 10.0
     n = len(rows) - 1
     horizon = float(rows[0, 5])
+    finish = rows[1:, 5] + rows[1:, 6] + matrix[1:, 0]
+    if (late := np.flatnonzero(finish > horizon + 1e-9)).size:
+        k = int(late[0]) + 1
+        raise ScenarioError(
+            f"{source}: customer {int(rows[k, 0])}: its due date {rows[k, 5]:g} + service "
+            f"{rows[k, 6]:g} + {matrix[k, 0]:.2f} back to the depot passes the depot's due date "
+            f"{horizon:g}: the depot's due date would be a constraint of its own, which the "
+            "reader does not model (docs/solomon.md)")
     slack = 0.1 * (n + fleet) if distances == "truncated" else 0.0
     fixed = float(matrix[0, 1:].sum() + matrix[1:, 0].sum() + slack + 1.0)
     scenario = scenario_from_matrices(
@@ -116,6 +124,9 @@ def _parse(source: str) -> tuple[str, int, float, np.ndarray]:
     rows = []
     for line, w in words[heading[1] + 1:]:
         if not _numeric(w):
+            if rows:
+                raise ScenarioError(f"{source}: line {line}: expected {COLUMNS} numbers, got "
+                                    f"{' '.join(w)!r}")
             continue  # the column header
         if len(w) != COLUMNS:
             raise ScenarioError(f"{source}: line {line}: expected {COLUMNS} numbers (number, x, "

@@ -179,9 +179,9 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
 
 def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: int) -> Config:
     """``config`` with its layout choices: the bound on points per feasible route that the
-    batteries and windows imply, rounded up to a multiple of :data:`ROUTE_POINTS_STEP` (when
+    batteries, windows and capacities imply, rounded up to a multiple of :data:`ROUTE_POINTS_STEP` (when
     it binds), and on CPU the decode tile. Neither changes a feasible plan's cost; the bound
-    removes only routes that break a window or a battery from the search, so a run whose
+    removes only routes that break a window, a battery or the capacity from the search, so a run whose
     best plan is infeasible may end elsewhere."""
     longest = max(route_points_bound(p, distances) for p in run_params)
     longest = -(-longest // ROUTE_POINTS_STEP) * ROUTE_POINTS_STEP

@@ -32,7 +32,7 @@ METRICS = ("grid", "euclidean")
 MAX_CELLS = 2**24  # the occupancy grid and the search's tables grow with it (factory20: 500 000)
 MAX_LENGTH = 1e9  # metres, for coordinates and radii: in cells (/ MIN_RESOLUTION) still finite
 MIN_RESOLUTION = 1e-6
-MAX_LOAD = 1e15  # loads and capacities: their sums stay exact enough in the float32 engine
+MAX_LOAD = 1e15  # loads and capacities, as parameter values (the engine's float32 range)
 MAX_ID = 2**31 - 1  # ids are read as floats (exact below 2**53) into int64 arrays
 
 

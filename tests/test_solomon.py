@@ -55,6 +55,17 @@ def test_bad_files_and_arguments_are_named(tmp_path):
     (tmp_path / "short.txt").write_text("\n".join(text))
     with pytest.raises(ScenarioError, match=r"short.txt: line 13: expected 7 numbers .* got 6"):
         read_solomon(tmp_path / "short.txt")
+    text = C101.read_text().splitlines()
+    text[14] = text[14].replace("42", "x2", 1)
+    (tmp_path / "typo.txt").write_text("\n".join(text))
+    with pytest.raises(ScenarioError, match=r"typo.txt: line 15: expected 7 numbers"):
+        read_solomon(tmp_path / "typo.txt")
+    text = C101.read_text().splitlines()
+    text[10] = "    1      45         68         10        912       1200         90   "
+    (tmp_path / "late.txt").write_text("\n".join(text))
+    with pytest.raises(ScenarioError, match=r"late.txt: customer 1: its due date 1200 .* "
+                                            r"passes the depot's due date 1236"):
+        read_solomon(tmp_path / "late.txt")
     with pytest.raises(ScenarioError, match=r"customers: must be a whole number from 1 to 100 "
                                             r"\(got 101\)"):
         read_solomon(C101, customers=101)
@@ -82,5 +93,9 @@ def test_solve_from_the_command_line_reaches_the_optimum(capsys, tmp_path):
     code, again, _ = run(capsys, "solve", "--from", str(tmp_path / "run.json"), "--json",
                          "--quiet")
     assert code == 0 and json.loads(again)["best"]["routes"] == plan["routes"]
+    document["request"]["scenario"]["reader"]["format"] = "vrplib"
+    (tmp_path / "other.json").write_text(json.dumps(document))
+    code, _, err = run(capsys, "solve", "--from", str(tmp_path / "other.json"), "--quiet")
+    assert code == 2 and "scenario reader 'vrplib' is unknown" in err
     code, _, err = run(capsys, "info", str(C101), "--customers", "25")
     assert code == 2 and "--customers: only for --format solomon" in err

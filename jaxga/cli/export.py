@@ -11,6 +11,7 @@ from ..evaluate import evaluate
 from ..export import FORMATS, Origin, export
 from ..params import params_from_scenario, with_overrides
 from ..plan import read_document, routes_from_plan
+from ..request import read_source
 from ..scenario_io import load_scenario
 from .outputs import check_folder, wrote
 from .options import parse_sets, scenario_help
@@ -53,12 +54,13 @@ def run(args) -> int:
     document = read_document(args.plan)
     routes = routes_from_plan(document, args.plan)  # refuses anything but a plan document
     request = document.get("request") if isinstance(document.get("request"), Mapping) else {}
-    source = args.scenario or (request.get("scenario") or {}).get("source")
+    entry = request.get("scenario") if isinstance(request.get("scenario"), Mapping) else {}
+    source = args.scenario or entry.get("source")
     if not source:
         raise RouteError(f"{args.plan}: names no scenario (no request.scenario.source); "
                          "give --scenario")
-    scenario = load_scenario(source)
-    recorded = (request.get("scenario") or {}).get("fingerprint")
+    scenario = load_scenario(source) if args.scenario else read_source(entry)
+    recorded = entry.get("fingerprint")
     if recorded and not args.scenario and scenario.fingerprint() != recorded:
         raise RouteError(f"{args.plan}: the scenario {source} changed since the plan was made "
                          f"(fingerprint {scenario.fingerprint()}, recorded {recorded}); give "

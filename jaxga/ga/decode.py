@@ -58,7 +58,7 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
     ``max_points`` bounds the points per route (default: n, no bound): only the last
     ``max_points`` positions can start the route that ends at a position, so the work per
     tour is O(n max_points) instead of O(n^2). With a bound no feasible route can exceed
-    (:func:`jaxga.diagnose.route_points_bound`: battery and windows), the split stays exact
+    (:func:`jaxga.diagnose.route_points_bound`: battery, windows and capacity), the split stays exact
     over every partition of feasible routes.
 
     ``with_routes=False`` skips the bookkeeping of the route starts (the GA's fitness needs

@@ -35,7 +35,8 @@ from .instance import Instance
 
 # float32 slack: seconds for starts against window bounds, a fraction for the battery (and the
 # capacity), and the share of a route's penalty within which schedules count as equally good
-# (a sum of L float32 penalties carries a few L ulps of rounding).
+# (a sum of L float32 penalties carries a few L ulps of rounding; and a start rounded by
+# TIME_TOL seconds moves a penalty by up to TIME_TOL times a penalty rate, see window_terms).
 TIME_TOL = 1e-3
 BATTERY_TOL = 1e-6
 PENALTY_RTOL = 1e-5
@@ -272,7 +273,8 @@ class WindowTerms(NamedTuple):
     waited: jax.Array      # seconds hovered waiting before starts
 
 
-def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str) -> WindowTerms:
+def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instance,
+                 policy: str) -> WindowTerms:
     """The window terms of the closed route's chosen schedule under ``policy``."""
     if policy == "wait":
         return WindowTerms(route.penalty, route.count, route.excess, route.wait)
@@ -285,7 +287,10 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, policy: str)
                            jnp.zeros((), jnp.float32))
     optimum = scan.best.min()
     # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
-    near = scan.best <= optimum + PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(optimum))
+    p = inst.params
+    slack = jnp.maximum(PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(optimum)),
+                        TIME_TOL * jnp.maximum(p.early_per_s, p.late_per_s))
+    near = scan.best <= optimum + slack
     k = jnp.argmin(jnp.where(near, cands.shift, jnp.inf))
     # The earliest optimal schedule backwards: the last start at shift[k], each earlier one
     # at the least of its own earliest best shift and the next one's (the values are convex),
@@ -314,7 +319,7 @@ def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
         windows_ok = route.earliest_shift <= route.latest_takeoff + TIME_TOL
     else:
         windows_ok = route.fits_tolerance
-    wait = route.wait if scan is None else window_terms(route, scan, cands, policy).waited
+    wait = route.wait if scan is None else window_terms(route, scan, cands, inst, policy).waited
     return (windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
             & (overload(route, inst) == 0.0))
 
@@ -322,7 +327,7 @@ def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
 def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
     """Penalised cost of the closed route (C_e + C_d d + C_h A + penalties + infeasibility)."""
     p = inst.params
-    penalty, count, excess, wait = window_terms(route, scan, cands, policy)
+    penalty, count, excess, wait = window_terms(route, scan, cands, inst, policy)
     use = battery(route, wait, inst)
     over = use > 1.0 + BATTERY_TOL
     overloaded = overload(route, inst)
