@@ -43,6 +43,12 @@ def machine() -> dict:
     }
 
 
+def peer_record() -> dict:
+    """The load average while peers ran and the peers' versions, for a result file."""
+    return {"load_average": os.getloadavg(),
+            "peer_versions": {"ortools": version("ortools"), "pyvrp": version("pyvrp")}}
+
+
 def write_result(name: str, data: dict) -> Path:
     """Write ``benchmarks/results/<name>.json`` with the machine and the date added."""
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -17,16 +17,14 @@ Run: ``python benchmarks/large.py [--points 100 200] [--instances 11] [--budget 
 from __future__ import annotations
 
 import argparse
-import os
 import time
-from importlib.metadata import version
 
 import jaxga  # first: it sets up the host devices before JAX starts
 from jaxga.generate import generate
 from jaxga.params import params_from_scenario
 from jaxga.scenario_io import scenario_from_document
 
-from common import write_result
+from common import peer_record, write_result
 from solvers import scored, solved
 
 SEEDS = 4
@@ -80,9 +78,7 @@ def main() -> None:
     records = [instance(points, seed, args.budget)
                for points in args.points for seed in args.instances]
     path = write_result("large", {
-        "budget_s": args.budget, "seeds": SEEDS, "policy": POLICY,
-        "load_average": os.getloadavg(),
-        "peer_versions": {"ortools": version("ortools"), "pyvrp": version("pyvrp")},
+        "budget_s": args.budget, "seeds": SEEDS, "policy": POLICY, **peer_record(),
         "instances": records})
     print(f"wrote {path}")
 

@@ -32,9 +32,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import time
-from importlib.metadata import version
 from pathlib import Path
 
 import jaxga  # first: it sets up the host devices before JAX starts
@@ -44,7 +42,7 @@ from jaxga.params import params_from_scenario
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 from pyvrp.stop import MaxRuntime
 
-from common import write_result
+from common import peer_record, write_result
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "solomon"
 SEEDS = 4
@@ -217,9 +215,7 @@ def main() -> None:
                         "reference": reference[name]})
         path = write_result(f"solomon{args.customers}", {
             "budget_s": args.budget, "seeds": SEEDS, "customers": args.customers,
-            "load_average": os.getloadavg(),
-            "peer_versions": {"ortools": version("ortools"), "pyvrp": version("pyvrp")},
-            "instances": records})
+            **peer_record(), "instances": records})
     print(f"wrote {path}")
 
 
