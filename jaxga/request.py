@@ -22,7 +22,8 @@ from .params import (Config, GAParams, Params, params_from_scenario, variant_ga_
                      with_overrides)
 from .search.config import SearchConfig
 from .scenario import Scenario
-from .scenario_io import shipped_scenarios
+from .scenario_io import load_scenario, shipped_scenarios
+from .solomon import read_solomon
 from .stop import Criterion
 
 MAX_SEED = 2**32 - 1
@@ -238,9 +239,6 @@ def read_source(entry: Mapping[str, Any]) -> Scenario:
     Raises:
         JaxgaError: the entry names no source, or an unknown reader or reader option.
     """
-    from .scenario_io import load_scenario
-    from .solomon import read_solomon
-
     try:
         source = entry["source"]
         reader = dict(entry.get("reader") or {})
