@@ -164,7 +164,9 @@ class Batch:
         return jnp.asarray(np.concatenate([rows, np.repeat(rows[-1:], extra, axis=0)]))
 
     def _start(self, keys, batched, warm: bool):
-        """Generation 0 of every run: (state, best, mean, tour, starts, cost)."""
+        """Generation 0 of every run: (state, best, mean, tour, starts, cost, seconds). An
+        engine whose generation 0 is educated by its advance program (``births``) gets it
+        there, so that the education compiles once."""
         initial = self.initial if warm else self.initial[:0]
         args = (keys, self.distances, batched, self.ga, initial)
         # Every output laid over the runs: a field alike in every run (a zero counter) could
@@ -173,8 +175,26 @@ class Batch:
         clock = time.perf_counter()
         state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
         seconds = agreed_seconds(time.perf_counter() - clock)
+        done = -engine(self.config).births(self.config)
+        while done < 0:
+            state, out, elapsed = self._advance(state, done, batched)
+            best0, mean0, tour, starts, cost = out.best[:, -1], out.mean[:, -1], *out[2:]
+            seconds += elapsed
+            done += self.chunk
         rows = [fetch(x)[: self.runs] for x in (best0, mean0, tour, starts, cost)]
         return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
+
+    def _advance(self, state, done: int, batched):
+        """One chunk of generations from ``done``: (state, Chunk, seconds)."""
+        counter = jnp.asarray(done, jnp.int32)
+        if self.replicated is not None:
+            counter = put(counter, self.replicated)
+        args = (state, counter, self.distances, batched, self.ga)
+        program = self._program(_advance_batch, {"config": self.config, "length": self.chunk},
+                                args)
+        clock = time.perf_counter()
+        state, out = jax.block_until_ready(program(*args))
+        return state, out, agreed_seconds(time.perf_counter() - clock)
 
     def _resumed(self, saved: dict):
         """The state of a checkpointed stage in progress, laid out as at its start."""
@@ -216,15 +236,8 @@ class Batch:
             tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
             done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
         while done < generations and not stopped:
-            counter = jnp.asarray(done, jnp.int32)
-            if self.replicated is not None:
-                counter = put(counter, self.replicated)
-            args = (state, counter, self.distances, batched, self.ga)
-            program = self._program(_advance_batch, {"config": self.config, "length": self.chunk},
-                                    args)
-            clock = time.perf_counter()
-            state, out = jax.block_until_ready(program(*args))
-            run_s += agreed_seconds(time.perf_counter() - clock)
+            state, out, elapsed = self._advance(state, done, batched)
+            run_s += elapsed
             steps = min(self.chunk, generations - done)
             done += steps
             best = np.concatenate([best, fetch(out.best)[:runs, :steps]], axis=1)

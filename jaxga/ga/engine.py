@@ -123,17 +123,16 @@ def best_so_far(state: GAState, inst: Instance, config: Config):
     return tour, decoded.starts, state.cost[winner]
 
 
+def births(config: Config) -> int:
+    """Blocks of generation 0 that :func:`advance` builds: none, :func:`init` decodes it."""
+    del config
+    return 0
+
+
 def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[GAState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all (see
-    :func:`advance_with`)."""
-    return advance_with(step, best_so_far, state, done, inst, ga, config, length)
-
-
-def advance_with(step_fn, best_fn, state, done: jax.Array, inst: Instance, ga: GAParams,
-                 config: Config, length: int):
-    """Up to ``length`` generations of an engine (its ``step`` and ``best_so_far``), stopping
-    at ``config.generations`` in all; the chunk's report of each generation's best and mean.
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all; the
+    chunk's report of each generation's best and mean.
 
     Args:
         done: () int32 generations already run; the same for every run of a batch, so that
@@ -142,8 +141,8 @@ def advance_with(step_fn, best_fn, state, done: jax.Array, inst: Instance, ga: G
     """
     def generation(state, index):
         state = jax.lax.cond(done + index < config.generations,
-                             lambda s: step_fn(s, inst, ga, config), lambda s: s, state)
+                             lambda s: step(s, inst, ga, config), lambda s: s, state)
         return state, (state.cost.min(), state.cost.mean())
 
     state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
-    return state, Chunk(best, mean, *best_fn(state, inst, config))
+    return state, Chunk(best, mean, *best_so_far(state, inst, config))

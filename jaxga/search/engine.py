@@ -1,7 +1,9 @@
 """The memetic engine of one run: hybrid genetic search with education (Vidal et al. 2012).
 
 Generation 0 is a small population of tours (NNC-built for a share of it, the rest random),
-each split into routes by Prins' optimal split and educated by the local search. Each
+each split into routes by Prins' optimal split and educated by the local search, by the
+generations' own program (:func:`advance` from ``done = -births``), ``children`` tours at a
+time, so that the education, most of the program, compiles once. Each
 generation: ``children`` pairs of parents by binary tournament, one OX child per pair, each
 child split and educated, then survivor selection by HGS's biased fitness: the rank of an
 individual's penalised cost plus, weighted by the share of non-elite survivors, the rank of
@@ -11,7 +13,7 @@ the best solution always survives). A run whose best stalls for ``search.restart
 generations restarts from fresh educated tours and its best. A solution is
 kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
 
-The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``,
+The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``, ``births``,
 ``best_so_far``; the same :class:`~jaxga.ga.engine.Chunk`); the engine's own static options
 are ``config.search`` (a :class:`~jaxga.search.config.SearchConfig`). Everything here is one run;
 the PRNG key travels in the state, so a run is the same alone or in a vmapped batch and
@@ -26,7 +28,7 @@ import jax.numpy as jnp
 
 from ..ga.crossover import order_crossover
 from ..ga.decode import split_optimal
-from ..ga.engine import Chunk, advance_with
+from ..ga.engine import Chunk
 from ..ga.instance import Instance
 from ..ga.loops import varying
 from ..ga.nnc import nnc_tour
@@ -107,18 +109,29 @@ def starting_tours(k_nnc: jax.Array, k_random: jax.Array, inst: Instance, ga: GA
     return tours
 
 
+def births(config: Config) -> int:
+    """Education blocks of generation 0: the population is educated ``children`` tours at a
+    time by the generation's own education (:func:`advance` with ``done < 0``), so that one
+    compiled education serves both."""
+    search = config.search
+    return -(-search.population // search.children)
+
+
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
          initial: jax.Array | None = None) -> MemeticState:
-    """Generation 0: :func:`starting_tours` (``search.seeded()`` of them NNC-built), the
-    warm-start tours ``initial`` (M, n) int32, if any, in the last M places; all educated."""
+    """Generation 0, not yet educated: :func:`starting_tours` (``search.seeded()`` of them
+    NNC-built), the warm-start tours ``initial`` (M, n) int32, if any, in the last M places;
+    every cost infinite until :func:`advance` educates them (``done`` from ``-births``)."""
     search = config.search
     k_nnc, k_random, k_next = jax.random.split(key, 3)
     size = search.population
     tours = starting_tours(k_nnc, k_random, inst, ga, config.policy, size, search.seeded())
     if initial is not None and initial.shape[0]:
         tours = tours.at[size - initial.shape[0]:].set(initial)
-    tours, routes, cost = educate(tours, inst, config, search)
-    return MemeticState(population=tours, routes=routes, cost=cost,
+    slots = search.slots(inst.n, config.max_route_points)
+    return MemeticState(population=tours,
+                        routes=jnp.zeros((size, config.max_routes + 1, slots), jnp.int32),
+                        cost=jnp.full(size, jnp.inf, jnp.float32),
                         stalled=jnp.zeros((), jnp.int32), key=k_next)
 
 
@@ -167,11 +180,9 @@ def candidate_cost(population_cost: jax.Array, children_cost: jax.Array,
     return jnp.where(dropped, jnp.inf, merged)
 
 
-def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config) -> MemeticState:
-    """One generation. A run whose best has not improved for ``search.restart`` generations
-    restarts instead: its children are fresh :func:`starting_tours`, and only they and the
-    best solution may survive (HGS's restart; under ``vmap`` both kinds of children cost the
-    same, so the fresh ones replace the OX children rather than add to them)."""
+def _children(state: MemeticState, inst: Instance, ga: GAParams, config: Config):
+    """A generation's tours to educate (C, n): OX children of tournament parents, or fresh
+    :func:`starting_tours` on a restart; whether it is one, and the next key."""
     search = config.search
     key, k_select, k_cross, k_nnc, k_random = jax.random.split(state.key, 5)
     parents = tournament(k_select, state.cost, 2 * search.children, 2).reshape(-1, 2)
@@ -184,15 +195,52 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config) -> M
         fresh = starting_tours(k_nnc, k_random, inst, ga, config.policy, search.children,
                                min(search.seeded(), search.children))
         children = jnp.where(restart, fresh, children)
-    tours, routes, cost = educate(children, inst, config, search)
+    return children, restart, key
+
+
+def _select(state: MemeticState, tours, routes, cost, restart, key, inst: Instance,
+            config: Config) -> MemeticState:
+    """The survivors of the population and its educated children."""
     merged_cost = jnp.concatenate([state.cost, cost])
     merged_routes = jnp.concatenate([state.routes, routes])
     succ = jax.vmap(lambda r: successors(r, inst.n))(merged_routes)
-    keep = survivors(candidate_cost(state.cost, cost, restart), succ, search.population)
+    keep = survivors(candidate_cost(state.cost, cost, restart), succ, config.search.population)
     improved = cost.min() < state.cost.min()
     return MemeticState(population=jnp.concatenate([state.population, tours])[keep],
                         routes=merged_routes[keep], cost=merged_cost[keep],
                         stalled=jnp.where(improved | restart, 0, state.stalled + 1), key=key)
+
+
+def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
+         block: jax.Array | None = None) -> MemeticState:
+    """One generation, or with ``block`` (() int32, not batched) the education of
+    generation 0's tours ``block * children`` on (:func:`births`).
+
+    A run whose best has not improved for ``search.restart`` generations restarts instead:
+    its children are fresh :func:`starting_tours`, and only they and the best solution may
+    survive (HGS's restart; under ``vmap`` both kinds of children cost the same, so the
+    fresh ones replace the OX children rather than add to them). Both kinds of step share
+    one trace of the education, which is most of the program."""
+    search = config.search
+    if block is None:
+        block = jnp.full((), -1, jnp.int32)
+    birth = block >= 0
+    slots = block * search.children + jnp.arange(search.children)
+
+    def unborn(state):
+        return (state.population[slots % search.population], jnp.zeros((), bool), state.key)
+
+    tours, restart, key = jax.lax.cond(
+        birth, unborn, lambda s: _children(s, inst, ga, config), state)
+    tours, routes, cost = educate(tours, inst, config, search)
+
+    def place(state):
+        put = lambda a, b: a.at[slots].set(b, mode="drop")  # noqa: E731
+        return state.replace(population=put(state.population, tours),
+                             routes=put(state.routes, routes), cost=put(state.cost, cost))
+
+    return jax.lax.cond(birth, place, lambda s: _select(s, tours, routes, cost, restart, key,
+                                                         inst, config), state)
 
 
 def best_so_far(state: MemeticState, inst: Instance, config: Config):
@@ -206,6 +254,24 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
 
 def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[MemeticState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all (see
-    :func:`jaxga.ga.engine.advance_with`)."""
-    return advance_with(step, best_so_far, state, done, inst, ga, config, length)
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all; with
+    ``done`` < 0 (from ``-births(config)``), the education of generation 0 instead, block by
+    block, and nothing after it.
+
+    Args:
+        done: () int32 generations already run (not batched, so that under ``vmap`` the stop
+            stays a real branch).
+        length: generations per chunk (static).
+    """
+    first = births(config)
+
+    def generation(state, index):
+        g = done + index
+        active = jnp.where(done < 0, g < 0, g < config.generations)
+        state = jax.lax.cond(active, lambda s: step(s, inst, ga, config,
+                                                    jnp.where(g < 0, g + first, -1)),
+                             lambda s: s, state)
+        return state, (state.cost.min(), state.cost.mean())
+
+    state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
+    return state, Chunk(best, mean, *best_so_far(state, inst, config))
