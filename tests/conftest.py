@@ -29,9 +29,18 @@ def one_device_env() -> dict[str, str]:
 
 @pytest.fixture(autouse=True, scope="session")
 def _isolated_cache(tmp_path_factory):
-    """Every test session gets its own distance cache directory."""
+    """Every test session gets its own cache directory (distances and compiled programs),
+    shared by its worker processes and their subprocesses, so that a program two tests
+    compile alike compiles once; the persistent compilation cache is on from the start, as
+    the command line turns it on (JAX reads its folder at the first compilation only)."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the session's folder, above each worker's own
+    folder = root / "jaxga-cache"
+    folder.mkdir(exist_ok=True)
     mp = pytest.MonkeyPatch()
-    mp.setenv("JAXGA_CACHE_DIR", str(tmp_path_factory.mktemp("jaxga-cache")))
+    mp.setenv("JAXGA_CACHE_DIR", str(folder))
+    jaxga.enable_compilation_cache()
     yield
     mp.undo()
 

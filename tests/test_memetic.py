@@ -61,7 +61,8 @@ def test_memetic_resumes_to_the_same_result(memetic, open20, tmp_path):
 def test_a_memetic_warm_start_is_kept(memetic, open20):
     """A memetic run warm-started from a run's best plan never ends above it."""
     plan = memetic.plan((0, 0))
-    warm = solve(open20, seeds=[5, 2], initial=plan, **RUN)
+    # The base setting twice: the batch of the fixture's shape shares its compiled generations.
+    warm = solve(open20, seeds=[5, 2], overrides=[{}, {}], initial=plan, **RUN)
     assert (warm.cost <= plan.cost + 1e-9).all()
 
 
