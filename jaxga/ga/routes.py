@@ -252,14 +252,21 @@ def _prefix_minima(value, shift):
     return jnp.where(shift <= earliest, value, least), earliest
 
 
+def accumulate_start(scan: StartScan, point: PointAtCandidates, cands: Candidates):
+    """``flexible``: the route's scan with the point added, and the point's own earliest best
+    shift (the shift at which the earliest optimal schedule starts it, if no later point
+    needs it earlier)."""
+    value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
+    best, earliest = _prefix_minima(value, cands.shift)
+    return StartScan(best=best, earliest=jnp.minimum(scan.earliest, earliest)), earliest
+
+
 def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
     """Add a point (evaluated by :func:`at_candidates`) to a route's scan (None: ``wait``)."""
     if scan is None:
         return None
     if isinstance(scan, StartScan):
-        value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
-        best, earliest = _prefix_minima(value, cands.shift)
-        return StartScan(best=best, earliest=jnp.minimum(scan.earliest, earliest))
+        return accumulate_start(scan, point, cands)[0]
     return TakeoffScan(excess=scan.excess + point.excess, penalty=scan.penalty + point.penalty,
                        count=scan.count + point.count, flagged=scan.flagged + point.flagged)
 
@@ -271,6 +278,20 @@ class WindowTerms(NamedTuple):
     violations: jax.Array  # starts outside their tolerance window
     excess: jax.Array      # seconds outside tolerance of those starts
     waited: jax.Array      # seconds hovered waiting before starts
+
+
+def last_shift(scan: StartScan, cands: Candidates, inst: Instance):
+    """``flexible``: (the route's least penalty, the shift of its last start in the earliest
+    optimal schedule). The schedule backwards: the last start at that shift, each earlier
+    one at the least of its own earliest best shift (:func:`accumulate_start`) and the next
+    one's (the values are convex)."""
+    optimum = scan.best.min()
+    # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
+    p = inst.params
+    slack = jnp.maximum(PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(optimum)),
+                        TIME_TOL * jnp.maximum(p.early_per_s, p.late_per_s))
+    near = scan.best <= optimum + slack
+    return optimum, cands.shift[jnp.argmin(jnp.where(near, cands.shift, jnp.inf))]
 
 
 def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instance,
@@ -285,17 +306,8 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instan
         k = jnp.argmin(jnp.where(cheapest, cands.shift, jnp.inf))
         return WindowTerms(scan.penalty[k], scan.count[k], scan.flagged[k],
                            jnp.zeros((), jnp.float32))
-    optimum = scan.best.min()
-    # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
-    p = inst.params
-    slack = jnp.maximum(PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(optimum)),
-                        TIME_TOL * jnp.maximum(p.early_per_s, p.late_per_s))
-    near = scan.best <= optimum + slack
-    k = jnp.argmin(jnp.where(near, cands.shift, jnp.inf))
-    # The earliest optimal schedule backwards: the last start at shift[k], each earlier one
-    # at the least of its own earliest best shift and the next one's (the values are convex),
-    # so the first at min(earliest, shift[k]); the UAV hovers for the difference.
-    last = cands.shift[k]
+    optimum, last = last_shift(scan, cands, inst)
+    # The first start at min(earliest, last) (see last_shift); the UAV hovers for the difference.
     waited = last - jnp.minimum(scan.earliest, last)
     pick = lambda a, b: jnp.where(route.fits_tolerance, a, b)  # noqa: E731
     zero = jnp.zeros((), jnp.float32)

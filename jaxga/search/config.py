@@ -31,10 +31,12 @@ class SearchConfig:
             before the local search stops, under ``wait`` (None: none; measured on
             factory20-open, a wide pass of every move found nothing the GA did not, at 6
             times the cost).
-        wide_flexible: ``wide`` under ``no_wait`` and ``flexible``, whose estimates assume
-            the earliest start each tolerance window allows and so rank moves poorly: on
-            factory20-open under ``flexible`` the improving moves out of the 208.61 trap
-            rank near 20th of ~100 by estimate.
+        wide_flexible: ``wide`` under ``no_wait`` and ``flexible``, whose estimates rank
+            moves poorly (they start a point with a new predecessor at ``max(arrival, s)``,
+            where a tolerance window lets it start earlier or later): on factory20-open
+            under ``flexible`` (10 seeds, 10 generations) 3 of 10 seeds reach the optimum
+            without the wide pass (the others stop at 208.61), 7 of 10 with 16 and 10 of
+            10, all in generation 0, with 32.
         eject: after the local search, empty the solution's smallest route by cheapest
             insertion of its points, search again and keep the better local optimum
             (:mod:`jaxga.search.eject`), so that a UAV fewer is reachable where every move

@@ -4,9 +4,10 @@ Pricing a move exactly re-times its routes (O(L) each, :func:`jaxga.search.moves
 the estimate here reads only the edges a move removes and adds (HGS's constant-time move
 evaluation, Vidal et al. 2012) and the window cost of the points that get a new predecessor,
 each started at ``max(arrival, s)`` after its new predecessor's end in the current
-schedule. Under ``wait`` that schedule is the route's own; under ``no_wait`` and
-``flexible`` each end is the earliest the tolerance windows allow (a start may precede its
-agreed window there), so the estimate is optimistic where starting early can pay. The local search
+schedule. Under ``wait`` and ``flexible`` that schedule is the route's own (under
+``flexible`` the earliest optimal schedule, :func:`jaxga.search.timing.flexible_starts`);
+under ``no_wait`` each end is the earliest the tolerance windows allow (a start may precede
+its agreed window there), so the estimate is optimistic where starting early can pay. The local search
 prices exactly only the moves of largest estimated gain (:mod:`jaxga.search.local_search`),
 so an estimate's error costs search quality, never exactness.
 """
@@ -22,6 +23,7 @@ from ..ga.instance import Instance
 from ..ga.loops import varying
 from ..ga.routes import TIME_TOL
 from .moves import Context
+from .timing import flexible_starts
 
 
 class Schedule(NamedTuple):
@@ -54,7 +56,11 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
         return jax.lax.scan(step, varying(jnp.zeros((), jnp.float32), route),
                             (route, before, route > 0))[1]
 
-    start, end = jax.vmap(times)(routes, previous)
+    if policy == "flexible":
+        start = jax.vmap(lambda r: flexible_starts(r, inst))(routes)
+        end = start + inst.service[routes]
+    else:
+        start, end = jax.vmap(times)(routes, previous)
     target = jnp.where(on, routes, n + 1).ravel()
 
     def put(values):

@@ -11,6 +11,7 @@ tour's 5 n.
 from __future__ import annotations
 
 import functools
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -48,6 +49,50 @@ def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array
     return timing.Candidates(shift, owner, bound)
 
 
+class _Timed(NamedTuple):
+    state: timing.RouteState
+    scan: object                  # the policy's scan (None under ``wait``)
+    cands: timing.Candidates | None
+    offsets: jax.Array | None     # (L,) no-wait arrivals (None under ``wait``)
+    wait_start: jax.Array         # (L,) each point's start in the wait schedule
+    own_shift: jax.Array | None   # (L,) flexible: each point's earliest best shift (inf: empty)
+
+
+def _timed(route: jax.Array, inst: Instance, policy: str) -> _Timed:
+    """The point-by-point timing of a padded route (L,), every slot in one scan."""
+    stops = route_stops(route, inst)
+    active = route > 0
+    size = active.sum()
+    positions = jnp.arange(route.shape[0], dtype=jnp.int32)
+    if policy == "wait":
+        offsets = cands = scan = None
+    else:
+        offsets = timing.no_wait_offsets(stops)
+        cands = route_candidates(stops, offsets, size)
+        scan = timing.open_scan(cands, jnp.zeros((), jnp.float32), policy)
+
+    def step(carry, x):
+        state, scan = carry
+        stop, on, position = x[0], x[1], x[2]
+        grown = timing.extend(state, stop, inst)
+        state = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown, state)
+        own = jnp.full((), jnp.inf, jnp.float32)
+        if scan is not None:
+            point = timing.at_candidates(cands, stop, x[3], position, inst)
+            if policy == "flexible":
+                grown_scan, own = timing.accumulate_start(scan, point, cands)
+            else:
+                grown_scan = timing.accumulate(scan, point, cands)
+            scan = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown_scan, scan)
+        return (state, scan), (grown.clock - stop.service, jnp.where(on, own, jnp.inf))
+
+    xs = (stops, active, positions) + (() if scan is None else (offsets,))
+    (state, scan), (wait_start, own) = jax.lax.scan(
+        step, varying((timing.empty_route(), scan), route), xs)
+    return _Timed(state, scan, cands, offsets, wait_start,
+                  own if policy == "flexible" else None)
+
+
 def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
     """Penalised cost of one padded route, yuan (0 for an empty route).
 
@@ -60,32 +105,20 @@ def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
         () float32: fixed + flight + hover + window penalties + infeasibility terms, as
         :func:`jaxga.ga.routes.route_cost` gives for the same route.
     """
-    stops = route_stops(route, inst)
-    active = route > 0
-    size = active.sum()
-    positions = jnp.arange(route.shape[0], dtype=jnp.int32)
-    if policy == "wait":
-        cands = scan = None
-    else:
-        offsets = timing.no_wait_offsets(stops)
-        cands = route_candidates(stops, offsets, size)
-        scan = timing.open_scan(cands, jnp.zeros((), jnp.float32), policy)
+    t = _timed(route, inst, policy)
+    cost = timing.route_cost(t.state, t.scan, t.cands, inst, policy)
+    return jnp.where(t.state.size > 0, cost, 0.0)
 
-    def step(carry, x):
-        state, scan = carry
-        stop, on, position = x[0], x[1], x[2]
-        grown = timing.extend(state, stop, inst)
-        state = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown, state)
-        if scan is not None:
-            point = timing.at_candidates(cands, stop, x[3], position, inst)
-            grown_scan = timing.accumulate(scan, point, cands)
-            scan = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown_scan, scan)
-        return (state, scan), None
 
-    xs = (stops, active, positions) + (() if scan is None else (offsets,))
-    (state, scan), _ = jax.lax.scan(step, varying((timing.empty_route(), scan), route), xs)
-    cost = timing.route_cost(state, scan, cands, inst, policy)
-    return jnp.where(size > 0, cost, 0.0)
+def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
+    """(L,) each point's start in the route's ``flexible`` schedule, seconds: the earliest
+    optimal one (:func:`jaxga.ga.routes.last_shift`), or the wait schedule where no schedule
+    keeps every start within tolerance (as the route's cost takes it); any value in empty
+    slots."""
+    t = _timed(route, inst, "flexible")
+    _, last = timing.last_shift(t.scan, t.cands, inst)
+    shifts = jnp.minimum(jax.lax.cummin(t.own_shift, reverse=True), last)
+    return jnp.where(t.state.fits_tolerance, t.offsets + shifts, t.wait_start)
 
 
 def route_costs(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:

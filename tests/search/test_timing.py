@@ -12,7 +12,8 @@ import pytest
 from jaxga.ga.instance import make_instance
 from jaxga.params import POLICIES
 from jaxga.search.routes import from_split, to_tour
-from jaxga.search.timing import ordered_sum, route_costs, solution_cost
+from jaxga.evaluate import schedule_route
+from jaxga.search.timing import flexible_starts, ordered_sum, route_costs, solution_cost
 from tests.search.conftest import oracle, problems, route_oracle, rows_of
 
 SLOTS = 12
@@ -66,6 +67,27 @@ def test_route_cost_equals_oracle(scenarios, name, policy):
                 oracle(distances, params, rows_of(solution), policy, scenario.node_ids),
                 rel=3e-5, abs=1e-3)
     assert 0 < feasible_routes < 4 * 16 * 6
+
+
+@pytest.mark.parametrize("name", ["factory20-open", "factory20"])
+def test_flexible_starts_are_the_oracles_schedule(scenarios, name):
+    """The starts the move estimates read under ``flexible`` are those of the oracle's
+    schedule (the earliest optimal one, or the wait schedule where no schedule fits the
+    tolerance windows), on random routes under random overrides."""
+    scenario = scenarios[name]
+    rng = np.random.default_rng(23)
+    starts = jax.jit(jax.vmap(flexible_starts, in_axes=(0, None)))
+    for distances, params in problems(scenario, rng, 4):
+        routes = np.zeros((32, SLOTS), np.int32)
+        for row in routes:
+            size = rng.integers(1, SLOTS + 1)
+            row[:size] = rng.permutation(20)[:size] + 1
+        got = np.asarray(starts(jnp.asarray(routes), make_instance(distances, params)))
+        for row, times in zip(routes, got):
+            nodes = [int(x) for x in row if x > 0]
+            route, _ = schedule_route(nodes, distances, params, "flexible", scenario.node_ids)
+            want = [visit.start for visit in route.schedule]
+            np.testing.assert_allclose(times[: len(nodes)], want, rtol=1e-6, atol=2e-3)
 
 
 def test_tour_round_trip():
