@@ -27,7 +27,8 @@ from .solomon import read_solomon
 from .stop import Criterion
 
 MAX_SEED = 2**32 - 1
-DEFAULT_CHUNK = 10
+DEFAULT_CHUNK = 10  # generations per compiled call of the paper's variants
+MEMETIC_CHUNK = 1  # a memetic generation is long: checks and progress after each one
 DESCENT_ATTEMPTS = 3
 RECORDED = ("variant", "seeds", "params", "population", "generations", "split", "policy",
             "tournament", "generation_gap", "nnc_share", "descend", "descent_attempts",
@@ -111,6 +112,16 @@ def default_patience(variant: str, patience: int | None) -> int | None:
     :data:`MEMETIC_PATIENCE` generations unless ``patience`` says otherwise; the paper's
     variants run all their generations unless it is given."""
     return MEMETIC_PATIENCE if variant == "memetic" and patience is None else patience
+
+
+def default_chunk(variant: str, chunk: int | None) -> int:
+    """The generations per compiled call of a request: :data:`MEMETIC_CHUNK` for ``memetic``,
+    whose generations each educate a batch of children (so a time limit, a target or the
+    patience is checked after every generation), else :data:`DEFAULT_CHUNK`, unless
+    ``chunk`` says otherwise."""
+    if chunk is not None:
+        return chunk
+    return MEMETIC_CHUNK if variant == "memetic" else DEFAULT_CHUNK
 
 
 def engine_options(variant: str, population: int | None, generations: int | None,

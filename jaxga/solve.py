@@ -31,7 +31,7 @@ from .params import WEIGHT_LIMIT, Config, GAParams, Params, variant_ga_params
 from .penalty import violation_weight
 from .plan import Plan
 from .progress import Progress
-from .request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, Settings
+from .request import DESCENT_ATTEMPTS, Settings
 from .result import Result
 from .scenario import Scenario
 from .scenario_io import load_scenario
@@ -56,7 +56,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
           ga_params: GAParams | None = None, flight_map: FlightMap | None = None,
           initial=None, time_limit: float | None = None, patience: int | None = None,
           stop: Criterion | None = None, descend: bool = True,
-          descent_attempts: int = DESCENT_ATTEMPTS, chunk: int = DEFAULT_CHUNK,
+          descent_attempts: int = DESCENT_ATTEMPTS, chunk: int | None = None,
           progress: Callable[[Progress], None] | None = None,
           checkpoint: str | Path | None = None, resume: bool = False,
           search: SearchConfig | None = None, params: Settings = None) -> Result:
@@ -100,6 +100,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
             run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
             chunks. It changes no result, except where a stopping criterion ends a stage.
+            Default: 1 for ``memetic`` (a generation educates a batch of children), 10 for
+            the paper's variants.
         progress: called with a :class:`~jaxga.progress.Progress` record (stage, generations
             done and planned in it, best penalised cost so far, runs, elapsed seconds) after
             each chunk of each stage.
@@ -131,6 +133,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
     patience = requests.default_patience(variant, patience)
+    chunk = requests.default_chunk(variant, chunk)
     checked = requests.check(
         scenario, variant=variant, seeds=seeds, seed_start=seed_start, overrides=overrides,
         population=population, generations=generations, split=split, policy=policy,

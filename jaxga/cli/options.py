@@ -22,7 +22,7 @@ from ..progress import Progress, ProgressDisplay, Task, wanted
 from ..scenario import Scenario
 from ..scenario_io import load_scenario, shipped_scenarios
 from ..solomon import OBJECTIVES, ROUNDINGS, read_solomon
-from ..request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, check, engine_options
+from ..request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, MEMETIC_CHUNK, check, engine_options
 from . import outputs
 from .outputs import CHECKPOINT
 
@@ -83,8 +83,9 @@ GA_OPTIONS = (
 RUN_OPTIONS = (
     _option("--out", metavar="DIR",
             help=f"write results and charts into DIR; while running, DIR/{CHECKPOINT} holds "
-                 f"all work done so far (rewritten after every chunk of {DEFAULT_CHUNK} "
-                 "generations, removed once the results are written)"),
+                 f"all work done so far (rewritten after every chunk of generations: "
+                 f"{DEFAULT_CHUNK} of the paper's variants, {MEMETIC_CHUNK} of memetic; "
+                 "removed once the results are written)"),
     _option("--resume", action="store_true",
             help="go on from the checkpoint an interrupted run with the same arguments left "
                  "in --out DIR; nothing finished is computed again"),

@@ -225,17 +225,17 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     if block is None:
         block = jnp.full((), -1, jnp.int32)
     birth = block >= 0
-    slots = block * search.children + jnp.arange(search.children)
+    places = block * search.children + jnp.arange(search.children)
 
     def unborn(state):
-        return (state.population[slots % search.population], jnp.zeros((), bool), state.key)
+        return (state.population[places % search.population], jnp.zeros((), bool), state.key)
 
     tours, restart, key = jax.lax.cond(
         birth, unborn, lambda s: _children(s, inst, ga, config), state)
     tours, routes, cost = educate(tours, inst, config, search)
 
     def place(state):
-        put = lambda a, b: a.at[slots].set(b, mode="drop")  # noqa: E731
+        put = lambda a, b: a.at[places].set(b, mode="drop")  # noqa: E731
         return state.replace(population=put(state.population, tours),
                              routes=put(state.routes, routes), cost=put(state.cost, cost))
 

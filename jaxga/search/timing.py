@@ -50,6 +50,8 @@ def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array
 
 
 class _Timed(NamedTuple):
+    """A padded route timed slot by slot (:func:`_timed`)."""
+
     state: timing.RouteState
     scan: object                  # the policy's scan (None under ``wait``)
     cands: timing.Candidates | None
