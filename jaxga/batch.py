@@ -40,7 +40,7 @@ def lowering_count() -> int:
 
 def engine(config: Config):
     """The engine module of a configuration: :mod:`jaxga.search.engine` (memetic) or
-    :mod:`jaxga.ga.engine` (the paper's GA); both offer ``init``, ``advance`` and
+    :mod:`jaxga.ga.engine` (the paper's GA); both offer ``init``, ``advance``, ``births`` and
     ``best_so_far``."""
     return ga_engine if config.search is None else memetic_engine
 

@@ -32,7 +32,7 @@ MEMETIC_CHUNK = 1  # a memetic generation is long: checks and progress after eac
 DESCENT_ATTEMPTS = 3
 RECORDED = ("variant", "seeds", "params", "population", "generations", "split", "policy",
             "tournament", "generation_gap", "nnc_share", "descend", "descent_attempts",
-            "patience", "time_limit", "search")
+            "patience", "time_limit", "search", "chunk")
 """The :func:`jaxga.solve` arguments a request record holds (besides the scenario, the GA
 parameters and the warm start), in the record's order."""
 
@@ -227,8 +227,9 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
     """
     try:
         # Records from before descent attempts existed made one attempt; none had a warm
-        # start or the memetic variant.
-        values = {"descent_attempts": 1, "search": None, **request}
+        # start or the memetic variant; those from before the chunk was recorded ran every
+        # variant in chunks of DEFAULT_CHUNK generations.
+        values = {"descent_attempts": 1, "search": None, "chunk": DEFAULT_CHUNK, **request}
         arguments = {name: values[name] for name in RECORDED}
         arguments["overrides"] = arguments.pop("params")
         if arguments["search"] is not None:

@@ -99,9 +99,9 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         descent_attempts: capped stages in a row that may find no better plan before a
             run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
-            chunks. It changes no result, except where a stopping criterion ends a stage.
-            Default: 1 for ``memetic`` (a generation educates a batch of children), 10 for
-            the paper's variants.
+            chunks. It changes no result, except where a stopping criterion ends a stage
+            (for ``memetic`` the default patience is one). Default: 1 for ``memetic`` (a
+            generation educates a batch of children), 10 for the paper's variants.
         progress: called with a :class:`~jaxga.progress.Progress` record (stage, generations
             done and planned in it, best penalised cost so far, runs, elapsed seconds) after
             each chunk of each stage.
@@ -153,7 +153,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
     request = requests.record(scenario, checked, ga, overrides, warm_plans, {
         "variant": variant, "split": split, "tournament": tournament,
         "generation_gap": generation_gap, "nnc_share": nnc_share, "descend": descend, "descent_attempts": descent_attempts,
-        "patience": patience, "time_limit": time_limit})
+        "patience": patience, "time_limit": time_limit, "chunk": chunk})
     batch = Batch.build(fm, config, ga, warm_tours,
                         checked.settings_shape + (len(checked.seeds),), chunk)
     keys = jax.vmap(run_key)(jnp.asarray(np.tile(checked.seeds, len(checked.run_params))

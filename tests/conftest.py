@@ -32,7 +32,9 @@ def _isolated_cache(tmp_path_factory):
     """Every test session gets its own cache directory (distances and compiled programs),
     shared by its worker processes and their subprocesses, so that a program two tests
     compile alike compiles once; the persistent compilation cache is on from the start, as
-    the command line turns it on (JAX reads its folder at the first compilation only)."""
+    the command line turns it on (JAX reads its folder at the first compilation only). It
+    covers the tests under tests/, not the doctests of README.md and the modules. JAX writes
+    an entry without a lock: a worker that reads one half-written warns and compiles again."""
     root = tmp_path_factory.getbasetemp()
     if os.environ.get("PYTEST_XDIST_WORKER"):
         root = root.parent  # the session's folder, above each worker's own

@@ -27,8 +27,8 @@ from .timing import flexible_starts
 
 
 class Schedule(NamedTuple):
-    """The current solution as linked nodes, with its ``wait`` schedule; shape (n + 1,) each,
-    node 0 the depot."""
+    """The current solution as linked nodes, with the schedule the estimates read (see the
+    module docstring); shape (n + 1,) each, node 0 the depot."""
 
     pred: jax.Array   # int32 previous node (0: the depot)
     succ: jax.Array   # int32 next node (0: the depot)
