@@ -34,9 +34,8 @@ class SearchConfig:
         wide_flexible: ``wide`` under ``no_wait`` and ``flexible``, whose estimates rank
             moves poorly (they start a point with a new predecessor at ``max(arrival, s)``,
             where a tolerance window lets it start earlier or later): on factory20-open
-            under ``flexible`` (10 seeds, 10 generations) 3 of 10 seeds reach the optimum
-            without the wide pass (the others stop at 208.61), 7 of 10 with 16 and 10 of
-            10, all in generation 0, with 32.
+            under ``flexible`` the screened search alone stops at a 208.61 plan in most
+            seeds, and the wide pass of 32 is what leaves it.
         eject: after the local search, empty the solution's smallest route by cheapest
             insertion of its points, search again and keep the better local optimum
             (:mod:`jaxga.search.eject`), so that a UAV fewer is reachable where every move

@@ -212,9 +212,9 @@ def _select(state: MemeticState, tours, routes, cost, restart, key, inst: Instan
 
 
 def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
-         block: jax.Array | None = None) -> MemeticState:
-    """One generation, or with ``block`` (() int32, not batched) the education of
-    generation 0's tours ``block * children`` on (:func:`births`).
+         block: jax.Array) -> MemeticState:
+    """One generation (``block`` -1), or the education of generation 0's tours
+    ``block * children`` on (:func:`births`); ``block`` is () int32, not batched.
 
     A run whose best has not improved for ``search.restart`` generations restarts instead:
     its children are fresh :func:`starting_tours`, and only they and the best solution may
@@ -222,8 +222,6 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     fresh ones replace the OX children rather than add to them). Both kinds of step share
     one trace of the education, which is most of the program."""
     search = config.search
-    if block is None:
-        block = jnp.full((), -1, jnp.int32)
     birth = block >= 0
     places = block * search.children + jnp.arange(search.children)
 
