@@ -23,6 +23,7 @@ from .distances import FlightMap
 from .ga import engine as ga_engine
 from .search import engine as memetic_engine
 from .checkpoint import ENGINE_PREFIX
+from .diagnose import fleet_lower_bound
 from .ga.instance import make_instance
 from .memory import check_fits, program_bytes
 from .params import Config, GAParams, Params
@@ -57,10 +58,46 @@ def _start_batch(keys, distances, params, ga_params, initial, config: Config):
     return jax.vmap(one)(keys, params)
 
 
-def _advance_batch(state, done, distances, params, ga_params, config: Config, length: int):
+def _advance_batch(state, done, distances, params, floors, ga_params, config: Config,
+                   length: int, across=None):
+    """``length`` generations of every run from ``done`` (``floors``: each run's fleet lower
+    bound); with ``config.run_tile``, each device's runs ``run_tile`` at a time (``across``:
+    the sharding of the run axis, if the runs are laid over several devices)."""
     runs = engine(config)
-    return jax.vmap(lambda s, p: runs.advance(s, done, make_instance(distances, p), ga_params,
-                                              config, length), in_axes=(0, 0))(state, params)
+
+    def local(state, params, floors, done, distances, ga_params):
+        def one(s, p, floor):
+            inst = make_instance(distances, p)._replace(fleet_floor=floor)
+            return runs.advance(s, done, inst, ga_params, config, length)
+
+        if config.run_tile is None:
+            return jax.vmap(one)(state, params, floors)
+        return jax.lax.map(lambda x: one(*x), (state, params, floors),
+                           batch_size=config.run_tile)
+
+    if config.run_tile is None or across is None:
+        return local(state, params, floors, done, distances, ga_params)
+    # Each device advances its own runs; nothing passes between devices, so there is no
+    # collective whose replication the check would guard.
+    spec, whole = across.spec, jax.sharding.PartitionSpec()
+    return jax.shard_map(local, mesh=across.mesh,
+                         in_specs=(spec, spec, spec, whole, whole, whole), out_specs=spec,
+                         check_vma=False)(state, params, floors, done, distances, ga_params)
+
+
+def fleet_floors(distances: np.ndarray, per_run: list[Params]) -> np.ndarray:
+    """(R,) int32 each run's :func:`~jaxga.diagnose.fleet_lower_bound`, computed once per
+    distinct parameter set (the seeds of a setting share theirs)."""
+    bounds = {}
+    floors = []
+    for p in per_run:
+        leaves = jax.tree.leaves(p)
+        key = tuple((np.asarray(x).dtype.str, np.asarray(x).shape, np.asarray(x).tobytes())
+                    for x in leaves)
+        if key not in bounds:
+            bounds[key] = fleet_lower_bound(p, distances)
+        floors.append(bounds[key])
+    return np.asarray(floors, np.int32)
 
 
 def _state_arrays(state, runs: int) -> dict[str, np.ndarray]:
@@ -163,7 +200,7 @@ class Batch:
         extra = self.padded - self.runs
         return jnp.asarray(np.concatenate([rows, np.repeat(rows[-1:], extra, axis=0)]))
 
-    def _start(self, keys, batched, warm: bool):
+    def _start(self, keys, batched, floors, warm: bool):
         """Generation 0 of every run: (state, best, mean, tour, starts, cost, seconds). An
         engine whose generation 0 is educated by its advance program (``births``) gets it
         there, so that the education compiles once."""
@@ -177,21 +214,21 @@ class Batch:
         seconds = agreed_seconds(time.perf_counter() - clock)
         done = -engine(self.config).births(self.config)
         while done < 0:
-            state, out, elapsed = self._advance(state, done, batched)
+            state, out, elapsed = self._advance(state, done, batched, floors)
             best0, mean0, tour, starts, cost = out.best[:, -1], out.mean[:, -1], *out[2:]
             seconds += elapsed
             done += self.chunk
         rows = [fetch(x)[: self.runs] for x in (best0, mean0, tour, starts, cost)]
         return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
 
-    def _advance(self, state, done: int, batched):
+    def _advance(self, state, done: int, batched, floors):
         """One chunk of generations from ``done``: (state, Chunk, seconds)."""
         counter = jnp.asarray(done, jnp.int32)
         if self.replicated is not None:
             counter = put(counter, self.replicated)
-        args = (state, counter, self.distances, batched, self.ga)
-        program = self._program(_advance_batch, {"config": self.config, "length": self.chunk},
-                                args)
+        args = (state, counter, self.distances, batched, floors, self.ga)
+        program = self._program(_advance_batch, {"config": self.config, "length": self.chunk,
+                                                 "across": self.across}, args)
         clock = time.perf_counter()
         state, out = jax.block_until_ready(program(*args))
         return state, out, agreed_seconds(time.perf_counter() - clock)
@@ -224,11 +261,13 @@ class Batch:
         batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32),
                                *per_run, *[per_run[-1]] * extra)
         keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
+        floors = jnp.asarray(fleet_floors(self.flight_map.distances, per_run + [per_run[-1]] * extra))
         if self.across is not None:
-            keys, batched = put((keys, batched), self.across)
+            keys, batched, floors = put((keys, batched, floors), self.across)
         weight = np.array([violation_weight(np, self.flight_map.distances, p) for p in per_run])
         if resume is None:
-            state, best, mean, tour, starts, cost, run_s = self._start(keys, batched, warm)
+            state, best, mean, tour, starts, cost, run_s = self._start(keys, batched, floors,
+                                                                       warm)
             done, stopped = 0, False
         else:
             state = self._resumed(resume)
@@ -236,7 +275,7 @@ class Batch:
             tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
             done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
         while done < generations and not stopped:
-            state, out, elapsed = self._advance(state, done, batched)
+            state, out, elapsed = self._advance(state, done, batched, floors)
             run_s += elapsed
             steps = min(self.chunk, generations - done)
             done += steps

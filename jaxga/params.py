@@ -239,6 +239,11 @@ class Config:
         decode_tile: tours of a run decoded together in one pass of the split's loop (None:
             all of them at once). It changes no result, only speed: on CPU,
             :func:`jaxga.solve` sets it from :func:`jaxga.ga.decode.tile_size`.
+        run_tile: memetic runs of a device advanced together, vmapped, in one pass of a
+            ``lax.map`` over its runs (None: all of them at once). It changes no result, only
+            speed: the local search is a ``while_loop`` that, vmapped, runs until the slowest
+            of its children and runs is done, so on CPU, where the lanes are few,
+            :func:`jaxga.solve` advances one run at a time.
         search: the memetic engine's options (:mod:`jaxga.search`); None: the paper's GA
             (:mod:`jaxga.ga.engine`).
     """
@@ -253,6 +258,7 @@ class Config:
     nnc_share: float = 0.1
     max_route_points: int | None = None
     decode_tile: int | None = None
+    run_tile: int | None = None
     search: SearchConfig | None = None
 
     def __post_init__(self):
@@ -274,6 +280,9 @@ class Config:
              "None or a whole number >= 1"),
             ("decode_tile", self.decode_tile, self.decode_tile is None or (
                 isinstance(self.decode_tile, int) and self.decode_tile >= 1),
+             "None or a whole number >= 1"),
+            ("run_tile", self.run_tile, self.run_tile is None or (
+                isinstance(self.run_tile, int) and self.run_tile >= 1),
              "None or a whole number >= 1"),
         ]
         for name, value, ok, what in checks:

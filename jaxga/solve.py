@@ -42,6 +42,10 @@ BASE_SEED = 0
 # The bound on points per route is rounded up to a multiple of this, so that a sweep's
 # nearby parameter values (which move the bound by a point or two) share one program.
 ROUTE_POINTS_STEP = 8
+# Memetic runs advanced together per device on CPU (Config.run_tile): the local search's loop
+# runs, vmapped, until its slowest lane is done, so one run's children at a time (16 lanes)
+# beat all of a device's runs at once (BENCHMARKS.md, "Throughput").
+RUN_TILE = 1
 
 
 def run_key(seed: int) -> jax.Array:
@@ -183,7 +187,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
 def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: int) -> Config:
     """``config`` with its layout choices: the bound on points per feasible route that the
     batteries, windows and capacities imply, rounded up to a multiple of :data:`ROUTE_POINTS_STEP` (when
-    it binds), and on CPU the decode tile. Neither changes a feasible plan's cost; the bound
+    it binds), and on CPU the decode tile and the memetic run tile. None changes a feasible plan's cost; the bound
     removes only routes that break a window, a battery or the capacity from the search, so a run whose
     best plan is infeasible may end elsewhere."""
     longest = max(route_points_bound(p, distances) for p in run_params)
@@ -192,7 +196,8 @@ def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: in
         config = dataclasses.replace(config, max_route_points=longest)
     if jax.default_backend() == "cpu":
         per_device = -(-runs // jax.device_count())
-        config = dataclasses.replace(config, decode_tile=tile_size(config, n, per_device))
+        config = dataclasses.replace(config, decode_tile=tile_size(config, n, per_device),
+                                     run_tile=None if config.search is None else RUN_TILE)
     return config
 
 

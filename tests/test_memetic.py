@@ -58,6 +58,19 @@ def test_memetic_resumes_to_the_same_result(memetic, open20, tmp_path):
     np.testing.assert_array_equal(resumed.best_history, memetic.best_history)
 
 
+def test_one_run_at_a_time_equals_the_whole_batch_at_once(memetic, open20, monkeypatch):
+    """On CPU solve() advances each device's memetic runs one at a time (Config.run_tile);
+    the whole batch vmapped at once gives bit-identical tours and histories."""
+    import sys
+
+    assert sys.modules["jaxga.solve"].RUN_TILE is not None
+    monkeypatch.setattr(sys.modules["jaxga.solve"], "RUN_TILE", None)
+    together = solve(open20, seeds=[5, 2], overrides=SETTINGS, **RUN)
+    np.testing.assert_array_equal(together.tours, memetic.tours)
+    np.testing.assert_array_equal(together.best_history, memetic.best_history)
+    np.testing.assert_array_equal(together.mean_history, memetic.mean_history)
+
+
 def test_a_memetic_warm_start_is_kept(memetic, open20):
     """A memetic run warm-started from a run's best plan never ends above it."""
     plan = memetic.plan((0, 0))

@@ -28,6 +28,9 @@ class Instance(NamedTuple):
     params: Params            # the run's scalars (and per-point fields, by point)
     weight: jax.Array         # () yuan per violation, see jaxga.penalty
     horizon: jax.Array        # () seconds, see jaxga.penalty
+    # () int32 fewest UAVs any feasible plan needs (jaxga.diagnose.fleet_lower_bound), where
+    # the batch computed it; the memetic education skips ejections that cannot pay below it.
+    fleet_floor: jax.Array | None = None
 
     @property
     def n(self) -> int:

@@ -27,15 +27,16 @@ class SearchConfig:
         screen: moves of each of the 11 kinds of move priced exactly per local search
             iteration, those of largest constant-time estimated gain (None: every move;
             see :mod:`jaxga.search.local_search`).
-        wide: moves of each family priced exactly when none of the screened ones improves,
-            before the local search stops, under ``wait`` (None: none; measured on
+        wide: how deep into each kind's ranking by estimate the search looks, ``screen``
+            moves per iteration, before it stops at a local optimum, under ``wait`` (None:
+            only the ``screen`` best; rounded up to a multiple of ``screen``; measured on
             factory20-open, a wide pass of every move found nothing the GA did not, at 6
             times the cost).
         wide_flexible: ``wide`` under ``no_wait`` and ``flexible``, whose estimates rank
-            moves poorly (they start a point with a new predecessor at ``max(arrival, s)``,
-            where a tolerance window lets it start earlier or later): on factory20-open
-            under ``flexible`` the screened search alone stops at a 208.61 plan in most
-            seeds, and the wide pass of 32 is what leaves it.
+            moves poorly (they start a point with a new predecessor where the route's
+            schedule, built for its old predecessor, puts it): on factory20-open under
+            ``flexible`` the screened search alone stops at a 208.61 plan in most seeds, and
+            looking 32 deep is what leaves it.
         eject: after the local search, empty the solution's smallest route by cheapest
             insertion of its points, search again and keep the better local optimum
             (:mod:`jaxga.search.eject`), so that a UAV fewer is reachable where every move

@@ -60,7 +60,10 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     """Split each tour (B, n) optimally and improve its routes by local search; with
     ``search.eject``, then empty the smallest route of that local optimum
     (:func:`jaxga.search.eject.eject_smallest`), search again with no more routes than are
-    left, and keep the better.
+    left, and keep the better. The second search is skipped where the local optimum is
+    feasible with no more UAVs than ``inst.fleet_floor``: every plan with fewer is
+    infeasible, so it costs more than the one at hand (a vmapped search whose children all
+    skip costs nothing).
 
     Returns:
         ((B, n) int32 the tours of the educated routes, (B, R, L) int32 routes, (B,) costs).
@@ -69,9 +72,10 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     slots = search.slots(n, config.max_route_points)
     near = neighbours(inst, search.neighbours)
 
-    def improve(routes, max_routes=config.max_routes):
+    def improve(routes, max_routes=config.max_routes, active=True):
         return local_search(routes, inst, near, config.policy, max_routes,
-                            search.max_moves, search.screen, search.wide_for(config.policy))
+                            search.max_moves, search.screen, search.wide_for(config.policy),
+                            active)
 
     def one(tour):
         split = split_optimal(tour, inst, config.policy, config.max_routes, max_points=slots)
@@ -81,11 +85,14 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
             return to_tour(better.routes, n)[0], better.routes, better.cost
 
         def phase(best, ejecting):  # one trace of the local search serves both passes
+            used = (lengths(best[0]) > 0).sum()
+            futile = ejecting & (best[1] < inst.weight) & (
+                False if inst.fleet_floor is None else used <= inst.fleet_floor)
             start = jax.lax.cond(ejecting, lambda r: eject_smallest(r, inst, config.policy),
                                  lambda r: r, best[0])
             fleet = jnp.where(ejecting, (lengths(start) > 0).sum(), config.max_routes)
-            better = improve(start, fleet)
-            taken = better.cost < best[1]
+            better = improve(start, fleet, ~futile)
+            taken = ~futile & (better.cost < best[1])
             return (jnp.where(taken, better.routes, best[0]),
                     jnp.where(taken, better.cost, best[1])), None
 

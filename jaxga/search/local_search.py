@@ -10,10 +10,14 @@ Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each
 (a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the
 constant-time estimate of :mod:`jaxga.search.screen` and only its ``screen`` best moves are
 priced exactly (HGS prices every move in constant time; here the
-exact price is the policy's full schedule, so the estimate only chooses what to price). The
-search is then local-optimal among the screened moves, but every applied move is priced
-exactly, and the cost of each route is kept exact, so the reported cost is the oracle's cost
-of the returned routes.
+exact price is the policy's full schedule, so the estimate only chooses what to price). With
+``wide`` set too, an iteration that finds no improving move prices the next ``screen`` of the
+ranking in the next iteration, down to rank ``wide``, before the search stops; an applied move
+starts again from the top. The search is then local-optimal among the ``wide`` best-ranked
+moves of each kind, every iteration prices the same number of moves (one trace, and under
+``vmap`` no child pays for another's deeper look), every applied move is priced exactly, and
+the cost of each route is kept exact, so the reported cost is the oracle's cost of the
+returned routes.
 """
 
 from __future__ import annotations
@@ -82,9 +86,12 @@ def _pairs(near: jax.Array, to_depot: bool, padded: bool):
 
 
 def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
-               max_routes: int | jax.Array, screen: int | None) -> moves.Proposal:
-    """The moves to price exactly: all of them (``screen`` None), or each variant's ``screen``
-    of largest estimated gain; stacked family by family, variant by variant, shape (M,)."""
+               max_routes: int | jax.Array, screen: int | None, depth: int = 1,
+               rank: jax.Array | int = 0) -> moves.Proposal:
+    """The moves to price exactly: all of them (``screen`` None), or of each variant's moves
+    ranked by estimated gain, the ``screen`` from place ``rank * screen`` on, among the first
+    ``depth * screen`` (``rank`` may be traced, below ``depth``); stacked family by family,
+    variant by variant, shape (M,)."""
     ctx = moves.context(routes, inst.n)
     if screen is not None:
         est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst, policy), inst,
@@ -102,7 +109,9 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
                 # XLA's CPU top-k ranks ties (invalid moves, equal estimates) by index, as a
                 # stable sort would, row by row: a run's moves do not depend on its batch. It
                 # is 15 times faster than a sort here.
-                chosen = jax.lax.top_k(rough, min(screen, rough.shape[0]))[1]
+                ranked = jax.lax.top_k(rough, min(depth * screen, rough.shape[0]))[1]
+                chosen = jax.lax.dynamic_slice(ranked, (rank * screen,),
+                                               (min(screen, ranked.shape[0]),))
                 us, vs = us[chosen], vs[chosen]
             return jax.vmap(lambda a, b: family.propose(a, b, ctx, *extra))(us, vs)
 
@@ -120,13 +129,16 @@ def _apply(routes, costs, priced: moves.Priced, m):
 
 
 def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
-          max_moves: int, screen: int | None):
-    """One iteration: price the candidate moves, apply the best when it improves, and then
-    the best move on other routes when the solution still improves with it. Each route
-    keeps its exact cost (the two moves change different rows), so the second only saves an
-    iteration: under ``vmap`` every child waits for the one that needs the most iterations."""
-    routes, costs, applied, _ = carry
-    priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes, screen),
+          max_moves: int, screen: int | None, depth: int):
+    """One iteration: price the candidate moves of the carry's rank, apply the best when it
+    improves, and then the best move on other routes when the solution still improves with
+    it; the next iteration prices the top of the ranking again after a move, the next rank
+    after none. Each route keeps its exact cost (the two moves change different rows), so
+    the second move only saves an iteration: under ``vmap`` every child waits for the one
+    that needs the most iterations."""
+    routes, costs, applied, rank = carry
+    priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes,
+                                                   screen, depth, rank),
                          inst, policy, max_routes)
 
     def total(c, r):
@@ -145,19 +157,18 @@ def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
             & ((lengths(twice_routes) > 0).sum() <= max_routes))
     routes = jnp.where(also, twice_routes, jnp.where(better, once_routes, routes))
     costs = jnp.where(also, twice_costs, jnp.where(better, once_costs, costs))
-    return _Carry(routes, costs, applied + better + also, better)
+    return _Carry(routes, costs, applied + better + also, jnp.where(better, 0, rank + 1))
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
                  max_routes: int | jax.Array, max_moves: int, screen: int | None = None,
-                 wide: int | None = None) -> Educated:
+                 wide: int | None = None, active: bool | jax.Array = True) -> Educated:
     """Improve ``routes`` (R, L) by best-improvement moves until none improves.
 
-    With ``screen`` set, iterations price ``screen`` moves per family until none of those
-    improves; with ``wide`` set too, one iteration then prices ``wide`` per family, and the
-    search goes on while that one finds an improving move. So the result is local-optimal
-    among the wide candidates, at the price of a wide iteration per stop only (under
-    ``vmap`` a branch would price both sets at every iteration).
+    With ``screen`` set, each iteration prices ``screen`` moves per kind, chosen by estimate;
+    with ``wide`` set too, the search stops only once the ``wide`` best-ranked moves of each
+    kind, ``screen`` per iteration, have found no improving move (see the module's
+    docstring).
 
     Args:
         routes: (R, L) int32 a solution of all n points (R >= max_routes + 1 leaves a spare).
@@ -166,30 +177,21 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         policy: timing policy (static).
         max_routes: the most non-empty routes allowed (a number, or traced () int32).
         max_moves: the most moves applied (static).
-        screen: moves of each family priced exactly per ordinary iteration, chosen by
-            estimate (static; None: every move, and no wide iterations).
-        wide: moves of each family priced by the wide iteration (static; None: no wide
-            iteration).
+        screen: moves of each kind priced exactly per iteration, chosen by estimate
+            (static; None: every move, and ``wide`` is ignored).
+        wide: moves of each kind, by estimate, that find no improving move before the search
+            stops (static; rounded up to a multiple of ``screen``; None: ``screen``).
+        active: False: no search, the routes as given (may be traced).
     """
+    depth = 1 if screen is None or wide is None else max(1, -(-wide // screen))
     step = functools.partial(_step, inst=inst, near=near, policy=policy,
-                             max_routes=max_routes, max_moves=max_moves)
-
-    def narrow(carry):
-        return jax.lax.while_loop(lambda c: c[3] & (c[2] < max_moves),
-                                  lambda c: step(c, screen=screen), carry)
-
-    def round_(carry):
-        carry = narrow(carry._replace(improved=jnp.ones((), bool)))
-        return step(carry, screen=wide) if screen is not None and wide is not None else carry
-
+                             max_routes=max_routes, max_moves=max_moves, screen=screen,
+                             depth=depth)
     costs = route_costs(routes, inst, policy)
-    carry = _Carry(routes, costs, *varying((jnp.zeros((), jnp.int32), jnp.ones((), bool)),
+    carry = _Carry(routes, costs, *varying((jnp.zeros((), jnp.int32),
+                                            jnp.where(active, 0, depth).astype(jnp.int32)),
                                            routes))
-    if screen is None or wide is None:
-        carry = narrow(carry)
-    else:
-        carry = jax.lax.while_loop(lambda c: c.improved & (c.applied < max_moves), round_,
-                                   carry)
+    carry = jax.lax.while_loop(lambda c: (c.rank < depth) & (c.applied < max_moves), step, carry)
     return Educated(carry.routes, total_cost(carry.costs, (lengths(carry.routes) > 0).sum(),
                                              inst), carry.applied)
 
@@ -198,4 +200,4 @@ class _Carry(NamedTuple):
     routes: jax.Array   # (R, L) int32
     costs: jax.Array    # (R,) float32 penalised cost of each route
     applied: jax.Array  # () int32 moves applied
-    improved: jax.Array  # () bool the last iteration applied a move
+    rank: jax.Array     # () int32 which screen of each kind's ranking the next iteration prices

@@ -16,3 +16,34 @@ def test_a_restart_keeps_only_the_best_of_the_population():
                                   [np.inf, 1.0, np.inf, 5.0, 4.0])
     np.testing.assert_array_equal(candidate_cost(population, children, jnp.array(False)),
                                   [3.0, 1.0, 2.0, 5.0, 4.0])
+
+
+def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
+    """Under ``flexible`` on factory20-open (2 UAVs at least, by the diagnosis), educating
+    with the fleet floor known gives exactly the results of educating without it, and the
+    floor does fire: some children end feasible with 2 UAVs, whose ejection it skips."""
+    import jax
+
+    import jaxga
+    from jaxga.diagnose import fleet_lower_bound
+    from jaxga.ga.instance import make_instance
+    from jaxga.params import Config, params_from_scenario
+    from jaxga.search.config import SearchConfig
+    from jaxga.search.engine import educate
+
+    scenario = scenarios["factory20-open"]
+    params = params_from_scenario(scenario)
+    distances = jaxga.flight_map(scenario).distances
+    floor = fleet_lower_bound(params, distances)
+    assert floor == 2
+    config = Config(policy="flexible", max_routes=4, search=SearchConfig())
+    inst = make_instance(distances, params)
+    tours = jnp.asarray(np.stack([np.random.default_rng(k).permutation(20) for k in range(8)]),
+                        jnp.int32)
+    run = jax.jit(lambda t, i: educate(t, i, config, config.search))
+    plain = jax.tree.map(np.asarray, run(tours, inst))
+    floored = jax.tree.map(np.asarray, run(tours, inst._replace(fleet_floor=jnp.int32(floor))))
+    for a, b in zip(plain, floored):
+        np.testing.assert_array_equal(a, b)
+    used = (floored[1] > 0).any(axis=2).sum(axis=1)
+    assert ((used == floor) & (floored[2] < float(inst.weight))).any()
