@@ -11,13 +11,14 @@ Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each
 constant-time estimate of :mod:`jaxga.search.screen` and only its ``screen`` best moves are
 priced exactly (HGS prices every move in constant time; here the
 exact price is the policy's full schedule, so the estimate only chooses what to price). With
-``wide`` set too, an iteration that finds no improving move prices the next ``screen`` of the
-ranking in the next iteration, down to rank ``wide``, before the search stops; an applied move
-starts again from the top. The search is then local-optimal among the ``wide`` best-ranked
-moves of each kind, every iteration prices the same number of moves (one trace, and under
-``vmap`` no child pays for another's deeper look), every applied move is priced exactly, and
-the cost of each route is kept exact, so the reported cost is the oracle's cost of the
-returned routes.
+``wide`` set too, an iteration that finds no improving move goes deeper into each ranking,
+``screen`` moves per iteration down to rank ``wide``, keeping the best move seen and applying
+it at the end of that sweep if it improves, before the search stops; after a move the search
+prices the top of the rankings again. The search is then local-optimal among the ``wide``
+best-ranked moves of each kind, every iteration prices the same number of moves (one trace,
+and under ``vmap`` no child pays more than a screened iteration for another's deeper look),
+every applied move is priced exactly, and the cost of each route is kept exact, so the
+reported cost is the oracle's cost of the returned routes.
 """
 
 from __future__ import annotations
@@ -120,23 +121,41 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
 
 
-def _apply(routes, costs, priced: moves.Priced, m):
-    """The solution (R, L) and its route costs (R,) after priced move ``m``."""
-    ra, rb = priced.rows[m, 0], priced.rows[m, 1]
+def _apply(routes, costs, rows, new_routes, new_costs):
+    """The solution (R, L) and its route costs (R,) with rows ``rows`` (2,) replaced by
+    ``new_routes`` (2, L) costing ``new_costs`` (2,)."""
     # Inside one route both rows are the same and carry the same new route.
-    return (routes.at[ra].set(priced.routes[m, 0]).at[rb].set(priced.routes[m, 1]),
-            costs.at[ra].set(priced.costs[m, 0]).at[rb].set(priced.costs[m, 1]))
+    return (routes.at[rows[0]].set(new_routes[0]).at[rows[1]].set(new_routes[1]),
+            costs.at[rows[0]].set(new_costs[0]).at[rows[1]].set(new_costs[1]))
+
+
+class _Move(NamedTuple):
+    """One priced move (:class:`~jaxga.search.moves.Priced`, one entry)."""
+
+    gain: jax.Array    # () yuan
+    rows: jax.Array    # (2,) int32
+    routes: jax.Array  # (2, L) int32
+    costs: jax.Array   # (2,) float32
+
+
+def _no_move(slots: int) -> _Move:
+    return _Move(jnp.full((), -jnp.inf, jnp.float32), jnp.zeros(2, jnp.int32),
+                 jnp.zeros((2, slots), jnp.int32), jnp.zeros(2, jnp.float32))
 
 
 def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
           max_moves: int, screen: int | None, depth: int):
-    """One iteration: price the candidate moves of the carry's rank, apply the best when it
-    improves, and then the best move on other routes when the solution still improves with
-    it; the next iteration prices the top of the ranking again after a move, the next rank
-    after none. Each route keeps its exact cost (the two moves change different rows), so
-    the second move only saves an iteration: under ``vmap`` every child waits for the one
-    that needs the most iterations."""
-    routes, costs, applied, rank = carry
+    """One iteration, pricing the candidate moves of the carry's rank.
+
+    At rank 0 (the ``screen`` best of each kind): apply the best move when it improves, and
+    then the best move on other routes when the solution still improves with it (each route
+    keeps its exact cost, as the two change different rows; the second only saves an
+    iteration, as under ``vmap`` every child waits for the one that needs the most); with
+    no improving move, go on to rank 1. At deeper ranks the best move seen is kept, and the
+    last rank applies it if it improves: the sweep of ranks 1 to ``depth - 1`` is one
+    best-improvement iteration over the ``depth * screen`` best of each kind, priced
+    ``screen`` at a time. After a move, the next iteration is at rank 0 again."""
+    routes, costs, applied, rank, pending = carry
     priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes,
                                                    screen, depth, rank),
                          inst, policy, max_routes)
@@ -144,20 +163,34 @@ def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
     def total(c, r):
         return total_cost(c, (lengths(r) > 0).sum(), inst)
 
+    def move(m):
+        return _Move(priced.gain[m], priced.rows[m], priced.routes[m], priced.costs[m])
+
     slack = EPSILON * jnp.maximum(jnp.abs(total(costs, routes)), 1.0)
     best = jnp.argmax(priced.gain)
     better = priced.gain[best] > slack
-    once_routes, once_costs = _apply(routes, costs, priced, best)
+    once_routes, once_costs = _apply(routes, costs, *move(best)[1:])
     clash = (priced.rows == priced.rows[best, 0]) | (priced.rows == priced.rows[best, 1])
     apart = jnp.where(clash.any(axis=1), -jnp.inf, priced.gain)
     other = jnp.argmax(apart)
-    twice_routes, twice_costs = _apply(once_routes, once_costs, priced, other)
+    twice_routes, twice_costs = _apply(once_routes, once_costs, *move(other)[1:])
     also = (better & (applied + 1 < max_moves) & (apart[other] > slack)
             & (total(twice_costs, twice_routes) < total(once_costs, once_routes) - slack)
             & ((lengths(twice_routes) > 0).sum() <= max_routes))
-    routes = jnp.where(also, twice_routes, jnp.where(better, once_routes, routes))
-    costs = jnp.where(also, twice_costs, jnp.where(better, once_costs, costs))
-    return _Carry(routes, costs, applied + better + also, jnp.where(better, 0, rank + 1))
+    top = rank == 0
+    seen = jax.tree.map(lambda a, b: jnp.where(priced.gain[best] > pending.gain, a, b),
+                        move(best), pending)
+    commit = ~top & (rank == depth - 1) & (seen.gain > slack)
+    swept_routes, swept_costs = _apply(routes, costs, *seen[1:])
+    pick = lambda a, b, c, d: jnp.where(  # noqa: E731
+        top, jnp.where(also, a, jnp.where(better, b, c)), jnp.where(commit, d, c))
+    moved = jnp.where(top, better, commit)
+    return _Carry(pick(twice_routes, once_routes, routes, swept_routes),
+                  pick(twice_costs, once_costs, costs, swept_costs),
+                  applied + jnp.where(top, better.astype(jnp.int32) + also, commit),
+                  jnp.where(moved, 0, rank + 1),
+                  jax.tree.map(lambda a, b: jnp.where(top | moved, a, b),
+                               _no_move(routes.shape[1]), seen))
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
@@ -167,8 +200,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
 
     With ``screen`` set, each iteration prices ``screen`` moves per kind, chosen by estimate;
     with ``wide`` set too, the search stops only once the ``wide`` best-ranked moves of each
-    kind, ``screen`` per iteration, have found no improving move (see the module's
-    docstring).
+    kind, ``screen`` per iteration, hold no improving move (see the module's docstring).
 
     Args:
         routes: (R, L) int32 a solution of all n points (R >= max_routes + 1 leaves a spare).
@@ -179,8 +211,8 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         max_moves: the most moves applied (static).
         screen: moves of each kind priced exactly per iteration, chosen by estimate
             (static; None: every move, and ``wide`` is ignored).
-        wide: moves of each kind, by estimate, that find no improving move before the search
-            stops (static; rounded up to a multiple of ``screen``; None: ``screen``).
+        wide: moves of each kind, by estimate, among which the search is local-optimal
+            when it stops (static; rounded up to a multiple of ``screen``; None: ``screen``).
         active: False: no search, the routes as given (may be traced).
     """
     depth = 1 if screen is None or wide is None else max(1, -(-wide // screen))
@@ -189,8 +221,8 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
                              depth=depth)
     costs = route_costs(routes, inst, policy)
     carry = _Carry(routes, costs, *varying((jnp.zeros((), jnp.int32),
-                                            jnp.where(active, 0, depth).astype(jnp.int32)),
-                                           routes))
+                                            jnp.where(active, 0, depth).astype(jnp.int32),
+                                            _no_move(routes.shape[1])), routes))
     carry = jax.lax.while_loop(lambda c: (c.rank < depth) & (c.applied < max_moves), step, carry)
     return Educated(carry.routes, total_cost(carry.costs, (lengths(carry.routes) > 0).sum(),
                                              inst), carry.applied)
@@ -201,3 +233,4 @@ class _Carry(NamedTuple):
     costs: jax.Array    # (R,) float32 penalised cost of each route
     applied: jax.Array  # () int32 moves applied
     rank: jax.Array     # () int32 which screen of each kind's ranking the next iteration prices
+    pending: _Move      # the best move of the sweep of deeper ranks so far

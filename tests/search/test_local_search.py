@@ -53,3 +53,33 @@ def test_local_search_is_exact_and_never_worse(scenarios, policy):
                 assert reference <= initial * (1 + 1e-6) + 1e-3
                 improved += reference < initial - 1e-3
     assert improved > 8
+
+
+def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
+    """Under flexible (screen 4, wide 16), an education that stopped before its move cap has
+    no improving move among the 16 best-ranked of any kind: the deep sweep looked at them
+    all (pricing them now, at once, finds none)."""
+    from jaxga.search.local_search import EPSILON, candidates
+    from jaxga.search.moves import price
+    from jaxga.search.timing import route_costs, solution_cost
+
+    policy = "flexible"
+    scenario = scenarios["factory20-open"]
+    rng = np.random.default_rng(11)
+    distances, params = problems(scenario, rng, 1)[0]
+    inst = make_instance(distances, params)
+    near = neighbours(inst, 6)
+    tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
+    _, out = _educate(policy)(tours, inst)
+
+    @jax.jit
+    def best_gain(routes):
+        wide = candidates(routes, inst, near, policy, MAX_ROUTES, 16)
+        gain = price(routes, route_costs(routes, inst, policy), wide, inst, policy,
+                     MAX_ROUTES).gain.max()
+        return gain / jnp.maximum(jnp.abs(solution_cost(routes, inst, policy)), 1.0)
+
+    stopped = np.asarray(out.moves) < 40
+    assert stopped.sum() >= 4
+    for routes in np.asarray(out.routes)[stopped]:
+        assert float(best_gain(jnp.asarray(routes))) <= EPSILON
