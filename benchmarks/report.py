@@ -492,8 +492,8 @@ def large_section(doc: dict) -> list[str]:
              f"`{doc['policy']}`)", "",
              f"`benchmarks/large.py` on {_machine(doc['machine'])}; {versions}. jaxga: "
              f"memetic, {doc['seeds']} seeds in one call, a time limit of {doc['budget_s']:g} s "
-             "of GA run time (compilation apart), checked after each chunk of 10 generations, "
-             "so the run ends with the chunk in which the limit passed (its GA seconds are "
+             "of GA run time (compilation apart), checked after each generation, so the run "
+             "ends with the generation in which the limit passed (its GA seconds are "
              "shown); the peers get the budget of wall time. Every plan scored by jaxga's "
              "evaluator: cost in yuan (UAVs).", "",
              "| factory | known plan | jaxga best | jaxga worst | OR-Tools fuzzy | PyVRP "
