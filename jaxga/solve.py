@@ -44,7 +44,7 @@ BASE_SEED = 0
 ROUTE_POINTS_STEP = 8
 # Memetic runs advanced together per device on CPU (Config.run_tile): the local search's loop
 # runs, vmapped, until its slowest lane is done, so one run's children at a time (16 lanes)
-# beat all of a device's runs at once (BENCHMARKS.md, "Throughput").
+# beat all of a device's runs at once (docs/algorithm.md, "How the batch runs on CPU").
 RUN_TILE = 1
 
 

@@ -88,7 +88,7 @@ class SearchConfig:
                 raise JaxgaError(f"{name}: must be {what} (got {value!r})")
 
     def wide_for(self, policy: str) -> int | None:
-        """The wide pass's moves per family under ``policy``."""
+        """How deep into each kind's ranking the local search looks under ``policy``."""
         return self.wide if policy == "wait" else self.wide_flexible
 
     def slots(self, n: int, max_route_points: int | None) -> int:

@@ -61,9 +61,10 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     ``search.eject``, then empty the smallest route of that local optimum
     (:func:`jaxga.search.eject.eject_smallest`), search again with no more routes than are
     left, and keep the better. The second search is skipped where the local optimum is
-    feasible with no more UAVs than ``inst.fleet_floor``: every plan with fewer is
-    infeasible, so it costs more than the one at hand (a vmapped search whose children all
-    skip costs nothing).
+    feasible and the ejection left fewer UAVs than ``inst.fleet_floor``: every such plan is
+    infeasible (by the float64 bound; one feasible only within the float32 slack of the
+    GA's timing would be infeasible to the oracle too), so it costs more than the one at
+    hand (a vmapped search whose children all skip runs no iteration).
 
     Returns:
         ((B, n) int32 the tours of the educated routes, (B, R, L) int32 routes, (B,) costs).
@@ -85,12 +86,12 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
             return to_tour(better.routes, n)[0], better.routes, better.cost
 
         def phase(best, ejecting):  # one trace of the local search serves both passes
-            used = (lengths(best[0]) > 0).sum()
-            futile = ejecting & (best[1] < inst.weight) & (
-                False if inst.fleet_floor is None else used <= inst.fleet_floor)
             start = jax.lax.cond(ejecting, lambda r: eject_smallest(r, inst, config.policy),
                                  lambda r: r, best[0])
             fleet = jnp.where(ejecting, (lengths(start) > 0).sum(), config.max_routes)
+            # (An ejection that found no room elsewhere keeps the fleet, and is searched.)
+            futile = ejecting & (best[1] < inst.weight) & (
+                False if inst.fleet_floor is None else fleet < inst.fleet_floor)
             better = improve(start, fleet, ~futile)
             taken = ~futile & (better.cost < best[1])
             return (jnp.where(taken, better.routes, best[0]),

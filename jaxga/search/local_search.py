@@ -91,8 +91,9 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
                rank: jax.Array | int = 0) -> moves.Proposal:
     """The moves to price exactly: all of them (``screen`` None), or of each variant's moves
     ranked by estimated gain, the ``screen`` from place ``rank * screen`` on, among the first
-    ``depth * screen`` (``rank`` may be traced, below ``depth``); stacked family by family,
-    variant by variant, shape (M,)."""
+    ``depth * screen`` (``rank`` may be traced, below ``depth``; where a variant has fewer
+    moves, the last ``screen`` of them, so deep ranks repeat moves); stacked family by
+    family, variant by variant, shape (M,)."""
     ctx = moves.context(routes, inst.n)
     if screen is not None:
         est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst, policy), inst,

@@ -20,8 +20,11 @@ def test_a_restart_keeps_only_the_best_of_the_population():
 
 def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
     """Under ``flexible`` on factory20-open (2 UAVs at least, by the diagnosis), educating
-    with the fleet floor known gives exactly the results of educating without it, and the
-    floor does fire: some children end feasible with 2 UAVs, whose ejection it skips."""
+    with the fleet floor known gives exactly the results of educating without it. The floor
+    is read: with a floor above every fleet, every feasible first optimum keeps what the
+    education without ejection gives, where the ejection changes some of them."""
+    import dataclasses
+
     import jax
 
     import jaxga
@@ -40,10 +43,18 @@ def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
     inst = make_instance(distances, params)
     tours = jnp.asarray(np.stack([np.random.default_rng(k).permutation(20) for k in range(8)]),
                         jnp.int32)
-    run = jax.jit(lambda t, i: educate(t, i, config, config.search))
-    plain = jax.tree.map(np.asarray, run(tours, inst))
-    floored = jax.tree.map(np.asarray, run(tours, inst._replace(fleet_floor=jnp.int32(floor))))
-    for a, b in zip(plain, floored):
+
+    def run(config, floor):
+        program = jax.jit(lambda t, i: educate(t, i, config, config.search))
+        return jax.tree.map(np.asarray, program(
+            tours, inst if floor is None else inst._replace(fleet_floor=jnp.int32(floor))))
+
+    plain = run(config, None)
+    for a, b in zip(plain, run(config, floor)):
         np.testing.assert_array_equal(a, b)
-    used = (floored[1] > 0).any(axis=2).sum(axis=1)
-    assert ((used == floor) & (floored[2] < float(inst.weight))).any()
+    searched_once = run(dataclasses.replace(
+        config, search=dataclasses.replace(config.search, eject=False)), None)
+    feasible = searched_once[2] < float(inst.weight)
+    assert (feasible & (searched_once[2] != plain[2])).any()
+    never = run(config, 21)
+    np.testing.assert_array_equal(never[2][feasible], searched_once[2][feasible])

@@ -32,7 +32,7 @@ def _educate(policy):
 
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
 def test_local_search_is_exact_and_never_worse(scenarios, policy):
-    """From split random tours (screened search; under flexible with wide passes), the
+    """From split random tours (screened search; under flexible with the deep sweep), the
     educated solution's reported cost equals the oracle's cost of its routes, is never above
     the oracle's cost of the input, uses at most max_routes routes of at most L points, and
     covers every point once."""
