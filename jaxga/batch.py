@@ -261,7 +261,10 @@ class Batch:
         batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32),
                                *per_run, *[per_run[-1]] * extra)
         keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
-        floors = jnp.asarray(fleet_floors(self.flight_map.distances, per_run + [per_run[-1]] * extra))
+        search = self.config.search
+        floors = jnp.asarray(fleet_floors(self.flight_map.distances, per_run + [per_run[-1]] * extra)
+                             if search is not None and search.eject
+                             else np.zeros(self.padded, np.int32))  # 0: nothing reads it
         if self.across is not None:
             keys, batched, floors = put((keys, batched, floors), self.across)
         weight = np.array([violation_weight(np, self.flight_map.distances, p) for p in per_run])
