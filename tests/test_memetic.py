@@ -71,6 +71,20 @@ def test_one_run_at_a_time_equals_the_whole_batch_at_once(memetic, open20, monke
     np.testing.assert_array_equal(together.mean_history, memetic.mean_history)
 
 
+def test_an_infeasible_subpopulation_reports_feasible_plans_alone_as_in_a_batch(open20):
+    """With an infeasible subpopulation the runs still report feasible plans that the oracle
+    scores as their fitness, and a run alone gives exactly its result in a batch."""
+    import dataclasses
+
+    run = {**RUN, "search": dataclasses.replace(SMALL, infeasible=4)}
+    both = solve(open20, seeds=[5, 2], **run)
+    assert both.feasible.all()
+    np.testing.assert_allclose(both.fitness, both.cost, rtol=3e-5)
+    alone = solve(open20, seeds=[2], **run)
+    np.testing.assert_array_equal(alone.tours[0], both.tours[1])
+    np.testing.assert_array_equal(alone.best_history[0], both.best_history[1])
+
+
 def test_a_memetic_warm_start_is_kept(memetic, open20):
     """A memetic run warm-started from a run's best plan never ends above it."""
     plan = memetic.plan((0, 0))

@@ -31,6 +31,9 @@ class Instance(NamedTuple):
     # () int32 fewest UAVs any feasible plan needs (jaxga.diagnose.fleet_lower_bound), where
     # the batch computed it; the memetic education skips ejections that cannot pay below it.
     fleet_floor: jax.Array | None = None
+    # () bool: under ``wait``, a start past its tolerance window counts from the window's end
+    # for the points after it (time warp, jaxga.search.penalty); None: never.
+    warp: jax.Array | None = None
 
     @property
     def n(self) -> int:

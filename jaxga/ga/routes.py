@@ -136,12 +136,14 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
     arrival = jnp.where(first, depart + leg, route.clock + leg)
     start = jnp.maximum(arrival, stop.window_start)
     raw, flag = _outside(start, stop)
+    if inst.warp is not None:
+        start = jnp.where(inst.warp, jnp.minimum(start, stop.tolerance_end), start)
     earliest = jnp.maximum(route.earliest_shift, stop.tolerance_start - offset)
     return RouteState(
         size=route.size + 1, home=stop.home,
         dist=route.dist + jnp.where(first, stop.takeoff_metres, stop.leg_metres),
         service=route.service + stop.service, load=route.load + stop.load,
-        wait=route.wait + (start - arrival), clock=start + stop.service,
+        wait=route.wait + jnp.maximum(start - arrival, 0.0), clock=start + stop.service,
         offset=offset + stop.service,
         penalty=route.penalty + window_penalty(start, stop, inst),
         count=route.count + flag, excess=route.excess + jnp.where(flag, raw, 0.0),

@@ -44,6 +44,11 @@ class SearchConfig:
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never).
+        infeasible: infeasible individuals kept per run beside the ``population`` feasible
+            ones (HGS's infeasible subpopulation; 0: none). With it, the education searches
+            under a penalty of infeasibility that adapts per run, so that a child may cross
+            plans that break a window or a battery (a UAV fewer often lies behind them), and
+            repairs an infeasible result under the full penalty (:mod:`jaxga.search.penalty`).
     """
 
     population: int = 16
@@ -57,6 +62,7 @@ class SearchConfig:
     wide_flexible: int | None = 32
     eject: bool = True
     restart: int | None = 10
+    infeasible: int = 0
 
     def __post_init__(self):
         def whole(x, least):
@@ -82,10 +88,15 @@ class SearchConfig:
             ("eject", self.eject, isinstance(self.eject, bool), "True or False"),
             ("restart", self.restart, self.restart is None or whole(self.restart, 1),
              "None or a whole number >= 1"),
+            ("infeasible", self.infeasible, whole(self.infeasible, 0), "a whole number >= 0"),
         ]
         for name, value, ok, what in checks:
             if not ok:
                 raise JaxgaError(f"{name}: must be {what} (got {value!r})")
+
+    def kept(self) -> int:
+        """Individuals a run keeps between generations: the feasible and infeasible ones."""
+        return self.population + self.infeasible
 
     def wide_for(self, policy: str) -> int | None:
         """How deep into each kind's ranking the local search looks under ``policy``."""

@@ -12,6 +12,9 @@ near-clones of good solutions give way to different ones (Vidal et al. 2012, sec
 the best solution always survives). A run whose best stalls for ``search.restart``
 generations restarts from fresh educated tours and its best. A solution is
 kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
+With ``search.infeasible``, a run also keeps infeasible individuals, educated under a
+penalty that adapts per run (:mod:`jaxga.search.penalty`), and survivors are chosen per
+kind (:func:`grouped_survivors`; HGS's two subpopulations, Vidal et al. 2012, section 3.5).
 
 The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``, ``births``,
 ``best_so_far``; the same :class:`~jaxga.ga.engine.Chunk`); the engine's own static options
@@ -21,6 +24,8 @@ however its generations are chunked.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import chex
 import jax
@@ -38,6 +43,7 @@ from .config import SearchConfig
 from .eject import eject_smallest
 from .local_search import local_search
 from .neighbours import neighbours
+from .penalty import feasible, initial_penalty, relaxed, terms, updated_penalty, violation
 from .routes import from_split, lengths, to_tour
 
 # HGS's defaults: individuals whose diversity counts (nClosest) and elites (nbElite).
@@ -47,61 +53,117 @@ ELITES = 4
 
 @chex.dataclass(frozen=True)
 class MemeticState:
-    """The educated population of one run between generations."""
+    """The educated population of one run between generations: ``search.kept()``
+    individuals, with an infeasible subpopulation the feasible ones first."""
 
     population: jax.Array  # (N, n) int32 giant tours, permutations of 0..n-1
     routes: jax.Array      # (N, R, L) int32 each tour's routes (node indices, 0: empty)
     cost: jax.Array        # (N,) float32 penalised cost of each solution, yuan
+    # (N,) float32 the relaxed cost without infeasibility, yuan, and the violations in the
+    # relaxed units (0: feasible; jaxga.search.penalty.terms), by which infeasible
+    # individuals rank (zeros without an infeasible subpopulation)
+    objective: jax.Array
+    violation: jax.Array
+    penalty: jax.Array     # () float32 yuan per violation in the education (see relaxed_instance)
     stalled: jax.Array     # () int32 generations since the best cost last fell (or a restart)
     key: jax.Array         # PRNG key of the next generation
 
 
-def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig):
+class Brood(NamedTuple):
+    """Educated children: B, or with an infeasible subpopulation 2 B (each child's relaxed
+    local optimum, then its repair, absent, with an infinite cost, where the first is
+    feasible)."""
+
+    tours: jax.Array      # (B', n) int32 giant tours of the routes
+    routes: jax.Array     # (B', R, L) int32
+    cost: jax.Array       # (B',) float32 penalised cost, yuan
+    objective: jax.Array  # (B',) float32 see MemeticState
+    violation: jax.Array  # (B',) float32 see MemeticState
+
+
+def relaxed_instance(inst: Instance, penalty: jax.Array, search: SearchConfig) -> Instance:
+    """The instance the education searches under: ``inst`` itself, or with an infeasible
+    subpopulation :func:`jaxga.search.penalty.relaxed` at the run's ``penalty``."""
+    return relaxed(inst, penalty) if search.infeasible else inst
+
+
+def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig,
+            penalty: jax.Array) -> Brood:
     """Split each tour (B, n) optimally and improve its routes by local search; with
     ``search.eject``, then empty the smallest route of that local optimum
     (:func:`jaxga.search.eject.eject_smallest`), search again with no more routes than are
-    left, and keep the better. The second search is skipped where the local optimum is
-    feasible and the ejection left fewer UAVs than ``inst.fleet_floor``: every such plan is
-    infeasible (by the float64 bound; one feasible only within the float32 slack of the
-    GA's timing would be infeasible to the oracle too), so it costs more than the one at
-    hand (a vmapped search whose children all skip runs no iteration).
+    left, and keep the better. The second search is skipped where the ejection left fewer
+    UAVs than ``inst.fleet_floor`` and the local optimum is feasible (or, with an infeasible
+    subpopulation, whatever it is): every such plan is infeasible (by the float64 bound; one
+    feasible only within the float32 slack of the GA's timing would be infeasible to the
+    oracle too), so it cannot pay (a vmapped search whose children all skip runs no
+    iteration).
 
-    Returns:
-        ((B, n) int32 the tours of the educated routes, (B, R, L) int32 routes, (B,) costs).
+    With an infeasible subpopulation (``search.infeasible``), the split and both searches
+    price infeasibility at ``penalty`` (:func:`relaxed_instance`), and a local optimum that
+    is infeasible is searched once more under the full penalty, its repair (HGS's).
     """
     n = inst.n
     slots = search.slots(n, config.max_route_points)
     near = neighbours(inst, search.neighbours)
+    loose = relaxed_instance(inst, penalty, search)
+    kinds = [(False, False)] + [(True, False)] * search.eject + [(False, True)] * (
+        search.infeasible > 0)
 
-    def improve(routes, max_routes=config.max_routes, active=True):
-        return local_search(routes, inst, near, config.policy, max_routes,
+    def improve(routes, at, max_routes=config.max_routes, active=True):
+        return local_search(routes, at, near, config.policy, max_routes,
                             search.max_moves, search.screen, search.wide_for(config.policy),
                             active)
 
     def one(tour):
-        split = split_optimal(tour, inst, config.policy, config.max_routes, max_points=slots)
+        split = split_optimal(tour, loose, config.policy, config.max_routes, max_points=slots)
         routes = from_split(tour, split.starts, config.max_routes + 1, slots)
-        if not search.eject:
-            better = improve(routes)
-            return to_tour(better.routes, n)[0], better.routes, better.cost
+        if len(kinds) == 1:
+            better = improve(routes, inst)
+            return better.routes, better.cost
 
-        def phase(best, ejecting):  # one trace of the local search serves both passes
-            start = jax.lax.cond(ejecting, lambda r: eject_smallest(r, inst, config.policy),
+        def phase(best, kind):  # one trace of the local search serves every pass
+            ejecting, repairing = kind
+            at = loose._replace(weight=jnp.where(repairing, inst.weight, loose.weight),
+                                horizon=jnp.where(repairing, inst.horizon, loose.horizon))
+            if loose.warp is not None:
+                at = at._replace(warp=loose.warp & ~repairing)
+            start = jax.lax.cond(ejecting, lambda r: eject_smallest(r, at, config.policy),
                                  lambda r: r, best[0])
-            fleet = jnp.where(ejecting, (lengths(start) > 0).sum(), config.max_routes)
-            # (An ejection that found no room elsewhere keeps the fleet, and is searched.)
-            futile = ejecting & (best[1] < inst.weight) & (
+            # (An ejection that found no room elsewhere keeps the fleet, and is searched; a
+            # repair keeps the fleet of the local optimum, not to undo a UAV fewer.)
+            fleet = jnp.where(ejecting | repairing, (lengths(start) > 0).sum(),
+                              config.max_routes)
+            can_pay = True if search.infeasible else best[1] < inst.weight
+            idle = ejecting & can_pay & (
                 False if inst.fleet_floor is None else fleet < inst.fleet_floor)
-            better = improve(start, fleet, ~futile)
-            taken = ~futile & (better.cost < best[1])
+            if search.infeasible:
+                broken = ~feasible(violation(best[0], inst, config.policy)[1])
+                idle = idle | (repairing & ~broken)
+            better = improve(start, at, fleet, ~idle)
+            taken = ~idle & ~repairing & (better.cost < best[1])
             return (jnp.where(taken, better.routes, best[0]),
-                    jnp.where(taken, better.cost, best[1])), None
+                    jnp.where(taken, better.cost, best[1])), better.routes
 
         first = (routes, varying(jnp.asarray(jnp.inf, jnp.float32), routes))
-        (routes, cost), _ = jax.lax.scan(phase, first, jnp.array([False, True]))
-        return to_tour(routes, n)[0], routes, cost
+        (routes, cost), searched = jax.lax.scan(phase, first, jnp.array(kinds))
+        if not search.infeasible:
+            return routes, cost
+        return routes, searched[-1]
 
-    return jax.vmap(one)(tours)
+    def brood(routes):
+        tours = jax.vmap(lambda r: to_tour(r, n)[0])(routes)
+        parts = jax.vmap(lambda r: terms(r, inst, config.policy))(routes)
+        return Brood(tours, routes, parts.full, parts.objective, parts.violation)
+
+    if not search.infeasible:
+        routes, cost = jax.vmap(one)(tours)
+        zeros = jnp.zeros_like(cost)
+        return Brood(jax.vmap(lambda r: to_tour(r, n)[0])(routes), routes, cost, zeros, zeros)
+    local, repaired = jax.vmap(one)(tours)
+    local, repaired = brood(local), brood(repaired)
+    repaired = repaired._replace(cost=jnp.where(feasible(local.violation), jnp.inf, repaired.cost))
+    return jax.tree.map(lambda a, b: jnp.concatenate([a, b]), local, repaired)
 
 
 def starting_tours(k_nnc: jax.Array, k_random: jax.Array, inst: Instance, ga: GAParams,
@@ -122,7 +184,7 @@ def births(config: Config) -> int:
     time by the generation's own education (:func:`advance` with ``done < 0``), so that one
     compiled education serves both."""
     search = config.search
-    return -(-search.population // search.children)
+    return -(-search.kept() // search.children)
 
 
 def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
@@ -132,7 +194,7 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
     every cost infinite until :func:`advance` educates them (``done`` from ``-births``)."""
     search = config.search
     k_nnc, k_random, k_next = jax.random.split(key, 3)
-    size = search.population
+    size = search.kept()
     tours = starting_tours(k_nnc, k_random, inst, ga, config.policy, size, search.seeded())
     if initial is not None and initial.shape[0]:
         tours = tours.at[size - initial.shape[0]:].set(initial)
@@ -140,6 +202,9 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
     return MemeticState(population=tours,
                         routes=jnp.zeros((size, config.max_routes + 1, slots), jnp.int32),
                         cost=jnp.full(size, jnp.inf, jnp.float32),
+                        objective=jnp.zeros(size, jnp.float32),
+                        violation=jnp.zeros(size, jnp.float32),
+                        penalty=initial_penalty(inst) if search.infeasible else inst.weight,
                         stalled=jnp.zeros((), jnp.int32), key=k_next)
 
 
@@ -158,6 +223,25 @@ def broken_pairs(succ: jax.Array) -> jax.Array:
     return (succ[:, None, 1:] != succ[None, :, 1:]).sum(axis=-1, dtype=jnp.int32)
 
 
+def rank(x: jax.Array) -> jax.Array:
+    """(M,) int32 each entry's place in ascending order (ties: by index)."""
+    return jnp.argsort(jnp.argsort(x, stable=True), stable=True)
+
+
+def biased_fitness(cost: jax.Array, distance: jax.Array, size: int,
+                   member: jax.Array | bool = True) -> jax.Array:
+    """(M,) HGS's biased fitness of M individuals (lower is better): the rank of the cost plus,
+    weighted by the share of non-elites among ``size`` survivors, the rank of the diversity
+    (the summed distance to the :data:`CLOSEST` closest others in ``distance`` (M, M));
+    the best is -1. Ranks are among the ``member`` (M,) bool individuals, which come first."""
+    m = cost.shape[0]
+    closest = -jax.lax.top_k(-distance, min(CLOSEST, m - 1))[0]
+    diversity = closest.sum(axis=1)  # the mean's order, exactly
+    biased = rank(cost) + (1.0 - min(ELITES, size) / size) * rank(
+        jnp.where(member, -diversity, jnp.inf))
+    return jnp.where(jnp.arange(m) == jnp.argmin(cost), -1.0, biased)
+
+
 def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
     """Indices (size,) of the ``size`` individuals of least biased fitness among M, the best
     one first.
@@ -169,12 +253,41 @@ def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
     """
     m, n = cost.shape[0], succ.shape[1] - 1
     distance = broken_pairs(succ) + jnp.eye(m, dtype=jnp.int32) * (n + 1)  # never one's own
-    closest = -jax.lax.top_k(-distance, min(CLOSEST, m - 1))[0]
-    diversity = closest.sum(axis=1)  # the mean's order, exactly
-    rank = lambda x: jnp.argsort(jnp.argsort(x, stable=True), stable=True)  # noqa: E731
-    biased = rank(cost) + (1.0 - min(ELITES, size) / size) * rank(-diversity)
-    biased = jnp.where(jnp.arange(m) == jnp.argmin(cost), -1.0, biased)
-    return jnp.argsort(biased, stable=True)[:size]
+    return jnp.argsort(biased_fitness(cost, distance, size), stable=True)[:size]
+
+
+def grouped_survivors(cost: jax.Array, relaxed_cost: jax.Array, feasible: jax.Array,
+                      succ: jax.Array, sizes: tuple[int, int]) -> jax.Array:
+    """Indices (sum(sizes),) of the survivors of two subpopulations among M individuals
+    (HGS's): the ``sizes[0]`` feasible ones of least biased fitness by ``cost``, then the
+    ``sizes[1]`` infeasible ones by ``relaxed_cost``, each ranked and diversified among its
+    own kind; a kind with too few fills with the other's next best. Individuals of
+    infinite ``cost`` are absent.
+
+    Args:
+        cost, relaxed_cost: (M,) the costs under the full and the relaxed penalty.
+        feasible: (M,) bool.
+        succ: (M, n + 1) int32 successors of each solution (:func:`successors`).
+        sizes: feasible and infeasible survivors (static).
+    """
+    m, n = cost.shape[0], succ.shape[1] - 1
+    present = jnp.isfinite(cost)
+    kind = jnp.where(present, feasible, 2)  # the absent are no one's closest
+    apart = (kind[:, None] != kind[None, :]) | jnp.eye(m, dtype=bool)
+    distance = jnp.where(apart, n + 1, broken_pairs(succ))
+
+    def order(member, by, size):
+        biased = biased_fitness(jnp.where(member, by, jnp.inf), distance, size, member)
+        return rank(jnp.where(member, biased, jnp.inf)), member.sum()
+
+    order_f, count_f = order(present & feasible, cost, sizes[0])
+    order_i, count_i = order(present & ~feasible, relaxed_cost, sizes[1])
+    quota_f = sizes[0] + jnp.maximum(sizes[1] - count_i, 0)
+    quota_i = sizes[1] + jnp.maximum(sizes[0] - count_f, 0)
+    chosen = present & jnp.where(feasible, order_f < quota_f, order_i < quota_i)
+    place = jnp.where(feasible, order_f, m + order_i)
+    return jnp.argsort(jnp.where(chosen, place, 2 * m + jnp.arange(m)), stable=True)[
+        :sizes[0] + sizes[1]]
 
 
 def candidate_cost(population_cost: jax.Array, children_cost: jax.Array,
@@ -188,12 +301,26 @@ def candidate_cost(population_cost: jax.Array, children_cost: jax.Array,
     return jnp.where(dropped, jnp.inf, merged)
 
 
+def _standing(state: MemeticState, search: SearchConfig) -> jax.Array:
+    """(N,) what parents are chosen by (lower is better): the penalised cost, or with an
+    infeasible subpopulation each individual's rank among its kind as a share of the kind
+    (feasible ones by cost, infeasible ones by relaxed cost), so that both kinds breed."""
+    if not search.infeasible:
+        return state.cost
+    ok = feasible(state.violation)
+    loose = state.objective + state.penalty * state.violation
+    share = lambda member, by: rank(jnp.where(member, by, jnp.inf)) / jnp.maximum(  # noqa: E731
+        member.sum(), 1)
+    return jnp.where(ok, share(ok, state.cost), share(~ok, loose))
+
+
 def _children(state: MemeticState, inst: Instance, ga: GAParams, config: Config):
     """A generation's tours to educate (C, n): OX children of tournament parents, or fresh
     :func:`starting_tours` on a restart; whether it is one, and the next key."""
     search = config.search
     key, k_select, k_cross, k_nnc, k_random = jax.random.split(state.key, 5)
-    parents = tournament(k_select, state.cost, 2 * search.children, 2).reshape(-1, 2)
+    parents = tournament(k_select, _standing(state, search), 2 * search.children,
+                         2).reshape(-1, 2)
     children = jax.vmap(order_crossover)(jax.random.split(k_cross, search.children),
                                          state.population[parents[:, 0]],
                                          state.population[parents[:, 1]])
@@ -206,17 +333,40 @@ def _children(state: MemeticState, inst: Instance, ga: GAParams, config: Config)
     return children, restart, key
 
 
-def _select(state: MemeticState, tours, routes, cost, restart, key, inst: Instance,
+def _select(state: MemeticState, brood: Brood, restart, key, inst: Instance,
             config: Config) -> MemeticState:
-    """The survivors of the population and its educated children."""
-    merged_cost = jnp.concatenate([state.cost, cost])
-    merged_routes = jnp.concatenate([state.routes, routes])
-    succ = jax.vmap(lambda r: successors(r, inst.n))(merged_routes)
-    keep = survivors(candidate_cost(state.cost, cost, restart), succ, config.search.population)
-    improved = cost.min() < state.cost.min()
-    return MemeticState(population=jnp.concatenate([state.population, tours])[keep],
-                        routes=merged_routes[keep], cost=merged_cost[keep],
+    """The survivors of the population and its educated children, and the next penalty."""
+    search = config.search
+    merged = jax.tree.map(lambda a, b: jnp.concatenate([a, b]),
+                          (state.population, state.routes, state.cost, state.objective,
+                           state.violation), tuple(brood))
+    succ = jax.vmap(lambda r: successors(r, inst.n))(merged[1])
+    ranked = candidate_cost(state.cost, brood.cost, restart)
+    penalty = state.penalty
+    if search.infeasible:
+        keep = grouped_survivors(ranked, merged[3] + penalty * merged[4], feasible(merged[4]),
+                                 succ, (search.population, search.infeasible))
+        share = feasible(brood.violation[:search.children]).mean()
+        penalty = updated_penalty(penalty, share, inst)
+    else:
+        keep = survivors(ranked, succ, search.population)
+    improved = brood.cost.min() < state.cost.min()
+    population, routes, cost, objective, violation = (x[keep] for x in merged)
+    return MemeticState(population=population, routes=routes, cost=cost, objective=objective,
+                        violation=violation, penalty=penalty,
                         stalled=jnp.where(improved | restart, 0, state.stalled + 1), key=key)
+
+
+def _born(brood: Brood, search: SearchConfig) -> Brood:
+    """The B individuals of generation 0 from a brood: each child's local optimum, or with an
+    infeasible subpopulation its repair where that is feasible."""
+    if not search.infeasible:
+        return brood
+    local, repaired = (jax.tree.map(lambda x: x[k * search.children:(k + 1) * search.children],
+                                    brood) for k in (0, 1))
+    use = jnp.isfinite(repaired.cost) & feasible(repaired.violation)
+    return jax.tree.map(lambda a, b: jnp.where(use.reshape((-1,) + (1,) * (a.ndim - 1)), b, a),
+                        local, repaired)
 
 
 def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
@@ -234,19 +384,23 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     places = block * search.children + jnp.arange(search.children)
 
     def unborn(state):
-        return (state.population[places % search.population], jnp.zeros((), bool), state.key)
+        return (state.population[places % search.kept()], jnp.zeros((), bool), state.key)
 
     tours, restart, key = jax.lax.cond(
         birth, unborn, lambda s: _children(s, inst, ga, config), state)
-    tours, routes, cost = educate(tours, inst, config, search)
+    brood = educate(tours, inst, config, search, state.penalty)
 
     def place(state):
+        born = _born(brood, search)
         put = lambda a, b: a.at[places].set(b, mode="drop")  # noqa: E731
-        return state.replace(population=put(state.population, tours),
-                             routes=put(state.routes, routes), cost=put(state.cost, cost))
+        return state.replace(population=put(state.population, born.tours),
+                             routes=put(state.routes, born.routes),
+                             cost=put(state.cost, born.cost),
+                             objective=put(state.objective, born.objective),
+                             violation=put(state.violation, born.violation))
 
-    return jax.lax.cond(birth, place, lambda s: _select(s, tours, routes, cost, restart, key,
-                                                         inst, config), state)
+    return jax.lax.cond(birth, place, lambda s: _select(s, brood, restart, key, inst, config),
+                        state)
 
 
 def best_so_far(state: MemeticState, inst: Instance, config: Config):

@@ -49,6 +49,9 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
             node, prev, active = x
             arrival = jnp.where(prev == 0, inst.travel[0, node], clock + inst.travel[prev, node])
             start = jnp.maximum(arrival, inst.window_start[node])
+            if inst.warp is not None:
+                start = jnp.where(inst.warp, jnp.minimum(start, inst.tolerance_end[node]),
+                                  start)
             # The first point's take-off waits on the ground for free.
             earliest = jnp.where(prev == 0, start, jnp.maximum(arrival, inst.tolerance_start[node]))
             end = (start if policy == "wait" else earliest) + inst.service[node]

@@ -45,7 +45,7 @@ def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
                         jnp.int32)
 
     def run(config, floor):
-        program = jax.jit(lambda t, i: educate(t, i, config, config.search))
+        program = jax.jit(lambda t, i: educate(t, i, config, config.search, i.weight))
         return jax.tree.map(np.asarray, program(
             tours, inst if floor is None else inst._replace(fleet_floor=jnp.int32(floor))))
 
