@@ -136,8 +136,8 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
     arrival = jnp.where(first, depart + leg, route.clock + leg)
     start = jnp.maximum(arrival, stop.window_start)
     raw, flag = _outside(start, stop)
-    if inst.warp is not None:
-        start = jnp.where(inst.warp, jnp.minimum(start, stop.tolerance_end), start)
+    if inst.warp is not None:  # only a counted violation warps, so feasibility agrees
+        start = jnp.where(inst.warp & flag, jnp.minimum(start, stop.tolerance_end), start)
     earliest = jnp.maximum(route.earliest_shift, stop.tolerance_start - offset)
     return RouteState(
         size=route.size + 1, home=stop.home,

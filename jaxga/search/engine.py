@@ -81,10 +81,11 @@ class Brood(NamedTuple):
     violation: jax.Array  # (B',) float32 see MemeticState
 
 
-def relaxed_instance(inst: Instance, penalty: jax.Array, search: SearchConfig) -> Instance:
+def relaxed_instance(inst: Instance, penalty: jax.Array, search: SearchConfig,
+                     policy: str) -> Instance:
     """The instance the education searches under: ``inst`` itself, or with an infeasible
     subpopulation :func:`jaxga.search.penalty.relaxed` at the run's ``penalty``."""
-    return relaxed(inst, penalty) if search.infeasible else inst
+    return relaxed(inst, penalty, policy) if search.infeasible else inst
 
 
 def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig,
@@ -96,8 +97,8 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     UAVs than ``inst.fleet_floor`` and the local optimum is feasible (or, with an infeasible
     subpopulation, whatever it is): every such plan is infeasible (by the float64 bound; one
     feasible only within the float32 slack of the GA's timing would be infeasible to the
-    oracle too), so it cannot pay (a vmapped search whose children all skip runs no
-    iteration).
+    oracle too), so it cannot pay, nor lead to a feasible plan of its fleet (a vmapped
+    search whose children all skip runs no iteration).
 
     With an infeasible subpopulation (``search.infeasible``), the split and both searches
     price infeasibility at ``penalty`` (:func:`relaxed_instance`), and a local optimum that
@@ -106,7 +107,7 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     n = inst.n
     slots = search.slots(n, config.max_route_points)
     near = neighbours(inst, search.neighbours)
-    loose = relaxed_instance(inst, penalty, search)
+    loose = relaxed_instance(inst, penalty, search, config.policy)
     kinds = [(False, False)] + [(True, False)] * search.eject + [(False, True)] * (
         search.infeasible > 0)
 
@@ -256,23 +257,24 @@ def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
     return jnp.argsort(biased_fitness(cost, distance, size), stable=True)[:size]
 
 
-def grouped_survivors(cost: jax.Array, relaxed_cost: jax.Array, feasible: jax.Array,
+def grouped_survivors(cost: jax.Array, relaxed_cost: jax.Array, ok: jax.Array,
                       succ: jax.Array, sizes: tuple[int, int]) -> jax.Array:
     """Indices (sum(sizes),) of the survivors of two subpopulations among M individuals
     (HGS's): the ``sizes[0]`` feasible ones of least biased fitness by ``cost``, then the
     ``sizes[1]`` infeasible ones by ``relaxed_cost``, each ranked and diversified among its
-    own kind; a kind with too few fills with the other's next best. Individuals of
-    infinite ``cost`` are absent.
+    own kind; a kind with too few fills with the other's next best. The least ``cost``
+    always survives, first (where no plan is feasible, the infeasible one of least full
+    cost). Individuals of infinite ``cost`` are absent.
 
     Args:
         cost, relaxed_cost: (M,) the costs under the full and the relaxed penalty.
-        feasible: (M,) bool.
+        ok: (M,) bool whether each is feasible.
         succ: (M, n + 1) int32 successors of each solution (:func:`successors`).
         sizes: feasible and infeasible survivors (static).
     """
     m, n = cost.shape[0], succ.shape[1] - 1
     present = jnp.isfinite(cost)
-    kind = jnp.where(present, feasible, 2)  # the absent are no one's closest
+    kind = jnp.where(present, ok, 2)  # the absent are no one's closest
     apart = (kind[:, None] != kind[None, :]) | jnp.eye(m, dtype=bool)
     distance = jnp.where(apart, n + 1, broken_pairs(succ))
 
@@ -280,12 +282,13 @@ def grouped_survivors(cost: jax.Array, relaxed_cost: jax.Array, feasible: jax.Ar
         biased = biased_fitness(jnp.where(member, by, jnp.inf), distance, size, member)
         return rank(jnp.where(member, biased, jnp.inf)), member.sum()
 
-    order_f, count_f = order(present & feasible, cost, sizes[0])
-    order_i, count_i = order(present & ~feasible, relaxed_cost, sizes[1])
+    order_f, count_f = order(present & ok, cost, sizes[0])
+    order_i, count_i = order(present & ~ok, relaxed_cost, sizes[1])
     quota_f = sizes[0] + jnp.maximum(sizes[1] - count_i, 0)
     quota_i = sizes[1] + jnp.maximum(sizes[0] - count_f, 0)
-    chosen = present & jnp.where(feasible, order_f < quota_f, order_i < quota_i)
-    place = jnp.where(feasible, order_f, m + order_i)
+    best = jnp.arange(m) == jnp.argmin(cost)
+    chosen = present & (jnp.where(ok, order_f < quota_f, order_i < quota_i) | best)
+    place = jnp.where(best, -1, jnp.where(ok, order_f, m + order_i))
     return jnp.argsort(jnp.where(chosen, place, 2 * m + jnp.arange(m)), stable=True)[
         :sizes[0] + sizes[1]]
 
@@ -309,9 +312,12 @@ def _standing(state: MemeticState, search: SearchConfig) -> jax.Array:
         return state.cost
     ok = feasible(state.violation)
     loose = state.objective + state.penalty * state.violation
-    share = lambda member, by: rank(jnp.where(member, by, jnp.inf)) / jnp.maximum(  # noqa: E731
-        member.sum(), 1)
-    return jnp.where(ok, share(ok, state.cost), share(~ok, loose))
+    return jnp.where(ok, _share_rank(ok, state.cost), _share_rank(~ok, loose))
+
+
+def _share_rank(member: jax.Array, by: jax.Array) -> jax.Array:
+    """(N,) each ``member``'s rank by ``by`` among the members, as a share of their number."""
+    return rank(jnp.where(member, by, jnp.inf)) / jnp.maximum(member.sum(), 1)
 
 
 def _children(state: MemeticState, inst: Instance, ga: GAParams, config: Config):
@@ -351,9 +357,9 @@ def _select(state: MemeticState, brood: Brood, restart, key, inst: Instance,
     else:
         keep = survivors(ranked, succ, search.population)
     improved = brood.cost.min() < state.cost.min()
-    population, routes, cost, objective, violation = (x[keep] for x in merged)
+    population, routes, cost, objective, violations = (x[keep] for x in merged)
     return MemeticState(population=population, routes=routes, cost=cost, objective=objective,
-                        violation=violation, penalty=penalty,
+                        violation=violations, penalty=penalty,
                         stalled=jnp.where(improved | restart, 0, state.stalled + 1), key=key)
 
 

@@ -43,12 +43,12 @@ class Terms(NamedTuple):
     full: jax.Array       # () float32 penalised cost under the engine's own (big-M) penalty
 
 
-def relaxed(inst: Instance, penalty: jax.Array) -> Instance:
+def relaxed(inst: Instance, penalty: jax.Array, policy: str) -> Instance:
     """``inst`` with infeasibility priced at ``penalty`` yuan per violation and per unit of
     its size (window excess in tolerance widths), and time warped under ``wait``."""
     width = (inst.tolerance_end - inst.tolerance_start)[1:].mean()
     return inst._replace(weight=penalty, horizon=jnp.maximum(width, 1.0),
-                         warp=jnp.ones((), bool))
+                         warp=jnp.ones((), bool) if policy == "wait" else None)
 
 
 def initial_penalty(inst: Instance) -> jax.Array:
@@ -73,11 +73,13 @@ def feasible(violation: jax.Array) -> jax.Array:
 
 def violation(routes: jax.Array, inst: Instance, policy: str) -> tuple[jax.Array, jax.Array]:
     """(relaxed cost without infeasibility, violations in the relaxed units) of a solution
-    (R, L): its cost under :func:`relaxed` at weight 0, and at weight 1 less that (exactly 0
-    for a feasible plan, at least 1 for another)."""
-    objective = solution_cost(routes, relaxed(inst, jnp.zeros_like(inst.weight)), policy)
-    unit = solution_cost(routes, relaxed(inst, jnp.ones_like(inst.weight)), policy)
-    return objective, unit - objective
+    (R, L): its cost under :func:`relaxed` at weight 0, and at ``inst.weight`` less that,
+    divided by the weight (exactly 0 for a feasible plan, at least 1 less float32 rounding
+    relative to the weight for another: the weight exceeds every feasible cost, so the
+    difference is never lost in the cost's own rounding)."""
+    objective = solution_cost(routes, relaxed(inst, jnp.zeros_like(inst.weight), policy), policy)
+    weighted = solution_cost(routes, relaxed(inst, inst.weight, policy), policy)
+    return objective, (weighted - objective) / inst.weight
 
 
 def terms(routes: jax.Array, inst: Instance, policy: str) -> Terms:

@@ -49,12 +49,13 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
             node, prev, active = x
             arrival = jnp.where(prev == 0, inst.travel[0, node], clock + inst.travel[prev, node])
             start = jnp.maximum(arrival, inst.window_start[node])
-            if inst.warp is not None:
-                start = jnp.where(inst.warp, jnp.minimum(start, inst.tolerance_end[node]),
-                                  start)
+            served = start
+            if inst.warp is not None:  # the start stays late; the points after it are not
+                late = start > inst.tolerance_end[node] + TIME_TOL
+                served = jnp.where(inst.warp & late, inst.tolerance_end[node], start)
             # The first point's take-off waits on the ground for free.
             earliest = jnp.where(prev == 0, start, jnp.maximum(arrival, inst.tolerance_start[node]))
-            end = (start if policy == "wait" else earliest) + inst.service[node]
+            end = (served if policy == "wait" else earliest) + inst.service[node]
             return jnp.where(active, end, clock), (start, end)
         return jax.lax.scan(step, varying(jnp.zeros((), jnp.float32), route),
                             (route, before, route > 0))[1]

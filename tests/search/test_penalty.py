@@ -40,9 +40,15 @@ def test_the_relaxed_schedule_counts_a_late_start_from_its_window_end(instance):
     arrival = max(float(late.travel[0, a]), float(late.window_start[a]))
     full = _clock_after(late, [a])
     assert full == pytest.approx(arrival + float(late.service[a]))
-    warped = _clock_after(relaxed(late, jnp.float32(1.0)), [a])
+    warped = _clock_after(relaxed(late, jnp.float32(1.0), "wait"), [a])
     assert warped == pytest.approx(1.0 + float(late.service[a]))
-    assert _clock_after(relaxed(late, jnp.float32(1.0)), [a, b]) < _clock_after(late, [a, b])
+    assert (_clock_after(relaxed(late, jnp.float32(1.0), "wait"), [a, b])
+            < _clock_after(late, [a, b]))
+    # Within the timing slack a start is not late: it keeps its own time.
+    slack = instance._replace(tolerance_end=instance.tolerance_end.at[a].set(arrival - 5e-4),
+                              window_end=instance.window_end.at[a].set(arrival - 5e-4))
+    assert _clock_after(relaxed(slack, jnp.float32(1.0), "wait"), [a]) == _clock_after(slack, [a])
+    assert relaxed(late, jnp.float32(1.0), "flexible").warp is None
 
 
 def test_a_feasible_plan_has_no_relaxed_violation_and_its_own_cost(instance):
@@ -59,6 +65,11 @@ def test_a_feasible_plan_has_no_relaxed_violation_and_its_own_cost(instance):
     crowded = jnp.zeros((5, 20), jnp.int32).at[0].set(jnp.arange(1, 21))
     bad = terms(crowded, instance, "wait")
     assert float(bad.violation) >= 1.0 and float(bad.full) > float(instance.weight)
+    # Costs of millions of yuan (a hierarchical fixed cost) keep the count of violations.
+    dear = make_instance(instance.distances, instance.params.replace(fixed=jnp.float32(5e6)))
+    for routes in (plan, crowded):
+        assert float(terms(routes, dear, "wait").violation) == pytest.approx(
+            float(terms(routes, instance, "wait").violation), rel=1e-3, abs=1e-6)
 
 
 def test_the_penalty_rises_below_the_feasible_target_and_falls_above_it(instance):
@@ -81,19 +92,26 @@ def _successors(m, n, rng):
 
 def test_survivors_are_chosen_by_kind():
     """The feasible quota goes to feasible individuals by cost, the infeasible quota to
-    infeasible ones by relaxed cost, the best of each first; a kind with too few fills with
-    the other's next best; absent individuals (infinite cost) never survive."""
+    infeasible ones by relaxed cost (not by full cost), the best of each first; a kind with
+    too few fills with the other's next best; absent individuals (infinite cost) never
+    survive; with no feasible plan, the least full cost survives first."""
     rng = np.random.default_rng(0)
     succ = _successors(8, 12, rng)
     cost = jnp.array([5.0, 1.0, 900.0, 800.0, 3.0, jnp.inf, 700.0, 2.0])
-    relaxed_cost = jnp.array([5.0, 1.0, 9.0, 4.0, 3.0, 0.0, 1.5, 2.0])
+    relaxed_cost = jnp.array([5.0, 1.0, 0.5, 4.0, 3.0, 0.0, 1.5, 2.0])
     feasible = cost < 100
-    keep = np.asarray(grouped_survivors(cost, relaxed_cost, feasible, succ, (2, 2)))
-    assert keep[0] == 1 and set(keep[:2]) <= {1, 7, 4, 0}
-    assert keep[2] == 6 and set(keep[2:]) <= {2, 3, 6}
-    assert 5 not in keep
+    keep = np.asarray(grouped_survivors(cost, relaxed_cost, feasible, succ, (3, 1)))
+    assert keep[0] == 1 and set(keep[:3]) <= {0, 1, 4, 7} and keep[3] == 2
+    keep = np.asarray(grouped_survivors(cost, relaxed_cost, feasible, succ, (1, 3)))
+    assert keep[0] == 1 and keep[1] == 2 and sorted(keep[1:]) == [2, 3, 6]
     # Only one infeasible individual present: the feasible ones fill the place left.
     few = jnp.array([5.0, 1.0, 900.0, 4.0, 3.0, jnp.inf, 6.0, 2.0])
     keep = np.asarray(grouped_survivors(few, relaxed_cost, few < 100, succ, (2, 2)))
-    assert sorted(keep) == sorted(set(keep)) and 2 in keep and 5 not in keep
-    assert keep[0] == 1 and len([k for k in keep if k != 2]) == 3
+    assert len(set(keep)) == 4 and 2 in keep and 5 not in keep and keep[0] == 1
+    # No feasible plan: the infeasible one of least full cost first, though not least relaxed.
+    none = jnp.array([950.0, 910.0, 900.0, 990.0, 930.0, jnp.inf, 970.0, 920.0])
+    keep = np.asarray(grouped_survivors(none, relaxed_cost, none < 100, succ, (2, 2)))
+    assert keep[0] == 2 and len(set(keep)) == 4 and 5 not in keep
+    keep = np.asarray(grouped_survivors(none, relaxed_cost.at[2].set(9.0), none < 100, succ,
+                                        (2, 1)))
+    assert keep[0] == 2 and len(set(keep)) == 3
