@@ -26,6 +26,7 @@ from .checkpoint import ENGINE_PREFIX
 from .diagnose import fleet_lower_bound
 from .ga.instance import make_instance
 from .memory import check_fits, program_bytes
+from . import program_store
 from .params import Config, GAParams, Params
 from .penalty import violation_weight
 from .stop import Criterion, Status
@@ -113,15 +114,16 @@ def _state_arrays(state, runs: int) -> dict[str, np.ndarray]:
 
 def _program(function, static: dict, args, out_shardings=None):
     """``function`` compiled for these static arguments and argument shapes (and, if given,
-    the sharding of every output), on first use; with the bytes it needs on all local
-    devices."""
+    the sharding of every output), on first use (where the persistent cache is on, from or
+    into :mod:`jaxga.program_store`); with the bytes it needs on all local devices."""
     global _lowerings
     signature = (function.__name__, tuple(sorted(static.items())), jax.tree.structure(args),
                  tuple((x.shape, str(x.dtype)) for x in jax.tree.leaves(args)), out_shardings)
     if signature not in _compiled_programs:
         _lowerings += 1
         jitted = jax.jit(function, static_argnames=tuple(static), out_shardings=out_shardings)
-        compiled = jitted.lower(*args, **static).compile()
+        shardings = tuple(str(getattr(x, "sharding", None)) for x in jax.tree.leaves(args))
+        compiled = program_store.compiled(jitted, args, static, (signature, shardings))
         _compiled_programs[signature] = compiled, program_bytes(compiled, jax.local_device_count())
     return _compiled_programs[signature]
 

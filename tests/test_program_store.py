@@ -1,0 +1,64 @@
+"""Programs stored as exports beside the persistent compilation cache: written once, read
+back without tracing, replaced when damaged, keyed by the package's source."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxga import program_store
+from jaxga.params import variant_ga_params
+
+
+def _scaled(ga, x, factor):
+    return ga.replace(nnc_noise=ga.nnc_noise * factor), x * factor
+
+
+def _program():
+    return jax.jit(_scaled, static_argnames=("factor",))
+
+
+@pytest.fixture
+def store(tmp_path, monkeypatch):
+    monkeypatch.setattr(program_store, "folder", lambda: tmp_path)
+    return tmp_path
+
+
+def test_a_stored_program_is_read_back_without_tracing(store, monkeypatch):
+    """The first compilation writes one export; a later one (a fresh jit, as in a new
+    process) reads it instead of exporting, with the same results, pytrees included."""
+    args = (variant_ga_params("memetic"), jnp.arange(4.0))
+    first = program_store.compiled(_program(), args, {"factor": 3.0}, "sig")
+    assert len(list(store.glob("*" + program_store.SUFFIX))) == 1
+
+    def no_export(*_, **__):
+        raise AssertionError("exported again")
+
+    monkeypatch.setattr(jax.export, "export", no_export)
+    second = program_store.compiled(_program(), args, {"factor": 3.0}, "sig")
+    for a, b in zip(jax.tree.leaves(first(*args)), jax.tree.leaves(second(*args))):
+        np.testing.assert_array_equal(a, b)
+    ga, x = second(*args)
+    assert float(ga.nnc_noise) == pytest.approx(3 * float(args[0].nnc_noise))
+    np.testing.assert_array_equal(x, [0.0, 3.0, 6.0, 9.0])
+
+
+def test_a_damaged_program_is_exported_again(store):
+    """A stored file that does not deserialise is replaced by a fresh export."""
+    args = (variant_ga_params("memetic"), jnp.arange(2.0))
+    program_store.compiled(_program(), args, {"factor": 2.0}, "sig")
+    (path,) = store.glob("*" + program_store.SUFFIX)
+    path.write_bytes(b"not an export")
+    program = program_store.compiled(_program(), args, {"factor": 2.0}, "sig")
+    np.testing.assert_array_equal(program(*args)[1], [0.0, 2.0])
+    assert path.read_bytes() != b"not an export"
+
+
+def test_the_key_follows_the_signature_and_the_source(monkeypatch):
+    """Another signature or another version of the package's source is another program."""
+    key = program_store._key("sig")
+    assert program_store._key("sig") == key and program_store._key("other") != key
+    monkeypatch.setattr(program_store, "source_digest", lambda: "changed")
+    assert program_store._key("sig") != key
