@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 import jax
@@ -82,7 +83,11 @@ def compiled(jitted, args, static: dict, signature):
             exported = None
     if exported is None:
         exported = jax.export.export(jitted)(*args, **static)
-        _write_atomically(path, exported.serialize())
+        try:
+            _write_atomically(path, exported.serialize())
+        except OSError as error:  # the store only saves time: the run goes on without it
+            warnings.warn(f"could not store the compiled program in {where}: {error}",
+                          stacklevel=2)
     return jax.jit(exported.call).lower(*args).compile()
 
 

@@ -62,3 +62,14 @@ def test_the_key_follows_the_signature_and_the_source(monkeypatch):
     assert program_store._key("sig") == key and program_store._key("other") != key
     monkeypatch.setattr(program_store, "source_digest", lambda: "changed")
     assert program_store._key("sig") != key
+
+
+def test_a_store_that_cannot_be_written_only_warns(tmp_path, monkeypatch):
+    """Where the folder cannot be written, the program still compiles and runs."""
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    monkeypatch.setattr(program_store, "folder", lambda: blocked / "programs")
+    args = (variant_ga_params("memetic"), jnp.arange(2.0))
+    with pytest.warns(UserWarning, match="could not store"):
+        program = program_store.compiled(_program(), args, {"factor": 2.0}, "sig")
+    np.testing.assert_array_equal(program(*args)[1], [0.0, 2.0])
