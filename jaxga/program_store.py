@@ -7,8 +7,9 @@ but every process still traces the Python program to find its key: several secon
 memetic search. Where that cache is on, a program is exported once, written beside it
 (atomically), and later read back and compiled from it, which the persistent cache then
 answers. A stored program is keyed by its signature (function, static options, argument
-shapes and shardings), the JAX version, the devices, and a digest of the package's own
-source, so that a changed jaxga never runs an old program.
+shapes and shardings), the JAX and jaxlib versions, the x64 flag, the devices, and a
+digest of the package's own source, so that a changed jaxga never runs an old program (a
+module's constants changed at run time, which no source shows, are not seen).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import json
 import os
 import tempfile
 import warnings
+from importlib.metadata import version
 from pathlib import Path
 
 import jax
@@ -61,8 +63,8 @@ def folder() -> Path | None:
 
 def _key(signature) -> str:
     devices = jax.devices()
-    text = repr((signature, jax.__version__, devices[0].platform, len(devices),
-                 jax.process_count(), source_digest()))
+    text = repr((signature, jax.__version__, version("jaxlib"), jax.config.jax_enable_x64,
+                 devices[0].platform, len(devices), jax.process_count(), source_digest()))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
