@@ -4,12 +4,12 @@ process with the same configuration and shapes skips tracing as well as compilin
 
 XLA's persistent cache (:func:`jaxga.enable_compilation_cache`) keeps compiled executables,
 but every process still traces the Python program to find its key: several seconds for the
-memetic search. Where that cache is on, a program is exported once, written beside it
-(atomically), and later read back and compiled from it, which the persistent cache then
-answers. A stored program is keyed by its signature (function, static options, argument
-shapes and shardings), the JAX and jaxlib versions, the x64 flag, the devices, and a
-digest of the package's own source, so that a changed jaxga never runs an old program (a
-module's constants changed at run time, which no source shows, are not seen).
+memetic search. Where that cache is on, a program is exported once, written inside its
+folder (atomically), and later read back and compiled from it, which the persistent cache
+then answers. A stored program is keyed by its signature (function, static options, argument
+shapes and shardings), the JAX and jaxlib versions, JAX's settings that change a trace, the
+devices, and a digest of the package's own source, so that a changed jaxga never runs an old
+program (a module's constants changed at run time, which no source shows, are not seen).
 """
 
 from __future__ import annotations
@@ -56,40 +56,48 @@ def source_digest() -> str:
 
 
 def folder() -> Path | None:
-    """Where programs are stored: beside XLA's persistent cache, None where it is off."""
+    """Where programs are stored: ``programs/`` inside XLA's persistent cache folder; None
+    where that cache is off or is not a local folder."""
     cache = jax.config.jax_compilation_cache_dir
-    return Path(cache) / "programs" if cache else None
+    return Path(cache) / "programs" if cache and "://" not in str(cache) else None
 
 
 def _key(signature) -> str:
+    from jax._src.config import trace_context  # every setting that changes a trace
+
     devices = jax.devices()
-    text = repr((signature, jax.__version__, version("jaxlib"), jax.config.jax_enable_x64,
+    # (The context also holds objects that repr by address, which differ in every process.)
+    settings = tuple(repr(x) for x in trace_context() if " at 0x" not in repr(x))
+    text = repr((signature, jax.__version__, version("jaxlib"), settings,
                  devices[0].platform, len(devices), jax.process_count(), source_digest()))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
 def compiled(jitted, args, static: dict, signature):
     """``jitted`` compiled for ``args`` and ``static``: from the stored export of
-    ``signature`` where there is one, else exported and stored first (where the persistent
-    cache is on; else compiled directly). Called with ``args`` alone."""
+    ``signature`` where there is one that fits, else exported and stored first (where the
+    persistent cache is on; else, or where exporting fails, compiled directly). Called with
+    ``args`` alone."""
     where = folder()
     if where is None:
         return jitted.lower(*args, **static).compile()
     _register_trees()
     path = where / (_key(signature) + SUFFIX)
-    exported = None
-    if path.is_file():
-        try:
-            exported = jax.export.deserialize(bytearray(path.read_bytes()))
-        except Exception:  # a damaged or foreign file: export again and replace it
-            exported = None
-    if exported is None:
+    try:
+        return jax.jit(jax.export.deserialize(bytearray(path.read_bytes())).call).lower(
+            *args).compile()
+    except Exception:  # none stored, or one that is damaged or does not fit: export again
+        pass
+    try:
         exported = jax.export.export(jitted)(*args, **static)
-        try:
-            _write_atomically(path, exported.serialize())
-        except OSError as error:  # the store only saves time: the run goes on without it
-            warnings.warn(f"could not store the compiled program in {where}: {error}",
-                          stacklevel=2)
+        data = exported.serialize()
+    except Exception:  # a program jax.export cannot hold: the store only saves time
+        return jitted.lower(*args, **static).compile()
+    try:
+        _write_atomically(path, data)
+    except OSError as error:
+        warnings.warn(f"could not store the exported program in {where}: {error}",
+                      stacklevel=2)
     return jax.jit(exported.call).lower(*args).compile()
 
 
@@ -99,6 +107,7 @@ def _write_atomically(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(handle, "wb") as out:
             out.write(data)
+        os.chmod(temporary, 0o644)  # readable by others, as XLA's own cache files are
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)

@@ -56,10 +56,26 @@ def test_a_damaged_program_is_exported_again(store):
     assert path.read_bytes() != b"not an export"
 
 
+def test_a_stored_program_that_does_not_fit_is_exported_again(store):
+    """A stored file of another program under this key (its arguments differ) is replaced by
+    this program's export, and the run gets this program."""
+    other = (variant_ga_params("memetic"),)
+    program_store.compiled(jax.jit(lambda ga: ga), other, {}, "sig")
+    (path,) = store.glob("*" + program_store.SUFFIX)
+    before = path.read_bytes()
+    args = (variant_ga_params("memetic"), jnp.arange(2.0))
+    program = program_store.compiled(_program(), args, {"factor": 2.0}, "sig")
+    np.testing.assert_array_equal(program(*args)[1], [0.0, 2.0])
+    assert path.read_bytes() != before
+
+
 def test_the_key_follows_the_signature_and_the_source(monkeypatch):
-    """Another signature or another version of the package's source is another program."""
+    """Another signature, another version of the package's source or another JAX setting
+    that changes a trace is another program."""
     key = program_store._key("sig")
     assert program_store._key("sig") == key and program_store._key("other") != key
+    with jax.threefry_partitionable(not jax.config.jax_threefry_partitionable):
+        assert program_store._key("sig") != key
     monkeypatch.setattr(program_store, "source_digest", lambda: "changed")
     assert program_store._key("sig") != key
 
@@ -73,3 +89,14 @@ def test_a_store_that_cannot_be_written_only_warns(tmp_path, monkeypatch):
     with pytest.warns(UserWarning, match="could not store"):
         program = program_store.compiled(_program(), args, {"factor": 2.0}, "sig")
     np.testing.assert_array_equal(program(*args)[1], [0.0, 2.0])
+
+
+def test_the_key_is_the_same_in_another_process():
+    """Nothing in the key depends on the process (object addresses, say)."""
+    import subprocess
+    import sys
+
+    script = "from jaxga import program_store; print(program_store._key('sig'))"
+    other = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                           check=True).stdout.strip()
+    assert other == program_store._key("sig")
