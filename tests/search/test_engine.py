@@ -5,7 +5,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from jaxga.search.engine import candidate_cost
+from jaxga.search.survivors import candidate_cost
 
 
 def test_a_restart_keeps_only_the_best_of_the_population():

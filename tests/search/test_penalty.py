@@ -10,7 +10,7 @@ import pytest
 from jaxga.ga.instance import make_instance
 from jaxga.ga.routes import empty_route, extend, stops_from
 from jaxga.params import params_from_scenario
-from jaxga.search.engine import grouped_survivors
+from jaxga.search.survivors import grouped_survivors
 from jaxga.search.penalty import FALL, FLOOR, RISE, relaxed, terms, updated_penalty
 
 
