@@ -14,7 +14,8 @@ generations restarts from fresh educated tours and its best. A solution is
 kept both as its routes (R, L) and as their giant tour, the chromosome of the crossover.
 With ``search.infeasible``, a run also keeps infeasible individuals, educated under a
 penalty that adapts per run (:mod:`jaxga.search.penalty`), and survivors are chosen per
-kind (:func:`jaxga.search.survivors.grouped_survivors`; HGS's two subpopulations, Vidal et al. 2012, section 3.5).
+kind (:func:`jaxga.search.survivors.grouped_survivors`; HGS's two subpopulations, Vidal et
+al. 2012, section 3.5).
 
 The interface is that of :mod:`jaxga.ga.engine` (``init``, ``step``, ``advance``, ``births``,
 ``best_so_far``; the same :class:`~jaxga.ga.engine.Chunk`); the engine's own static options
