@@ -48,6 +48,7 @@ from .penalty import feasible, initial_penalty, relaxed, terms, updated_penalty,
 from .routes import from_split, lengths, to_tour
 from .survivors import candidate_cost, grouped_survivors, rank, successors, survivors
 
+
 @chex.dataclass(frozen=True)
 class MemeticState:
     """The educated population of one run between generations: ``search.kept()``
@@ -61,7 +62,7 @@ class MemeticState:
     # individuals rank (zeros without an infeasible subpopulation)
     objective: jax.Array
     violation: jax.Array
-    penalty: jax.Array     # () float32 yuan per violation in the education (see relaxed_instance)
+    penalty: jax.Array     # () float32 yuan per violation in the education (see educate)
     stalled: jax.Array     # () int32 generations since the best cost last fell (or a restart)
     key: jax.Array         # PRNG key of the next generation
 
@@ -78,13 +79,6 @@ class Brood(NamedTuple):
     violation: jax.Array  # (B',) float32 see MemeticState
 
 
-def relaxed_instance(inst: Instance, penalty: jax.Array, search: SearchConfig,
-                     policy: str) -> Instance:
-    """The instance the education searches under: ``inst`` itself, or with an infeasible
-    subpopulation :func:`jaxga.search.penalty.relaxed` at the run's ``penalty``."""
-    return relaxed(inst, penalty, policy) if search.infeasible else inst
-
-
 def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig,
             penalty: jax.Array) -> Brood:
     """Split each tour (B, n) optimally and improve its routes by local search; with
@@ -98,13 +92,14 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     search whose children all skip runs no iteration).
 
     With an infeasible subpopulation (``search.infeasible``), the split and both searches
-    price infeasibility at ``penalty`` (:func:`relaxed_instance`), and a local optimum that
-    is infeasible is searched once more under the full penalty, its repair (HGS's).
+    price infeasibility at ``penalty`` (:func:`jaxga.search.penalty.relaxed`), and a local
+    optimum that is infeasible is searched once more under the full penalty, its repair
+    (HGS's).
     """
     n = inst.n
     slots = search.slots(n, config.max_route_points)
     near = neighbours(inst, search.neighbours)
-    loose = relaxed_instance(inst, penalty, search, config.policy)
+    loose = relaxed(inst, penalty, config.policy) if search.infeasible else inst
     kinds = [(False, False)] + [(True, False)] * search.eject + [(False, True)] * (
         search.infeasible > 0)
 
@@ -149,15 +144,17 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
             return routes, cost
         return routes, searched[-1]
 
+    def tours_of(routes):
+        return jax.vmap(lambda r: to_tour(r, n)[0])(routes)
+
     def brood(routes):
-        tours = jax.vmap(lambda r: to_tour(r, n)[0])(routes)
         parts = jax.vmap(lambda r: terms(r, inst, config.policy))(routes)
-        return Brood(tours, routes, parts.full, parts.objective, parts.violation)
+        return Brood(tours_of(routes), routes, parts.full, parts.objective, parts.violation)
 
     if not search.infeasible:
         routes, cost = jax.vmap(one)(tours)
         zeros = jnp.zeros_like(cost)
-        return Brood(jax.vmap(lambda r: to_tour(r, n)[0])(routes), routes, cost, zeros, zeros)
+        return Brood(tours_of(routes), routes, cost, zeros, zeros)
     local, repaired = jax.vmap(one)(tours)
     local, repaired = brood(local), brood(repaired)
     repaired = repaired._replace(cost=jnp.where(feasible(local.violation), jnp.inf, repaired.cost))
