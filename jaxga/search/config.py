@@ -19,7 +19,14 @@ class SearchConfig:
             batch keeps the vector units busy).
         neighbours: granular neighbours per point (HGS's Gamma): the moves relate a point only
             to its nearest ones in space and time (:mod:`jaxga.search.neighbours`).
-        max_moves: local search iterations per education (one move applied per iteration).
+        max_moves: moves applied per education, at most.
+        eject_moves: moves applied at most by the search after an ejection (None:
+            ``max_moves``): that search mostly repairs the windows and batteries the
+            ejection broke, and where no plan of the smaller fleet is near, it runs to its
+            cap, the dearest part of a generation on large instances.
+        rounds: moves a local search iteration applies at most, each on routes the others
+            leave alone (each iteration prices the whole neighbourhood, so a solution of
+            many routes reaches its local optimum in fewer of them).
         route_points: points a route may hold (L, the padded route length); None: the run's
             ``Config.max_route_points``, else n.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
@@ -55,6 +62,8 @@ class SearchConfig:
     children: int = 16
     neighbours: int = 10
     max_moves: int = 100
+    rounds: int = 8
+    eject_moves: int | None = 25
     route_points: int | None = None
     nnc_share: float = 0.25
     screen: int | None = 8
@@ -73,6 +82,10 @@ class SearchConfig:
             ("children", self.children, whole(self.children, 1), "a whole number >= 1"),
             ("neighbours", self.neighbours, whole(self.neighbours, 1), "a whole number >= 1"),
             ("max_moves", self.max_moves, whole(self.max_moves, 0), "a whole number >= 0"),
+            ("rounds", self.rounds, whole(self.rounds, 1), "a whole number >= 1"),
+            ("eject_moves", self.eject_moves,
+             self.eject_moves is None or whole(self.eject_moves, 0),
+             "None or a whole number >= 0"),
             ("route_points", self.route_points,
              self.route_points is None or whole(self.route_points, 1),
              "None or a whole number >= 1"),
@@ -97,6 +110,10 @@ class SearchConfig:
     def kept(self) -> int:
         """Individuals a run keeps between generations: the feasible and infeasible ones."""
         return self.population + self.infeasible
+
+    def eject_cap(self) -> int:
+        """Moves the search after an ejection applies at most."""
+        return self.max_moves if self.eject_moves is None else self.eject_moves
 
     def wide_for(self, policy: str) -> int | None:
         """How deep into each kind's ranking the local search looks under ``policy``."""

@@ -103,10 +103,11 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     kinds = [(False, False)] + [(True, False)] * search.eject + [(False, True)] * (
         search.infeasible > 0)
 
-    def improve(routes, at, max_routes=config.max_routes, active=True):
+    def improve(routes, at, max_routes=config.max_routes, active=True,
+                max_moves=search.max_moves):
         return local_search(routes, at, near, config.policy, max_routes,
-                            search.max_moves, search.screen, search.wide_for(config.policy),
-                            active)
+                            max_moves, search.screen, search.wide_for(config.policy),
+                            active, search.rounds)
 
     def one(tour):
         split = split_optimal(tour, loose, config.policy, config.max_routes, max_points=slots)
@@ -133,7 +134,8 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
             if search.infeasible:
                 broken = ~feasible(violation(best[0], inst, config.policy)[1])
                 idle = idle | (repairing & ~broken)
-            better = improve(start, at, fleet, ~idle)
+            better = improve(start, at, fleet, ~idle,
+                             jnp.where(ejecting, search.eject_cap(), search.max_moves))
             taken = ~idle & ~repairing & (better.cost < best[1])
             return (jnp.where(taken, better.routes, best[0]),
                     jnp.where(taken, better.cost, best[1])), better.routes

@@ -2,9 +2,9 @@
 
 An iteration looks at every move of every point with its granular neighbours
 (:mod:`jaxga.search.moves`), prices them, and applies the best one when it lowers the
-penalised cost by more than a relative :data:`EPSILON`, then also the best move on other
-routes when it still lowers the cost; the search stops at a local optimum or after
-``max_moves`` moves (``lax.while_loop``).
+penalised cost by more than a relative :data:`EPSILON`, then, up to ``rounds`` moves in
+all, the best moves on routes no earlier one changed while each still lowers the cost; the
+search stops at a local optimum or after ``max_moves`` moves (``lax.while_loop``).
 
 Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each kind of move
 (a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the
@@ -144,59 +144,80 @@ def _no_move(slots: int) -> _Move:
                  jnp.zeros((2, slots), jnp.int32), jnp.zeros(2, jnp.float32))
 
 
+def _disjoint(routes, costs, priced: moves.Priced, inst: Instance, rounds: int, slack,
+              max_routes, budget):
+    """Apply up to ``rounds`` improving moves of ``priced`` (static), each on routes no
+    earlier one changed: round by round the best such move, the first when it gains more
+    than ``slack``, each later one while the solution's cost still falls by more than
+    ``slack`` with it (route costs add exactly, the fleet penalty need not) within
+    ``max_routes`` routes, and no more than ``budget`` moves in all. Returns the routes,
+    their costs and the number of moves applied."""
+
+    def total(c, r):
+        return total_cost(c, (lengths(r) > 0).sum(), inst)
+
+    def one(carry, first):
+        routes, costs, touched, count, going = carry
+        gain = jnp.where(touched[priced.rows].any(axis=1), -jnp.inf, priced.gain)
+        m = jnp.argmax(gain)
+        new_routes, new_costs = _apply(routes, costs, priced.rows[m], priced.routes[m],
+                                       priced.costs[m])
+        ok = going & (gain[m] > slack) & (count < budget) & (first | (
+            (total(new_costs, new_routes) < total(costs, routes) - slack)
+            & ((lengths(new_routes) > 0).sum() <= max_routes)))
+        keep = lambda a, b: jnp.where(ok, a, b)  # noqa: E731
+        return (keep(new_routes, routes), keep(new_costs, costs),
+                touched.at[priced.rows[m]].set(ok | touched[priced.rows[m]]),
+                count + ok, ok), None
+
+    carry = (routes, costs, jnp.zeros(routes.shape[0], bool), jnp.zeros((), jnp.int32),
+             jnp.ones((), bool))
+    routes, costs, _, count, _ = jax.lax.scan(one, carry, jnp.arange(rounds) == 0)[0]
+    return routes, costs, count
+
+
 def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
-          max_moves: int, screen: int | None, depth: int):
+          max_moves: int | jax.Array, screen: int | None, depth: int, rounds: int):
     """One iteration, pricing the candidate moves of the carry's rank.
 
     At rank 0 (the ``screen`` best of each kind): apply the best move when it improves, and
-    then the best move on other routes when the solution still improves with it (each route
-    keeps its exact cost, as the two change different rows; the second only saves an
-    iteration, as under ``vmap`` every child waits for the one that needs the most); with
-    no improving move, go on to rank 1. At deeper ranks the best move seen is kept, and the
-    last rank applies it if it improves: the sweep of ranks 1 to ``depth - 1`` is one
-    best-improvement iteration over the ``depth * screen`` best of each kind, priced
+    then, up to ``rounds`` moves in all, the best moves on other routes while the solution
+    still improves with them (:func:`_disjoint`; each route keeps its exact cost, as they
+    change different rows; they save iterations, as every iteration prices the whole
+    neighbourhood, and under ``vmap`` every child waits for the one that needs the most);
+    with no improving move, go on to rank 1. At deeper ranks the best move seen is kept,
+    and the last rank applies it if it improves: the sweep of ranks 1 to ``depth - 1`` is
+    one best-improvement iteration over the ``depth * screen`` best of each kind, priced
     ``screen`` at a time. After a move, the next iteration is at rank 0 again."""
     routes, costs, applied, rank, pending = carry
     priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes,
                                                    screen, depth, rank),
                          inst, policy, max_routes)
-
-    def total(c, r):
-        return total_cost(c, (lengths(r) > 0).sum(), inst)
-
-    def move(m):
-        return _Move(priced.gain[m], priced.rows[m], priced.routes[m], priced.costs[m])
-
-    slack = EPSILON * jnp.maximum(jnp.abs(total(costs, routes)), 1.0)
+    slack = EPSILON * jnp.maximum(jnp.abs(total_cost(costs, (lengths(routes) > 0).sum(),
+                                                     inst)), 1.0)
+    many_routes, many_costs, many = _disjoint(routes, costs, priced, inst, rounds, slack,
+                                              max_routes, max_moves - applied)
     best = jnp.argmax(priced.gain)
-    better = priced.gain[best] > slack
-    once_routes, once_costs = _apply(routes, costs, *move(best)[1:])
-    clash = (priced.rows == priced.rows[best, 0]) | (priced.rows == priced.rows[best, 1])
-    apart = jnp.where(clash.any(axis=1), -jnp.inf, priced.gain)
-    other = jnp.argmax(apart)
-    twice_routes, twice_costs = _apply(once_routes, once_costs, *move(other)[1:])
-    also = (better & (applied + 1 < max_moves) & (apart[other] > slack)
-            & (total(twice_costs, twice_routes) < total(once_costs, once_routes) - slack)
-            & ((lengths(twice_routes) > 0).sum() <= max_routes))
     top = rank == 0
+    move = _Move(priced.gain[best], priced.rows[best], priced.routes[best], priced.costs[best])
     seen = jax.tree.map(lambda a, b: jnp.where(priced.gain[best] > pending.gain, a, b),
-                        move(best), pending)
+                        move, pending)
     commit = ~top & (rank == depth - 1) & (seen.gain > slack)
     swept_routes, swept_costs = _apply(routes, costs, *seen[1:])
-    pick = lambda a, b, c, d: jnp.where(  # noqa: E731
-        top, jnp.where(also, a, jnp.where(better, b, c)), jnp.where(commit, d, c))
-    moved = jnp.where(top, better, commit)
-    return _Carry(pick(twice_routes, once_routes, routes, swept_routes),
-                  pick(twice_costs, once_costs, costs, swept_costs),
-                  applied + jnp.where(top, better.astype(jnp.int32) + also, commit),
+    pick = lambda a, b, c: jnp.where(top, a, jnp.where(commit, b, c))  # noqa: E731
+    moved = jnp.where(top, many > 0, commit)
+    return _Carry(pick(many_routes, swept_routes, routes), pick(many_costs, swept_costs, costs),
+                  applied + jnp.where(top, many, commit),
                   jnp.where(moved, 0, rank + 1),
                   jax.tree.map(lambda a, b: jnp.where(top | moved, a, b),
                                _no_move(routes.shape[1]), seen))
 
 
 def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
-                 max_routes: int | jax.Array, max_moves: int, screen: int | None = None,
-                 wide: int | None = None, active: bool | jax.Array = True) -> Educated:
+                 max_routes: int | jax.Array, max_moves: int | jax.Array,
+                 screen: int | None = None,
+                 wide: int | None = None, active: bool | jax.Array = True,
+                 rounds: int = 1) -> Educated:
     """Improve ``routes`` (R, L) by best-improvement moves until none improves.
 
     With ``screen`` set, each iteration prices ``screen`` moves per kind, chosen by estimate;
@@ -209,17 +230,18 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
         near: (n, k) int32 granular neighbours.
         policy: timing policy (static).
         max_routes: the most non-empty routes allowed (a number, or traced () int32).
-        max_moves: the most moves applied (static).
+        max_moves: the most moves applied (a number, or traced () int32).
         screen: moves of each kind priced exactly per iteration, chosen by estimate
             (static; None: every move, and ``wide`` is ignored).
         wide: moves of each kind, by estimate, among which the search is local-optimal
             when it stops (static; rounded up to a multiple of ``screen``; None: ``screen``).
         active: False: no search, the routes as given (may be traced).
+        rounds: the most moves, on different routes, an iteration applies (static, >= 1).
     """
     depth = 1 if screen is None or wide is None else max(1, -(-wide // screen))
     step = functools.partial(_step, inst=inst, near=near, policy=policy,
                              max_routes=max_routes, max_moves=max_moves, screen=screen,
-                             depth=depth)
+                             depth=depth, rounds=rounds)
     costs = route_costs(routes, inst, policy)
     carry = _Carry(routes, costs, *varying((jnp.zeros((), jnp.int32),
                                             jnp.where(active, 0, depth).astype(jnp.int32),

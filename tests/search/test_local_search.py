@@ -20,29 +20,31 @@ MAX_ROUTES, SLOTS = 4, 12
 
 
 @functools.cache
-def _educate(policy):
+def _educate(policy, rounds=2):
     def one(tour, inst):
         split = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS)
         routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
         return routes, local_search(routes, inst, neighbours(inst, 6), policy, MAX_ROUTES, 40,
-                                    screen=4, wide=None if policy == "wait" else 16)
+                                    screen=4, wide=None if policy == "wait" else 16,
+                                    rounds=rounds)
 
     return jax.jit(jax.vmap(one, in_axes=(0, None)))
 
 
-@pytest.mark.parametrize("policy", ["wait", "flexible"])
-def test_local_search_is_exact_and_never_worse(scenarios, policy):
+@pytest.mark.parametrize("policy, rounds", [("wait", 2), ("flexible", 2), ("wait", 5)])
+def test_local_search_is_exact_and_never_worse(scenarios, policy, rounds):
     """From split random tours (screened search; under flexible with the deep sweep), the
     educated solution's reported cost equals the oracle's cost of its routes, is never above
     the oracle's cost of the input, uses at most max_routes routes of at most L points, and
-    covers every point once."""
+    covers every point once; also where an iteration applies up to 5 moves on different
+    routes."""
     rng = np.random.default_rng(4)
     improved = 0
     for name in ("factory20-open", "factory20"):
         scenario = scenarios[name]
         for distances, params in problems(scenario, rng, 2):
             tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
-            start, out = jax.tree.map(np.asarray, _educate(policy)(
+            start, out = jax.tree.map(np.asarray, _educate(policy, rounds)(
                 tours, make_instance(distances, params)))
             for before, after, cost in zip(start, out.routes, out.cost):
                 assert sorted(x for x in after.ravel() if x) == list(range(1, 21))
@@ -83,3 +85,26 @@ def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
     assert stopped.sum() >= 4
     for routes in np.asarray(out.routes)[stopped]:
         assert float(best_gain(jnp.asarray(routes))) <= EPSILON
+
+
+def test_a_traced_move_cap_stops_the_search_as_a_static_one(scenarios):
+    """The move cap may be traced (the engine caps the search after an ejection apart): a
+    cap of 3 given as an array applies at most 3 moves and returns the routes of the static
+    cap, and from random tours the search needs more than 3 (so the cap binds)."""
+    scenario = scenarios["factory20-open"]
+    rng = np.random.default_rng(5)
+    distances, params = problems(scenario, rng, 1)[0]
+    inst = make_instance(distances, params)
+    near = neighbours(inst, 6)
+    tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(4)]), jnp.int32)
+
+    def search(tour, cap):
+        split = split_optimal(tour, inst, "wait", MAX_ROUTES, max_points=SLOTS)
+        routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
+        return local_search(routes, inst, near, "wait", MAX_ROUTES, cap, screen=4)
+
+    traced = jax.jit(jax.vmap(search, in_axes=(0, None)))(tours, jnp.int32(3))
+    static = jax.jit(jax.vmap(lambda t: search(t, 3)))(tours)
+    free = jax.jit(jax.vmap(lambda t: search(t, 40)))(tours)
+    assert (np.asarray(traced.moves) <= 3).all() and (np.asarray(free.moves) > 3).all()
+    np.testing.assert_array_equal(traced.routes, static.routes)
