@@ -73,12 +73,6 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
     return Schedule(pred=put(previous), succ=put(following), end=put(end), start=put(start))
 
 
-def _entry(matrix, a, b):
-    """``matrix[a, b]`` for in-bounds indices of a 2-D array, read from the flat array: XLA's
-    CPU gather takes a vmapped flat index about twice as fast as an index pair."""
-    return matrix.ravel()[a * matrix.shape[1] + b]
-
-
 def _window(node, start, inst: Instance):
     """Window penalty plus infeasibility terms of starting ``node`` at ``start``, yuan."""
     p = inst.params
@@ -91,8 +85,7 @@ def _window(node, start, inst: Instance):
 
 def _follow(sched: Schedule, before, node, inst: Instance):
     """Window cost change of ``node`` (0: none) when it comes right after ``before``."""
-    start = jnp.maximum(sched.end[before] + _entry(inst.travel, before, node),
-                        inst.window_start[node])
+    start = jnp.maximum(sched.end[before] + inst.travel[before, node], inst.window_start[node])
     change = _window(node, start, inst) - _window(node, sched.start[node], inst)
     return jnp.where(node > 0, change, 0.0)
 
@@ -109,8 +102,8 @@ class Estimator(NamedTuple):
 
 def _edges(e: Estimator, removed, added):
     d = e.inst.distances
-    return e.inst.params.flight_per_m * (sum(_entry(d, a, b) for a, b in removed)
-                                         - sum(_entry(d, a, b) for a, b in added))
+    return e.inst.params.flight_per_m * (sum(d[a, b] for a, b in removed)
+                                         - sum(d[a, b] for a, b in added))
 
 
 def relocate(u, v, e: Estimator, span, before):
@@ -118,7 +111,7 @@ def relocate(u, v, e: Estimator, span, before):
     w_, s, ctx, p = e.ctx.where, e.sched, e.ctx, e.inst.params
     ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
     lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
-    w = _entry(e.routes, ru, jnp.minimum(pu + span - 1, ctx.slots - 1))
+    w = e.routes[ru, jnp.minimum(pu + span - 1, ctx.slots - 1)]
     a = jnp.where(before, s.pred[v], v)
     b = jnp.where(before, v, jnp.where(v > 0, s.succ[v], 0))
     emptied = (s.pred[u] == 0) & (s.succ[w] == 0)
