@@ -48,6 +48,7 @@ from .scenario_io import scenario_from_matrices as scenario_from_matrices
 from .scenario_io import shipped_scenarios as shipped_scenarios
 from .result import Result as Result
 from .solomon import read_solomon as read_solomon
+from .vrplib_io import read_vrplib as read_vrplib
 from .solve import repeat as repeat
 from .solve import solve as solve
 from .sweep import Sweep as Sweep
@@ -87,6 +88,7 @@ __all__ = [
     "params_from_scenario",
     "read_routes",
     "read_solomon",
+    "read_vrplib",
     "repeat",
     "scenario_from_matrices",
     "routes_from_plan",

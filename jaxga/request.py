@@ -24,6 +24,7 @@ from .search.config import SearchConfig
 from .scenario import Scenario
 from .scenario_io import load_scenario, shipped_scenarios
 from .solomon import read_solomon
+from .vrplib_io import read_vrplib
 from .stop import Criterion
 
 MAX_SEED = 2**32 - 1
@@ -246,7 +247,8 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
 
 def read_source(entry: Mapping[str, Any]) -> Scenario:
     """The scenario a record's ``scenario`` entry names, read as it was: a document by its
-    source, or by its ``reader`` (:func:`jaxga.read_solomon`'s options); no fingerprint check.
+    source, or by its ``reader`` (the options of :func:`jaxga.read_solomon` or
+    :func:`jaxga.read_vrplib`); no fingerprint check.
 
     Raises:
         JaxgaError: the entry names no source, or an unknown reader or reader option.
@@ -259,13 +261,15 @@ def read_source(entry: Mapping[str, Any]) -> Scenario:
     kind = reader.pop("format", None)
     if kind is None:
         return load_scenario(source)
-    if kind != "solomon":
-        raise JaxgaError(f"request: scenario reader {kind!r} is unknown (known: solomon)")
+    readers = {"solomon": read_solomon, "vrplib": read_vrplib}
+    if kind not in readers:
+        raise JaxgaError(f"request: scenario reader {kind!r} is unknown (known: "
+                         f"{', '.join(readers)})")
     try:
-        return read_solomon(source, **reader)
+        return readers[kind](source, **reader)
     except TypeError:
-        raise JaxgaError(f"request: the solomon reader takes customers, distances and objective "
-                         f"(the record gives {sorted(reader)})") from None
+        raise JaxgaError(f"request: the {kind} reader does not take the record's options "
+                         f"{sorted(reader)}") from None
 
 
 def read_recorded(request: Mapping[str, Any]) -> Scenario:

@@ -75,28 +75,54 @@ def read_solomon(path: str | Path, *, customers: int | None = None, distances: s
     matrix = np.hypot(*(positions[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))
     if distances == "truncated":
         matrix = np.floor(matrix * 10.0 + 1e-9) / 10.0
-    n = len(rows) - 1
-    horizon = float(rows[0, 5])
-    finish = rows[1:, 5] + rows[1:, 6] + matrix[1:, 0]
-    if (late := np.flatnonzero(finish > horizon + 1e-9)).size:
-        k = int(late[0]) + 1
-        raise ScenarioError(
-            f"{source}: customer {int(rows[k, 0])}: its due date {rows[k, 5]:g} + service "
-            f"{rows[k, 6]:g} + {matrix[k, 0]:.2f} back to the depot passes the depot's due date "
-            f"{horizon:g}: the depot's due date would be a constraint of its own, which the "
-            "reader does not model (docs/solomon.md)")
-    slack = 0.1 * (n + fleet) if distances == "truncated" else 0.0
+    slack = 0.1 * (len(rows) - 1 + fleet) if distances == "truncated" else 0.0
     fixed = float(matrix[0, 1:].sum() + matrix[1:, 0].sum() + slack + 1.0)
-    scenario = scenario_from_matrices(
-        matrix, windows=rows[1:, 4:6], service=rows[1:, 6], positions=positions,
-        ids=rows[1:, 0].astype(int), load=rows[1:, 3], policy="wait", name=name,
-        fleet={"size": fleet, "speed": 1.0, "cruise_limit": 2.0 * horizon,
-               "hover_limit": 2.0 * horizon, "capacity": capacity},
-        costs={"fixed": fixed if objective == "hierarchical" else 0.0, "flight_per_m": 1.0,
-               "hover_per_s": 0.0, "early_per_s": 0.0, "late_per_s": 0.0},
-    )
+    scenario = field_scenario(source, name, matrix, windows=rows[:, 4:6], service=rows[1:, 6],
+                              load=rows[1:, 3], capacity=capacity, fleet=fleet,
+                              positions=positions, ids=rows[1:, 0].astype(int),
+                              fixed=fixed if objective == "hierarchical" else 0.0)
     return scenario.with_source(source, reader={"format": "solomon", "customers": customers,
                                                 "distances": distances, "objective": objective})
+
+
+def field_scenario(source: str, name: str, matrix: np.ndarray, *, windows: np.ndarray,
+                   service: np.ndarray, load: np.ndarray, capacity: float | None, fleet: int,
+                   positions: np.ndarray | None, ids: np.ndarray, fixed: float) -> Scenario:
+    """A routing benchmark's instance as a scenario, in the conventions of the module
+    docstring: hard windows, travel time = distance, batteries that never bind, a cost of 1
+    per unit of distance and ``fixed`` per vehicle.
+
+    Args:
+        source: the file, for messages. name: the scenario's name.
+        matrix: (n + 1, n + 1) distances, the depot first.
+        windows: (n + 1, 2) [ready, due] of the depot and the customers.
+        service, load: (n,) each customer's service time and demand.
+        capacity: each vehicle's (None: no limit). fleet: the vehicles.
+        positions: (n + 1, 2) or None. ids: (n,) the customers' numbers in the file.
+        fixed: the cost per vehicle (above any plan's distance for a hierarchical objective).
+
+    Raises:
+        ScenarioError: a customer whose due date, service and way home pass the depot's due
+            date (the depot's window would be a constraint of its own).
+    """
+    horizon = float(windows[0, 1])
+    finish = windows[1:, 1] + service + matrix[1:, 0]
+    if (late := np.flatnonzero(finish > horizon + 1e-9)).size:
+        k = int(late[0])
+        raise ScenarioError(
+            f"{source}: customer {int(ids[k])}: its due date {windows[k + 1, 1]:g} + service "
+            f"{service[k]:g} + {matrix[k + 1, 0]:.2f} back to the depot passes the depot's due "
+            f"date {horizon:g}: the depot's due date would be a constraint of its own, which the "
+            "reader does not model (docs/solomon.md)")
+    return scenario_from_matrices(
+        matrix, windows=windows[1:], service=service, positions=positions, ids=ids,
+        load=load, policy="wait", name=name,
+        fleet={"size": fleet, "speed": 1.0, "cruise_limit": 2.0 * horizon,
+               "hover_limit": 2.0 * horizon,
+               **({} if capacity is None else {"capacity": capacity})},
+        costs={"fixed": fixed, "flight_per_m": 1.0, "hover_per_s": 0.0, "early_per_s": 0.0,
+               "late_per_s": 0.0},
+    )
 
 
 def _parse(source: str) -> tuple[str, int, float, np.ndarray]:

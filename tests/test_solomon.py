@@ -96,9 +96,9 @@ def test_solve_from_the_command_line(capsys, tmp_path):
     code, again, _ = run(capsys, "solve", "--from", str(tmp_path / "run.json"), "--json",
                          "--quiet")
     assert code == 0 and json.loads(again)["best"]["routes"] == plan["routes"]
-    document["request"]["scenario"]["reader"]["format"] = "vrplib"
+    document["request"]["scenario"]["reader"]["format"] = "nonesuch"
     (tmp_path / "other.json").write_text(json.dumps(document))
     code, _, err = run(capsys, "solve", "--from", str(tmp_path / "other.json"), "--quiet")
-    assert code == 2 and "scenario reader 'vrplib' is unknown" in err
+    assert code == 2 and "scenario reader 'nonesuch' is unknown" in err
     code, _, err = run(capsys, "info", str(C101), "--customers", "25")
     assert code == 2 and "--customers: only for --format solomon" in err

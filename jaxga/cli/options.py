@@ -22,6 +22,7 @@ from ..progress import Progress, ProgressDisplay, Task, wanted
 from ..scenario import Scenario
 from ..scenario_io import load_scenario, shipped_scenarios
 from ..solomon import OBJECTIVES, ROUNDINGS, read_solomon
+from ..vrplib_io import ROUNDINGS as VRPLIB_ROUNDINGS, read_vrplib
 from ..request import DEFAULT_CHUNK, DESCENT_ATTEMPTS, MEMETIC_CHUNK, check, engine_options
 from . import outputs
 from .outputs import CHECKPOINT
@@ -118,17 +119,19 @@ def output_parent() -> Parser:
     group = parent.add_argument_group(
         "scenario format", "SCENARIO is a scenario TOML file unless --format says otherwise "
                            "(docs/solomon.md)")
-    group.add_argument("--format", choices=("toml", "solomon"), default="toml",
-                       help="toml (default) or solomon: a Solomon VRPTW instance file")
+    group.add_argument("--format", choices=("toml", "solomon", "vrplib"), default="toml",
+                       help="toml (default); solomon: a Solomon VRPTW instance file; vrplib: "
+                            "a VRPLIB CVRP or VRPTW file (CVRPLIB's)")
     group.add_argument("--customers", type=int, metavar="N",
                        help="solomon: keep the first N customers (the 25- and 50-customer "
                             "versions); default all")
-    group.add_argument("--distances", choices=ROUNDINGS, default="exact",
-                       help="solomon: exact (double precision, default) or truncated to one "
-                            "decimal")
+    group.add_argument("--distances", choices=tuple(dict.fromkeys(ROUNDINGS + VRPLIB_ROUNDINGS)),
+                       default="exact",
+                       help="exact (double precision, default); solomon: truncated to one "
+                            "decimal; vrplib: round to whole numbers (EUC_2D)")
     group.add_argument("--objective", choices=OBJECTIVES, default="hierarchical",
-                       help="solomon: hierarchical (fewest vehicles, then distance; default) "
-                            "or distance")
+                       help="solomon, vrplib: hierarchical (fewest vehicles, then distance; "
+                            "default) or distance")
     return parent
 
 
@@ -137,11 +140,14 @@ def read_scenario(args) -> Scenario:
     if args.format == "solomon":
         return read_solomon(args.scenario, customers=args.customers, distances=args.distances,
                             objective=args.objective)
-    solomon_only = [name for name, default in (("customers", None), ("distances", "exact"),
-                                               ("objective", "hierarchical"))
-                    if getattr(args, name) != default]
-    if solomon_only:
-        raise ParameterError(f"--{solomon_only[0]}: only for --format solomon")
+    if args.customers is not None:
+        raise ParameterError("--customers: only for --format solomon")
+    if args.format == "vrplib":
+        return read_vrplib(args.scenario, distances=args.distances, objective=args.objective)
+    changed = [name for name, default in (("distances", "exact"), ("objective", "hierarchical"))
+               if getattr(args, name) != default]
+    if changed:
+        raise ParameterError(f"--{changed[0]}: only for --format solomon or vrplib")
     return load_scenario(args.scenario)
 
 
