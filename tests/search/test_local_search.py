@@ -57,6 +57,16 @@ def test_local_search_is_exact_and_never_worse(scenarios, policy, rounds):
     assert improved > 8
 
 
+def _problem(scenario, seed: int, count: int):
+    """A random problem of ``scenario`` (its instance, 6 granular neighbours) and ``count``
+    random tours of its 20 points."""
+    rng = np.random.default_rng(seed)
+    distances, params = problems(scenario, rng, 1)[0]
+    inst = make_instance(distances, params)
+    tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(count)]), jnp.int32)
+    return inst, neighbours(inst, 6), tours
+
+
 def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
     """Under flexible (screen 4, wide 16), an education that stopped before its move cap has
     no improving move among the 16 best-ranked of any kind: the deep sweep looked at them
@@ -66,12 +76,7 @@ def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
     from jaxga.search.timing import route_costs, solution_cost
 
     policy = "flexible"
-    scenario = scenarios["factory20-open"]
-    rng = np.random.default_rng(11)
-    distances, params = problems(scenario, rng, 1)[0]
-    inst = make_instance(distances, params)
-    near = neighbours(inst, 6)
-    tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
+    inst, near, tours = _problem(scenarios["factory20-open"], 11, 8)
     _, out = _educate(policy)(tours, inst)
 
     @jax.jit
@@ -91,12 +96,7 @@ def test_a_traced_move_cap_stops_the_search_as_a_static_one(scenarios):
     """The move cap may be traced (the engine caps the search after an ejection apart): a
     cap of 3 given as an array applies at most 3 moves and returns the routes of the static
     cap, and from random tours the search needs more than 3 (so the cap binds)."""
-    scenario = scenarios["factory20-open"]
-    rng = np.random.default_rng(5)
-    distances, params = problems(scenario, rng, 1)[0]
-    inst = make_instance(distances, params)
-    near = neighbours(inst, 6)
-    tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(4)]), jnp.int32)
+    inst, near, tours = _problem(scenarios["factory20-open"], 5, 4)
 
     def search(tour, cap):
         split = split_optimal(tour, inst, "wait", MAX_ROUTES, max_points=SLOTS)
