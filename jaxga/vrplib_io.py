@@ -66,9 +66,9 @@ def read_vrplib(path: str | Path, *, distances: str = "exact", objective: str = 
         data = vrplib.read_instance(source, compute_edge_weights=False)
     except OSError as exc:
         raise ScenarioError(f"{source}: cannot be read: {exc.strerror or exc}") from None
-    except (ValueError, IndexError, KeyError, TypeError) as exc:
+    except (ValueError, IndexError, KeyError, TypeError, RuntimeError) as exc:
         raise ScenarioError(f"{source}: not a VRPLIB instance the reader takes ({exc})") from None
-    size = int(data.get("dimension", 0))
+    size = int(_number(source, data, "dimension", 0))
     kind = data.get("edge_weight_type")
     if distances == "round" and kind != "EUC_2D":
         raise ScenarioError(f"{source}: distances: 'round' is for EUC_2D coordinates "
@@ -89,12 +89,12 @@ def read_vrplib(path: str | Path, *, distances: str = "exact", objective: str = 
         windows = np.tile([0.0, horizon], (size, 1))
         windows[0, 1] = 2.0 * horizon  # room to fly home after any customer
     fleet = _fleet(source, data, vehicles, size - 1)
-    capacity = data.get("capacity")
+    capacity = _number(source, data, "capacity", None)
     coords = data.get("node_coord")
     return field_scenario(
         source, str(data.get("name", Path(source).stem)), matrix, windows=windows,
         service=service[1:], load=demand[1:], fleet=fleet,
-        capacity=None if capacity is None else float(capacity),
+        capacity=capacity,
         positions=None if coords is None else np.asarray(coords, np.float64)[order, :2],
         ids=np.arange(1, size), fixed=_fixed(matrix, fleet) if objective == "hierarchical"
         else 0.0,
@@ -137,12 +137,27 @@ def _depot_first(source: str, data: dict, size: int) -> np.ndarray:
 
 
 def _section(source: str, data: dict, key: str, size: int, order: np.ndarray) -> np.ndarray:
-    """A per-node section (a scalar applies to every node; absent: zeros), depot first."""
-    values = np.broadcast_to(np.asarray(data.get(key, 0.0), dtype=np.float64), (size,)) \
-        if np.ndim(data.get(key, 0.0)) == 0 else np.asarray(data[key], dtype=np.float64)
+    """A per-node section (a single value applies to every node; absent: zeros), in
+    ``order``."""
+    try:
+        values = np.asarray(data.get(key, 0.0), dtype=np.float64)
+    except (TypeError, ValueError):
+        values = np.array([np.nan])
+    if values.ndim == 0:
+        values = np.full(size, float(values))
     if values.shape != (size,) or not np.isfinite(values).all() or (values < 0).any():
         raise ScenarioError(f"{source}: {key.upper()}: expected {size} finite values >= 0")
-    return np.array(values[order])
+    return values[order]
+
+
+def _number(source: str, data: dict, key: str, default: float | None) -> float | None:
+    """A specification's number (``default`` when absent)."""
+    value = data.get(key, default)
+    try:
+        return None if value is None else float(value)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{source}: {key.upper()}: expected a number (got {value!r})"
+                            ) from None
 
 
 def _fixed(matrix: np.ndarray, fleet: int) -> float:
@@ -155,6 +170,10 @@ def _fixed(matrix: np.ndarray, fleet: int) -> float:
 
 def _fleet(source: str, data: dict, vehicles: int | None, customers: int) -> int:
     fleet = vehicles if vehicles is not None else data.get("vehicles", customers)
-    if isinstance(fleet, bool) or not float(fleet).is_integer() or fleet < 1:
+    try:
+        whole = not isinstance(fleet, bool) and float(fleet).is_integer() and fleet >= 1
+    except (TypeError, ValueError):
+        whole = False
+    if not whole:
         raise ScenarioError(f"{source}: vehicles: must be a whole number >= 1 (got {fleet!r})")
     return int(fleet)

@@ -27,7 +27,8 @@ def _write(path: Path, **sections) -> Path:
             "EDGE_WEIGHT_TYPE": "EUC_2D", "NODE_COORD_SECTION": XY,
             "DEMAND_SECTION": np.array([0, 4, 5, 3, 6]), "DEPOT_SECTION": np.array([1, -1])}
     data.update(sections)
-    vrplib.write_instance(path, data)
+    specs = {k: v for k, v in data.items() if isinstance(v, (str, int, float))}
+    vrplib.write_instance(path, {**specs, **{k: v for k, v in data.items() if k not in specs}})
     return path
 
 
@@ -98,7 +99,12 @@ def test_bad_files_and_options_are_refused_naming_them(tmp_path):
         (_write(tmp_path / "geo.vrp", EDGE_WEIGHT_TYPE="GEO"), {}, "EDGE_WEIGHT_TYPE 'GEO'"),
         (_write(tmp_path / "neg.vrp", DEMAND_SECTION=np.array([0, -4, 5, 3, 6])), {},
          "DEMAND: expected 5 finite values >= 0"),
+        (_write(tmp_path / "cap.vrp", CAPACITY="lots"), {}, "CAPACITY: expected a number"),
+        (_write(tmp_path / "fleet.vrp", VEHICLES="two"), {}, "vehicles: must be a whole number"),
     ]
+    (tmp_path / "garbage.vrp").write_text("not an instance\n")
+    with pytest.raises(ScenarioError, match="not a VRPLIB instance"):
+        read_vrplib(tmp_path / "garbage.vrp")
     for path, options, message in cases:
         with pytest.raises(ScenarioError, match=message):
             read_vrplib(path, **options)
