@@ -16,6 +16,7 @@ seed's vehicles (or UAVs) and the range of their distance (or cost) per setting
 from __future__ import annotations
 
 import argparse
+import ast
 import time
 
 import jaxga  # first: it sets up the host devices before JAX starts
@@ -38,8 +39,14 @@ def search_config(setting: str) -> jaxga.SearchConfig:
         return jaxga.SearchConfig()
     fields = {}
     for item in setting.split(","):
-        name, _, value = item.partition("=")
-        fields[name] = None if value == "None" else eval(value, {})  # noqa: S307 (CLI literal)
+        name, sign, value = item.partition("=")
+        try:
+            fields[name] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            raise SystemExit(f"--settings: {item!r}: expected field=value, the value a Python "
+                             "literal") from None
+        if not sign:
+            raise SystemExit(f"--settings: {item!r}: expected field=value")
     return jaxga.SearchConfig(**fields)
 
 

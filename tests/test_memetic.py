@@ -10,7 +10,7 @@ import pytest
 
 from jaxga.cli import main
 from jaxga.errors import JaxgaError
-from jaxga.request import MEMETIC_PATIENCE, default_patience
+from jaxga.request import MEMETIC_PATIENCE, arguments_of, default_patience
 from jaxga.search.config import SearchConfig
 from jaxga.solve import solve
 
@@ -35,6 +35,12 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     np.testing.assert_array_equal(memetic.best_history[..., -1], memetic.fitness)
     assert memetic.request["search"] == {**SMALL.__dict__}
     assert memetic.request["population"] == SMALL.population
+    # A record from before a field of the search existed replays the search of its day.
+    older = {**memetic.request, "search": {k: v for k, v in memetic.request["search"].items()
+                                           if k not in ("eject", "rounds", "eject_moves")}}
+    replayed = arguments_of(older)["search"]
+    assert (replayed.eject, replayed.rounds, replayed.eject_moves) == (False, 2, None)
+    assert arguments_of(memetic.request)["search"] == SMALL
     # memetic stops on a stall by default; the paper's variants run all their generations.
     assert memetic.request["patience"] == MEMETIC_PATIENCE
     assert default_patience("memetic", 3) == 3 and default_patience("hybrid", None) is None

@@ -19,9 +19,9 @@ class SearchConfig:
             batch keeps the vector units busy).
         neighbours: granular neighbours per point (HGS's Gamma): the moves relate a point only
             to its nearest ones in space and time (:mod:`jaxga.search.neighbours`).
-        max_moves: moves applied per education, at most.
-        eject_moves: moves applied at most by the search after an ejection (None:
-            ``max_moves``): that search mostly repairs the windows and batteries the
+        max_moves: moves one local search applies at most (an education runs up to three).
+        eject_moves: moves applied at most by the search after an ejection (None, or more
+            than ``max_moves``: ``max_moves``): that search mostly repairs the windows and batteries the
             ejection broke, and where no plan of the smaller fleet is near, it runs to its
             cap, the dearest part of a generation on large instances.
         rounds: moves a local search iteration applies at most, each on routes the others
@@ -113,7 +113,8 @@ class SearchConfig:
 
     def eject_cap(self) -> int:
         """Moves the search after an ejection applies at most."""
-        return self.max_moves if self.eject_moves is None else self.eject_moves
+        return self.max_moves if self.eject_moves is None else min(self.eject_moves,
+                                                                   self.max_moves)
 
     def wide_for(self, policy: str) -> int | None:
         """How deep into each kind's ranking the local search looks under ``policy``."""

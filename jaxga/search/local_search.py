@@ -217,7 +217,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
                  max_routes: int | jax.Array, max_moves: int | jax.Array,
                  screen: int | None = None,
                  wide: int | None = None, active: bool | jax.Array = True,
-                 rounds: int = 1) -> Educated:
+                 rounds: int = 2) -> Educated:
     """Improve ``routes`` (R, L) by best-improvement moves until none improves.
 
     With ``screen`` set, each iteration prices ``screen`` moves per kind, chosen by estimate;

@@ -20,31 +20,29 @@ MAX_ROUTES, SLOTS = 4, 12
 
 
 @functools.cache
-def _educate(policy, rounds=2):
+def _educate(policy):
     def one(tour, inst):
         split = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS)
         routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
         return routes, local_search(routes, inst, neighbours(inst, 6), policy, MAX_ROUTES, 40,
-                                    screen=4, wide=None if policy == "wait" else 16,
-                                    rounds=rounds)
+                                    screen=4, wide=None if policy == "wait" else 16)
 
     return jax.jit(jax.vmap(one, in_axes=(0, None)))
 
 
-@pytest.mark.parametrize("policy, rounds", [("wait", 2), ("flexible", 2), ("wait", 5)])
-def test_local_search_is_exact_and_never_worse(scenarios, policy, rounds):
+@pytest.mark.parametrize("policy", ["wait", "flexible"])
+def test_local_search_is_exact_and_never_worse(scenarios, policy):
     """From split random tours (screened search; under flexible with the deep sweep), the
     educated solution's reported cost equals the oracle's cost of its routes, is never above
     the oracle's cost of the input, uses at most max_routes routes of at most L points, and
-    covers every point once; also where an iteration applies up to 5 moves on different
-    routes."""
+    covers every point once."""
     rng = np.random.default_rng(4)
     improved = 0
     for name in ("factory20-open", "factory20"):
         scenario = scenarios[name]
         for distances, params in problems(scenario, rng, 2):
             tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
-            start, out = jax.tree.map(np.asarray, _educate(policy, rounds)(
+            start, out = jax.tree.map(np.asarray, _educate(policy)(
                 tours, make_instance(distances, params)))
             for before, after, cost in zip(start, out.routes, out.cost):
                 assert sorted(x for x in after.ravel() if x) == list(range(1, 21))
@@ -58,13 +56,13 @@ def test_local_search_is_exact_and_never_worse(scenarios, policy, rounds):
 
 
 def _problem(scenario, seed: int, count: int):
-    """A random problem of ``scenario`` (its instance, 6 granular neighbours) and ``count``
-    random tours of its 20 points."""
+    """A random problem of ``scenario`` (float64 distances and parameters, its instance, 6
+    granular neighbours) and ``count`` random tours of its 20 points."""
     rng = np.random.default_rng(seed)
     distances, params = problems(scenario, rng, 1)[0]
     inst = make_instance(distances, params)
     tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(count)]), jnp.int32)
-    return inst, neighbours(inst, 6), tours
+    return (distances, params), inst, neighbours(inst, 6), tours
 
 
 def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
@@ -76,7 +74,7 @@ def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
     from jaxga.search.timing import route_costs, solution_cost
 
     policy = "flexible"
-    inst, near, tours = _problem(scenarios["factory20-open"], 11, 8)
+    _, inst, near, tours = _problem(scenarios["factory20-open"], 11, 8)
     _, out = _educate(policy)(tours, inst)
 
     @jax.jit
@@ -92,19 +90,28 @@ def test_the_search_stops_local_optimal_among_the_wide_candidates(scenarios):
         assert float(best_gain(jnp.asarray(routes))) <= EPSILON
 
 
-def test_a_traced_move_cap_stops_the_search_as_a_static_one(scenarios):
-    """The move cap may be traced (the engine caps the search after an ejection apart): a
-    cap of 3 given as an array applies at most 3 moves and returns the routes of the static
-    cap, and from random tours the search needs more than 3 (so the cap binds)."""
-    inst, near, tours = _problem(scenarios["factory20-open"], 5, 4)
+def test_many_moves_per_iteration_stay_exact_and_within_a_traced_cap(scenarios):
+    """With up to 8 moves on different routes per iteration and the move cap traced (the
+    engine caps the search after an ejection apart): a cap of 3 applies at most 3 moves, a
+    cap of 40 more than 3 from random tours (so 3 binds), and every result costs what the
+    oracle says and covers every point once within max_routes routes."""
+    scenario = scenarios["factory20-open"]
+    (distances, params), inst, near, tours = _problem(scenario, 5, 8)
 
-    def search(tour, cap):
-        split = split_optimal(tour, inst, "wait", MAX_ROUTES, max_points=SLOTS)
-        routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
-        return local_search(routes, inst, near, "wait", MAX_ROUTES, cap, screen=4)
+    @jax.jit
+    def search(tours, cap):
+        def one(tour):
+            split = split_optimal(tour, inst, "wait", MAX_ROUTES, max_points=SLOTS)
+            routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
+            return local_search(routes, inst, near, "wait", MAX_ROUTES, cap, screen=4,
+                                rounds=8)
+        return jax.vmap(one)(tours)
 
-    traced = jax.jit(jax.vmap(search, in_axes=(0, None)))(tours, jnp.int32(3))
-    static = jax.jit(jax.vmap(lambda t: search(t, 3)))(tours)
-    free = jax.jit(jax.vmap(lambda t: search(t, 40)))(tours)
-    assert (np.asarray(traced.moves) <= 3).all() and (np.asarray(free.moves) > 3).all()
-    np.testing.assert_array_equal(traced.routes, static.routes)
+    for cap in (3, 40):
+        out = jax.tree.map(np.asarray, search(tours, jnp.int32(cap)))
+        assert (out.moves <= 3).all() if cap == 3 else (out.moves > 3).all()
+        for routes, cost in zip(out.routes, out.cost):
+            assert sorted(x for x in routes.ravel() if x) == list(range(1, 21))
+            assert len(rows_of(routes)) <= MAX_ROUTES
+            reference = oracle(distances, params, rows_of(routes), "wait", scenario.node_ids)
+            assert cost == pytest.approx(reference, rel=3e-5, abs=1e-3)
