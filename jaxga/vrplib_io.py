@@ -13,9 +13,9 @@ per unit of distance and a fixed cost per vehicle that makes the objective hiera
   best known values count whole distances); ``FLOOR_2D``, ``CEIL_2D`` and ``EXACT_2D``
   (thousandths) as TSPLIB defines them;
 - a CVRP file (no ``TIME_WINDOW_SECTION``) gets windows that never bind: every customer
-  from 0 to a horizon in which any route fits (the sum of the round trips and the services),
-  the depot to twice it;
-- one depot (``DEPOT_SECTION``), which becomes node 0; the customers are numbered 1..n in
+  from 0 to a horizon in which any route fits (the longest leg into each node and every
+  service, summed), the depot to twice it; demands need a ``CAPACITY``;
+- one depot (``DEPOT_SECTION``; without one, node 1), which becomes node 0; the customers are numbered 1..n in
   file order (for a file whose depot comes first, the node number less one, as CVRPLIB's
   solution files number them);
 - the hierarchical fixed cost bounds any plan's distance for any matrix: the longest leg
@@ -68,7 +68,10 @@ def read_vrplib(path: str | Path, *, distances: str = "exact", objective: str = 
         raise ScenarioError(f"{source}: cannot be read: {exc.strerror or exc}") from None
     except (ValueError, IndexError, KeyError, TypeError, RuntimeError) as exc:
         raise ScenarioError(f"{source}: not a VRPLIB instance the reader takes ({exc})") from None
-    size = int(_number(source, data, "dimension", 0))
+    size = _number(source, data, "dimension", 0)
+    if not float(size).is_integer() or size < 2:
+        raise ScenarioError(f"{source}: DIMENSION: expected a whole number >= 2 (got {size!r})")
+    size = int(size)
     kind = data.get("edge_weight_type")
     if distances == "round" and kind != "EUC_2D":
         raise ScenarioError(f"{source}: distances: 'round' is for EUC_2D coordinates "
@@ -79,27 +82,34 @@ def read_vrplib(path: str | Path, *, distances: str = "exact", objective: str = 
     demand = _section(source, data, "demand", size, order)
     service = _section(source, data, "service_time", size, order)
     if "time_window" in data:
-        windows = np.asarray(data["time_window"], dtype=np.float64)
-        if windows.shape != (size, 2):
-            raise ScenarioError(f"{source}: TIME_WINDOW_SECTION: expected {size} rows of "
-                                f"[ready, due] (got shape {windows.shape})")
-        windows = windows[order]
+        windows = _table(source, data, "time_window", (size, 2), "rows of [ready, due]")[order]
     else:
-        horizon = float(matrix[0, 1:].sum() + matrix[1:, 0].sum() + service.sum() + 1.0)
+        # Any route fits: it enters each customer once and the depot once, by legs no
+        # longer than the longest into each (the matrix need not keep the triangle
+        # inequality).
+        longest_in = matrix.max(axis=0)
+        horizon = float(longest_in.sum() + service.sum() + 1.0)
         windows = np.tile([0.0, horizon], (size, 1))
-        windows[0, 1] = 2.0 * horizon  # room to fly home after any customer
+        windows[0, 1] = 2.0 * horizon
     fleet = _fleet(source, data, vehicles, size - 1)
     capacity = _number(source, data, "capacity", None)
+    if capacity is None and demand[1:].any():
+        raise ScenarioError(f"{source}: CAPACITY: missing, and the customers have demands")
     coords = data.get("node_coord")
-    return field_scenario(
-        source, str(data.get("name", Path(source).stem)), matrix, windows=windows,
-        service=service[1:], load=demand[1:], fleet=fleet,
-        capacity=capacity,
-        positions=None if coords is None else np.asarray(coords, np.float64)[order, :2],
-        ids=np.arange(1, size), fixed=_fixed(matrix, fleet) if objective == "hierarchical"
-        else 0.0,
-    ).with_source(source, reader={"format": "vrplib", "distances": distances,
-                                  "objective": objective, "vehicles": vehicles})
+    if coords is not None:
+        coords = _table(source, data, "node_coord", (size, None), "rows of coordinates")
+    try:
+        scenario = field_scenario(
+            source, str(data.get("name", Path(source).stem)), matrix, windows=windows,
+            service=service[1:], load=demand[1:], fleet=fleet, capacity=capacity,
+            positions=None if coords is None else coords[order, :2], ids=np.arange(1, size),
+            fixed=_fixed(matrix, fleet) if objective == "hierarchical" else 0.0)
+    except ScenarioError as exc:
+        if str(exc).startswith(source):
+            raise
+        raise ScenarioError(f"{source}: {exc}") from None
+    return scenario.with_source(source, reader={"format": "vrplib", "distances": distances,
+                                                "objective": objective, "vehicles": vehicles})
 
 
 def _distances(source: str, data: dict, size: int, distances: str) -> np.ndarray:
@@ -110,7 +120,7 @@ def _distances(source: str, data: dict, size: int, distances: str) -> np.ndarray
     if "edge_weight" in data:
         matrix = np.asarray(data["edge_weight"], dtype=np.float64)
     elif kind in ROUNDED and "node_coord" in data:
-        xy = np.asarray(data["node_coord"], dtype=np.float64)[:, :2]
+        xy = _table(source, data, "node_coord", (size, None), "rows of coordinates")[:, :2]
         exact = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
         matrix = (ROUNDED[kind] if distances == "exact" else ROUNDED["round"])(exact)
     else:
@@ -121,6 +131,21 @@ def _distances(source: str, data: dict, size: int, distances: str) -> np.ndarray
         raise ScenarioError(f"{source}: expected finite distances between the DIMENSION {size} "
                             f"nodes (got shape {matrix.shape})")
     return matrix
+
+
+def _table(source: str, data: dict, key: str, shape: tuple, what: str) -> np.ndarray:
+    """A numeric section of ``shape`` (None: 2 or more columns), finite."""
+    try:
+        table = np.asarray(data[key], dtype=np.float64)
+    except (TypeError, ValueError):
+        table = np.zeros((0,))
+    rows, columns = shape
+    fits = (table.ndim == 2 and table.shape[0] == rows
+            and (table.shape[1] == columns if columns else table.shape[1] >= 2))
+    if not fits or not np.isfinite(table).all():
+        raise ScenarioError(f"{source}: {key.upper()}_SECTION: expected {rows} {what} of "
+                            "finite numbers")
+    return table
 
 
 def _depot_first(source: str, data: dict, size: int) -> np.ndarray:
@@ -163,7 +188,9 @@ def _number(source: str, data: dict, key: str, default: float | None) -> float |
 def _fixed(matrix: np.ndarray, fleet: int) -> float:
     """A fixed cost per vehicle above any plan's distance, for any matrix (rounded distances
     need not keep the triangle inequality): a plan enters each customer once and the depot
-    once per vehicle, each by a leg no longer than the longest into that node."""
+    once per vehicle, each by a leg no longer than the longest into that node. With the
+    default fleet of one vehicle per customer it is large: the engine's float32 cost then
+    resolves distance more coarsely (give ``vehicles``)."""
     longest_in = matrix.max(axis=0)
     return float(longest_in[1:].sum() + fleet * longest_in[0] + 1.0)
 

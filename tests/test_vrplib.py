@@ -55,6 +55,22 @@ def test_a_cvrp_file_reads_in_the_fields_conventions(tmp_path):
     assert read_vrplib(tmp_path / "toy.vrp", vehicles=2).fleet.size == 2
 
 
+def test_a_matrix_without_the_triangle_inequality_keeps_windows_and_fixed_cost(tmp_path):
+    """Explicit distances of 1 to the depot and 100 between customers: the route through
+    all three customers breaks no window nor battery, and the fixed cost exceeds its
+    distance."""
+    path = tmp_path / "far.vrp"
+    vrplib.write_instance(path, {
+        "NAME": "far", "TYPE": "CVRP", "DIMENSION": 4, "CAPACITY": 9,
+        "EDGE_WEIGHT_TYPE": "EXPLICIT", "EDGE_WEIGHT_FORMAT": "FULL_MATRIX",
+        "EDGE_WEIGHT_SECTION": np.array([[0, 1, 1, 1], [1, 0, 100, 100], [1, 100, 0, 100],
+                                         [1, 100, 100, 0]]),
+        "DEMAND_SECTION": np.array([0, 1, 1, 1]), "DEPOT_SECTION": np.array([1, -1])})
+    s = read_vrplib(path)
+    plan = jaxga.evaluate(s, [[1, 2, 3]], with_paths=False)
+    assert plan.feasible and plan.distance == 202.0 and s.costs.fixed > 202.0
+
+
 def test_a_depot_elsewhere_becomes_node_zero(tmp_path):
     """A depot given as node 3 comes first; the customers keep their file order."""
     s = read_vrplib(_write(tmp_path / "d3.vrp", DEPOT_SECTION=np.array([3, -1]),
@@ -66,7 +82,7 @@ def test_a_depot_elsewhere_becomes_node_zero(tmp_path):
 
 
 def test_a_solomon_instance_in_vrplib_reads_as_the_solomon_reader(tmp_path):
-    """C101 written in VRPLIB (as CVRPLIB ships Solomon's instances) gives the Solomon
+    """C101 written in VRPLIB (as the DIMACS challenge's VRPTW files are) gives the Solomon
     reader's distances, windows, services, loads, ids and fleet, so a plan's distance and
     feasibility agree."""
     rows = np.loadtxt(C101, skiprows=9)
@@ -101,7 +117,14 @@ def test_bad_files_and_options_are_refused_naming_them(tmp_path):
          "DEMAND: expected 5 finite values >= 0"),
         (_write(tmp_path / "cap.vrp", CAPACITY="lots"), {}, "CAPACITY: expected a number"),
         (_write(tmp_path / "fleet.vrp", VEHICLES="two"), {}, "vehicles: must be a whole number"),
+        (_write(tmp_path / "xy.vrp", NODE_COORD_SECTION=XY[:, :1]), {},
+         "NODE_COORD_SECTION: expected 5 rows of coordinates"),
+        (_write(tmp_path / "zero.vrp", CAPACITY=0), {}, "zero.vrp: .*capacity"),
     ]
+    no_capacity = tmp_path / "nocap.vrp"
+    no_capacity.write_text(toy.read_text().replace("CAPACITY: 10\n", ""))
+    with pytest.raises(ScenarioError, match="CAPACITY: missing, and the customers have demands"):
+        read_vrplib(no_capacity)
     (tmp_path / "garbage.vrp").write_text("not an instance\n")
     with pytest.raises(ScenarioError, match="not a VRPLIB instance"):
         read_vrplib(tmp_path / "garbage.vrp")
