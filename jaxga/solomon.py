@@ -103,7 +103,8 @@ def field_scenario(source: str, name: str, matrix: np.ndarray, *, windows: np.nd
 
     Raises:
         ScenarioError: a customer whose due date, service and way home pass the depot's due
-            date (the depot's window would be a constraint of its own).
+            date (the depot's window would be a constraint of its own), or a value the
+            scenario's checks refuse; each naming ``source``.
     """
     horizon = float(windows[0, 1])
     finish = windows[1:, 1] + service + matrix[1:, 0]
@@ -114,15 +115,18 @@ def field_scenario(source: str, name: str, matrix: np.ndarray, *, windows: np.nd
             f"{service[k]:g} + {matrix[k + 1, 0]:.2f} back to the depot passes the depot's due "
             f"date {horizon:g}: the depot's due date would be a constraint of its own, which the "
             "reader does not model (docs/solomon.md)")
-    return scenario_from_matrices(
-        matrix, windows=windows[1:], service=service, positions=positions, ids=ids,
-        load=load, policy="wait", name=name,
-        fleet={"size": fleet, "speed": 1.0, "cruise_limit": 2.0 * horizon,
-               "hover_limit": 2.0 * horizon,
-               **({} if capacity is None else {"capacity": capacity})},
-        costs={"fixed": fixed, "flight_per_m": 1.0, "hover_per_s": 0.0, "early_per_s": 0.0,
-               "late_per_s": 0.0},
-    )
+    try:
+        return scenario_from_matrices(
+            matrix, windows=windows[1:], service=service, positions=positions, ids=ids,
+            load=load, policy="wait", name=name,
+            fleet={"size": fleet, "speed": 1.0, "cruise_limit": 2.0 * horizon,
+                   "hover_limit": 2.0 * horizon,
+                   **({} if capacity is None else {"capacity": capacity})},
+            costs={"fixed": fixed, "flight_per_m": 1.0, "hover_per_s": 0.0, "early_per_s": 0.0,
+                   "late_per_s": 0.0},
+        )
+    except ScenarioError as exc:  # its messages name the function, not the file
+        raise ScenarioError(f"{source}: {exc}") from None
 
 
 def _parse(source: str) -> tuple[str, int, float, np.ndarray]:

@@ -15,9 +15,9 @@ per unit of distance and a fixed cost per vehicle that makes the objective hiera
 - a CVRP file (no ``TIME_WINDOW_SECTION``) gets windows that never bind: every customer
   from 0 to a horizon in which any route fits (the longest leg into each node and every
   service, summed), the depot to twice it; demands need a ``CAPACITY``;
-- one depot (``DEPOT_SECTION``; without one, node 1), which becomes node 0; the customers are numbered 1..n in
-  file order (for a file whose depot comes first, the node number less one, as CVRPLIB's
-  solution files number them);
+- one depot (``DEPOT_SECTION``; without one, node 1), which becomes node 0; the customers
+  are numbered 1..n in file order (for a file whose depot comes first, the node number less
+  one, as CVRPLIB's solution files number them);
 - the hierarchical fixed cost bounds any plan's distance for any matrix: the longest leg
   into each customer, plus the fleet times the longest leg into the depot, plus 1;
 - the fleet: ``vehicles`` when given, else the file's ``VEHICLES``, else one per customer.
@@ -76,7 +76,10 @@ def read_vrplib(path: str | Path, *, distances: str = "exact", objective: str = 
     if distances == "round" and kind != "EUC_2D":
         raise ScenarioError(f"{source}: distances: 'round' is for EUC_2D coordinates "
                             f"(EDGE_WEIGHT_TYPE is {kind!r})")
-    matrix = _distances(source, data, size, distances)
+    coords = None
+    if "node_coord" in data:
+        coords = _table(source, data, "node_coord", (size, None), "rows of coordinates")[:, :2]
+    matrix = _distances(source, data, size, distances, coords)
     order = _depot_first(source, data, size)
     matrix = matrix[np.ix_(order, order)]
     demand = _section(source, data, "demand", size, order)
@@ -95,39 +98,31 @@ def read_vrplib(path: str | Path, *, distances: str = "exact", objective: str = 
     capacity = _number(source, data, "capacity", None)
     if capacity is None and demand[1:].any():
         raise ScenarioError(f"{source}: CAPACITY: missing, and the customers have demands")
-    coords = data.get("node_coord")
-    if coords is not None:
-        coords = _table(source, data, "node_coord", (size, None), "rows of coordinates")
-    try:
-        scenario = field_scenario(
-            source, str(data.get("name", Path(source).stem)), matrix, windows=windows,
-            service=service[1:], load=demand[1:], fleet=fleet, capacity=capacity,
-            positions=None if coords is None else coords[order, :2], ids=np.arange(1, size),
-            fixed=_fixed(matrix, fleet) if objective == "hierarchical" else 0.0)
-    except ScenarioError as exc:
-        if str(exc).startswith(source):
-            raise
-        raise ScenarioError(f"{source}: {exc}") from None
+    scenario = field_scenario(
+        source, str(data.get("name", Path(source).stem)), matrix, windows=windows,
+        service=service[1:], load=demand[1:], fleet=fleet, capacity=capacity,
+        positions=None if coords is None else coords[order], ids=np.arange(1, size),
+        fixed=_fixed(matrix, fleet) if objective == "hierarchical" else 0.0)
     return scenario.with_source(source, reader={"format": "vrplib", "distances": distances,
                                                 "objective": objective, "vehicles": vehicles})
 
 
-def _distances(source: str, data: dict, size: int, distances: str) -> np.ndarray:
-    """(size, size) the explicit edge weights, or the coordinates' distances as the type says
-    (Euclidean by ``np.hypot``, exact to the last bit, which ``vrplib``'s expansion of the
-    square is not)."""
+def _distances(source: str, data: dict, size: int, distances: str,
+               coords: np.ndarray | None) -> np.ndarray:
+    """(size, size) the explicit edge weights, or the distances between ``coords`` (size, 2)
+    as the type says (Euclidean by ``np.hypot``, exact to the last bit, which ``vrplib``'s
+    expansion of the square is not)."""
     kind = data.get("edge_weight_type")
     if "edge_weight" in data:
         matrix = np.asarray(data["edge_weight"], dtype=np.float64)
-    elif kind in ROUNDED and "node_coord" in data:
-        xy = _table(source, data, "node_coord", (size, None), "rows of coordinates")[:, :2]
-        exact = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    elif kind in ROUNDED and coords is not None:
+        exact = np.hypot(*(coords[:, None, :] - coords[None, :, :]).transpose(2, 0, 1))
         matrix = (ROUNDED[kind] if distances == "exact" else ROUNDED["round"])(exact)
     else:
         raise ScenarioError(f"{source}: EDGE_WEIGHT_TYPE {kind!r}: expected an "
                             "EDGE_WEIGHT_SECTION or coordinates of type "
                             f"{', '.join(k for k in ROUNDED if k != 'round')}")
-    if matrix.shape != (size, size) or size < 2 or not np.isfinite(matrix).all():
+    if matrix.shape != (size, size) or not np.isfinite(matrix).all():
         raise ScenarioError(f"{source}: expected finite distances between the DIMENSION {size} "
                             f"nodes (got shape {matrix.shape})")
     return matrix

@@ -39,7 +39,8 @@ def test_a_cvrp_file_reads_in_the_fields_conventions(tmp_path):
     s = read_vrplib(_write(tmp_path / "toy.vrp"))
     assert (s.name, s.n, s.fleet.size, s.fleet.capacity, s.policy) == ("toy", 4, 4, 10.0, "wait")
     assert s.ids.tolist() == [1, 2, 3, 4] and s.load.tolist() == [4, 5, 3, 6]
-    np.testing.assert_array_equal(s.distances, np.hypot(*(XY[:, None] - XY[None]).transpose(2, 0, 1)))
+    np.testing.assert_array_equal(s.distances,
+                                  np.hypot(*(XY[:, None] - XY[None]).transpose(2, 0, 1)))
     rounded = read_vrplib(tmp_path / "toy.vrp", distances="round")
     np.testing.assert_array_equal(rounded.distances, np.floor(s.distances + 0.5))
     assert rounded.distances[1, 4] == 4.0  # 4.03...
@@ -48,7 +49,8 @@ def test_a_cvrp_file_reads_in_the_fields_conventions(tmp_path):
         for order in itertools.permutations(range(1, 5)):  # one route, or every point alone
             for routes in ([list(order)], [[k] for k in order]):
                 plan = jaxga.evaluate(scenario, routes, with_paths=False)
-                assert not any(v.kind == "window" for v in plan.violations)
+                # the single route carries 18 > 10: its capacity alone may break
+                assert {v.kind for v in plan.violations} <= {"capacity"}
                 worst = max(worst, plan.distance)
         assert scenario.costs.fixed > worst
     assert read_vrplib(tmp_path / "toy.vrp", objective="distance").costs.fixed == 0.0

@@ -21,9 +21,9 @@ class SearchConfig:
             to its nearest ones in space and time (:mod:`jaxga.search.neighbours`).
         max_moves: moves one local search applies at most (an education runs up to three).
         eject_moves: moves applied at most by the search after an ejection (None, or more
-            than ``max_moves``: ``max_moves``): that search mostly repairs the windows and batteries the
-            ejection broke, and where no plan of the smaller fleet is near, it runs to its
-            cap, the dearest part of a generation on large instances.
+            than ``max_moves``: ``max_moves``): that search mostly repairs the windows and
+            batteries the ejection broke, and where no plan of the smaller fleet is near, it
+            runs to its cap, the dearest part of a generation on large instances.
         rounds: moves a local search iteration applies at most, each on routes the others
             leave alone (each iteration prices the whole neighbourhood, so a solution of
             many routes reaches its local optimum in fewer of them).
