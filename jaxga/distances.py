@@ -37,6 +37,7 @@ from scipy.sparse.csgraph import dijkstra
 from .grid import Grid, altitude_blocked, cell_of, obstacle_table, occupancy
 from .output import write_npz
 from .smoothing import smoothed
+from .turns import sharp_turns
 from .validate import check_placement
 
 logger = logging.getLogger(__name__)
@@ -58,7 +59,9 @@ class FlightMap:
 
     Attributes:
         distances: (n + 1, n + 1) float64 metres; row/column 0 is the depot, then the points in
-            the scenario's order. Zero diagonal; symmetric on a grid.
+            the scenario's order. Zero diagonal; symmetric on a grid. With
+            ``grid.max_turn``, each leg's length plus its sharp turns' metres
+            (:mod:`jaxga.turns`).
         cells: (n + 1, 3) int grid cells of the depot and the points; None without a grid.
         resolution: metres per cell; None without a grid.
         path_cells: (P, 3) int16 (int32 on grids of 2**15 cells or more along an axis) turning
@@ -227,6 +230,9 @@ def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | No
     if grid.paths == "smooth":
         distances, path_cells, path_offsets = smoothed(blocked, path_cells, path_offsets,
                                                        grid.resolution)
+    if grid.max_turn is not None:
+        distances = distances + grid.turn_metres * sharp_turns(path_cells, path_offsets,
+                                                               grid.max_turn)
     return FlightMap(
         distances=distances,
         cells=cells,
@@ -296,8 +302,8 @@ def cache_dir() -> Path:
 
 def cache_key(grid: Grid, positions: np.ndarray) -> str:
     """Hash of everything that changes a flight map: the grid, its obstacles, the resolution,
-    the connectivity, the altitude limits and the kind of paths, and the cells of the nodes
-    (positions within one cell share a result)."""
+    the connectivity, the altitude limits, the kind of paths and their turn costs, and the
+    cells of the nodes (positions within one cell share a result)."""
     cells = [cell_of(grid, p) for p in positions]
     # An obstacle's kind blocks the same cells, so it does not count.
     obstacles = [{k: v for k, v in obstacle_table(ob).items() if k != "kind"}
@@ -305,6 +311,8 @@ def cache_key(grid: Grid, positions: np.ndarray) -> str:
     record = [CACHE_FORMAT, grid.shape, grid.resolution, grid.connectivity, obstacles, cells]
     if (grid.max_altitude, grid.min_altitude, grid.paths) != (None, None, "grid"):
         record.append([grid.max_altitude, grid.min_altitude, grid.paths])  # older keys kept
+    if grid.max_turn is not None:
+        record.append({"max_turn": grid.max_turn, "turn_metres": grid.turn_metres})
     return hashlib.sha256(json.dumps(record).encode()).hexdigest()[:40]
 
 

@@ -55,6 +55,8 @@ class Grid:
     whose centres lie between them, except that a UAV climbs and descends straight above the
     depot and each point (:func:`altitude_blocked`). ``paths``: ``grid`` (shortest paths of
     grid moves) or ``smooth`` (those paths shortened by line-of-sight shortcuts).
+    ``max_turn`` (degrees, None: none) and ``turn_metres``: each turn of a path sharper than
+    ``max_turn`` costs ``turn_metres`` metres of flight (:mod:`jaxga.turns`).
     """
 
     shape: tuple[int, int, int]
@@ -64,6 +66,8 @@ class Grid:
     max_altitude: float | None = None
     min_altitude: float | None = None
     paths: str = "grid"
+    max_turn: float | None = None
+    turn_metres: float | None = None
 
     @property
     def extent(self) -> tuple[float, float, float]:

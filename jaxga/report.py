@@ -37,6 +37,18 @@ def _cell(x: object) -> str:
     return str(x)
 
 
+def _flight_rules(g) -> list[str]:
+    """The grid's optional rules of flight, as short phrases (none when all are defaults)."""
+    rules = [] if g.paths == "grid" else [f"{g.paths} paths"]
+    if g.min_altitude is not None or g.max_altitude is not None:
+        low = "0" if g.min_altitude is None else f"{g.min_altitude:g}"
+        high = "top" if g.max_altitude is None else f"{g.max_altitude:g}"
+        rules.append(f"altitude {low}-{high} m")
+    if g.max_turn is not None:
+        rules.append(f"turns over {g.max_turn:g} deg cost {g.turn_metres:g} m")
+    return rules
+
+
 def scenario_summary(scenario) -> str:
     """The scenario's map, fleet, costs and points as text."""
     g, f, c = scenario.grid, scenario.fleet, scenario.costs
@@ -44,7 +56,8 @@ def scenario_summary(scenario) -> str:
         kinds = [ob.kind for ob in g.obstacles]
         where = (f"grid       {g.shape[0]} x {g.shape[1]} x {g.shape[2]} cells of "
                  f"{g.resolution:g} m, {g.connectivity}-connected; "
-                 f"{kinds.count('building')} building(s), {kinds.count('no_fly')} no-fly zone(s)")
+                 f"{kinds.count('building')} building(s), {kinds.count('no_fly')} no-fly zone(s)"
+                 + "".join(f"; {part}" for part in _flight_rules(g)))
     else:
         where = ("map        none: straight-line distances between the positions"
                  if scenario.metric == "euclidean" else "map        none: a given distance matrix")

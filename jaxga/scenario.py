@@ -148,6 +148,8 @@ class Scenario:
                 **{name: getattr(self.grid, name) for name in ("max_altitude", "min_altitude")
                    if getattr(self.grid, name) is not None},
                 **({"paths": self.grid.paths} if self.grid.paths != "grid" else {}),
+                **({} if self.grid.max_turn is None else {"max_turn": self.grid.max_turn,
+                                                          "turn_metres": self.grid.turn_metres}),
             }
         elif self.distances is None:
             document["grid"] = {"metric": "euclidean"}

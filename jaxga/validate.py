@@ -141,7 +141,7 @@ class DocumentChecks:
         """The ``[grid]`` table of a grid scenario."""
         g = self.table(value, "grid", required=("shape", "resolution"),
                        optional=("obstacles", "connectivity", "metric", "max_altitude",
-                                 "min_altitude", "paths"))
+                                 "min_altitude", "paths", "max_turn", "turn_metres"))
         shape = self.vector(g["shape"], "grid.shape", 3, integer=True, minimum=1)
         if math.prod(int(s) for s in shape) > MAX_CELLS:
             raise self.fail("grid.shape", f"at most {MAX_CELLS} cells in all", g["shape"])
@@ -160,7 +160,20 @@ class DocumentChecks:
                             f"{limits['max_altitude']:g}", g["min_altitude"])
         paths = self.choice(g.get("paths", "grid"), "grid.paths", PATHS)
         return Grid(tuple(int(s) for s in shape), resolution, obstacles, connectivity,
-                    paths=paths, **limits)
+                    paths=paths, **limits, **self.turns(g))
+
+    def turns(self, g: dict) -> dict:
+        """``grid.max_turn`` and ``grid.turn_metres``, given together or not at all."""
+        given = [name for name in ("max_turn", "turn_metres") if name in g]
+        if len(given) == 1:
+            other = "grid.turn_metres" if given == ["max_turn"] else "grid.max_turn"
+            raise self.fail(f"grid.{given[0]}", f"needs {other} too", g[given[0]])
+        if not given:
+            return {}
+        return {"max_turn": self.number(g["max_turn"], "grid.max_turn", positive=True,
+                                        maximum=180.0),
+                "turn_metres": self.number(g["turn_metres"], "grid.turn_metres", minimum=0.0,
+                                           maximum=MAX_LENGTH)}
 
     def fleet(self, value: Any) -> Fleet:
         """The ``[fleet]`` table."""

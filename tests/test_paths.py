@@ -9,10 +9,13 @@ import pytest
 
 import jaxga
 from jaxga.distances import compute_flight_map
-from jaxga.smoothing import line_of_sight
+from jaxga.distances import cache_key
 from jaxga.errors import ScenarioError
 from jaxga.grid import Box, Grid, altitude_blocked, occupancy
+from jaxga.report import scenario_summary
 from jaxga.scenario_io import scenario_from_document
+from jaxga.smoothing import line_of_sight
+from jaxga.turns import turn_angles
 
 
 def _free_path(fm, blocked, i, j) -> None:
@@ -96,6 +99,7 @@ def test_scenario_keys_are_validated_and_kept(tiny_document):
     scenario = scenario_from_document(tiny_document)
     assert (scenario.grid.max_altitude, scenario.grid.min_altitude, scenario.grid.paths) == (
         4.0, 1.0, "smooth")
+    assert "smooth paths; altitude 1-4 m" in scenario_summary(scenario)
     again = scenario_from_document(scenario.to_document())
     assert again.grid == scenario.grid
     for change, field in [({"paths": "curvy"}, "grid.paths"),
@@ -107,6 +111,45 @@ def test_scenario_keys_are_validated_and_kept(tiny_document):
     high = {**tiny_document, "grid": {**tiny_document["grid"], "max_altitude": 0.2}}
     with pytest.raises(ScenarioError, match="max_altitude"):
         scenario_from_document(high)
+
+
+def test_sharp_turns_cost_their_metres_on_each_leg():
+    """An L-shaped corridor (one cell wide) forces the smooth path from one end to the other
+    round its corner: one 90 degree turn, which costs ``turn_metres`` when ``max_turn`` is
+    below 90 and nothing at 90 or above; a straight leg costs nothing either way."""
+    blocked_rows = Box((1.0, 1.0, 0.0), (10.0, 10.0, 1.0))  # the corridor: x = 0 or y = 10
+    grid = Grid((11, 11, 1), 1.0, (blocked_rows,), paths="smooth")
+    nodes = np.array([[0.5, 0.5, 0.5], [10.5, 10.5, 0.5], [0.5, 10.5, 0.5]])
+    plain = compute_flight_map(grid, nodes)
+    np.testing.assert_allclose(turn_angles(plain.path(0, 1)), [90.0])
+    assert plain.distances[0, 1] == pytest.approx(20.0)
+    sharp_grid = dataclasses.replace(grid, max_turn=60.0, turn_metres=7.5)
+    sharp = compute_flight_map(sharp_grid, nodes)
+    blunt = compute_flight_map(dataclasses.replace(grid, max_turn=90.0, turn_metres=7.5), nodes)
+    assert sharp.distances[0, 1] == sharp.distances[1, 0] == pytest.approx(27.5)
+    np.testing.assert_array_equal(blunt.distances, plain.distances)
+    for fm in (sharp, blunt):  # the legs along one arm of the corridor are straight
+        assert fm.distances[0, 2] == fm.distances[1, 2] == pytest.approx(10.0)
+        np.testing.assert_array_equal(fm.path(0, 1), plain.path(0, 1))
+    keys = {cache_key(g, nodes) for g in (grid, sharp_grid,
+                                          dataclasses.replace(sharp_grid, turn_metres=1.0))}
+    assert len(keys) == 3
+
+
+def test_turn_keys_are_validated_and_kept(tiny_document):
+    tiny_document["grid"].update(max_turn=45.0, turn_metres=3.0)
+    scenario = scenario_from_document(tiny_document)
+    assert (scenario.grid.max_turn, scenario.grid.turn_metres) == (45.0, 3.0)
+    assert scenario_from_document(scenario.to_document()).grid == scenario.grid
+    assert "turns over 45 deg cost 3 m" in scenario_summary(scenario)
+    for change, field in [({"max_turn": 0.0}, "grid.max_turn"),
+                          ({"max_turn": 181.0}, "grid.max_turn"),
+                          ({"turn_metres": -1.0}, "grid.turn_metres"),
+                          ({"turn_metres": None}, "grid.max_turn: needs grid.turn_metres"),
+                          ({"max_turn": None}, "grid.turn_metres: needs grid.max_turn")]:
+        grid = {k: v for k, v in {**tiny_document["grid"], **change}.items() if v is not None}
+        with pytest.raises(ScenarioError, match=field):
+            scenario_from_document({**tiny_document, "grid": grid})
 
 
 def test_smooth_paths_shorten_factory20():
