@@ -1,0 +1,63 @@
+"""The move estimates of the screen against the exact prices."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxga.ga.instance import make_instance
+from jaxga.search import screen
+from jaxga.search.local_search import FAMILIES, _pairs
+from jaxga.search.moves import context, price
+from jaxga.search.neighbours import neighbours
+from jaxga.search.timing import route_costs
+
+from ..conftest import random_problem
+
+N, ROWS, SLOTS = 12, 5, 12
+
+
+def _open_windows(params):
+    """``params`` with windows and batteries that never bind and no window penalties, so that a
+    move between two routes changes only metres and fixed costs."""
+    far = np.full_like(params.window_start, 1e6)
+    zero = np.zeros_like(far)
+    return params.replace(window_start=zero, tolerance_start=zero, window_end=far,
+                          tolerance_end=far, early_per_s=np.float64(0.0),
+                          late_per_s=np.float64(0.0), cruise_limit=np.float64(1e7),
+                          hover_limit=np.float64(1e7), fleet=np.float64(ROWS))
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
+    """With windows, batteries and the capacity out of play, every estimate of a move between
+    two routes (relocate, swap, 2-opt*, 2-opt* with a swap; opening a route and emptying
+    one included) equals its exact gain: the metres and fixed costs it changes."""
+    rng = np.random.default_rng(seed)
+    distances, params, _ = random_problem(rng, N, capacity_share=1.0)
+    inst = make_instance(distances, _open_windows(params))
+    routes = np.zeros((ROWS, SLOTS), np.int32)
+    for row, part in enumerate(np.array_split(rng.permutation(N) + 1, ROWS - 1)):
+        routes[row, :len(part)] = part
+    routes = jnp.asarray(routes)
+    ctx = context(routes, N)
+    est = screen.Estimator(routes, ctx, screen.schedule(routes, ctx, inst, "wait"), inst, ROWS)
+    costs = route_costs(routes, inst, "wait")
+    near = neighbours(inst, 6)
+    compared = fleet_changes = 0
+    for family in FAMILIES:
+        for extra, to_depot in zip(family.variants, family.to_depot):
+            u, v = _pairs(near, to_depot, False)
+            rough = jax.vmap(lambda a, b: family.estimate(a, b, est, *extra))(u, v)
+            proposal = jax.vmap(lambda a, b: family.propose(a, b, ctx, *extra))(u, v)
+            exact = price(routes, costs, proposal, inst, "wait", ROWS)
+            rows = np.asarray(exact.rows)
+            between = (rows[:, 0] != rows[:, 1]) & np.isfinite(exact.gain) & np.isfinite(rough)
+            np.testing.assert_allclose(np.asarray(rough)[between],
+                                       np.asarray(exact.gain)[between],
+                                       rtol=1e-5, atol=1e-3)
+            compared += between.sum()
+            fleet_changes += (np.abs(np.asarray(exact.gain)[between]) > 50.0).sum()  # +-100 fixed
+    assert compared > 200 and fleet_changes > 5, (compared, fleet_changes)
