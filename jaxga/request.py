@@ -234,9 +234,10 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
         arguments = {name: values[name] for name in RECORDED}
         arguments["overrides"] = arguments.pop("params")
         if arguments["search"] is not None:
-            # A record made before route ejection existed ran without it, one made before
-            # iterations applied several moves applied two, without a cap after ejection.
-            arguments["search"] = SearchConfig(**{"eject": False, "rounds": 2,
+            # A record made before restarts existed ran without them, one made before route
+            # ejection existed ran without it, one made before iterations applied several
+            # moves applied two, without a cap after ejection.
+            arguments["search"] = SearchConfig(**{"restart": None, "eject": False, "rounds": 2,
                                                   "eject_moves": None, **arguments["search"]})
         arguments["ga_params"] = GAParams(**{k: np.asarray(v)
                                              for k, v in request["ga_params"].items()})

@@ -37,9 +37,11 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     assert memetic.request["population"] == SMALL.population
     # A record from before a field of the search existed replays the search of its day.
     older = {**memetic.request, "search": {k: v for k, v in memetic.request["search"].items()
-                                           if k not in ("eject", "rounds", "eject_moves")}}
+                                           if k not in ("restart", "eject", "rounds",
+                                                        "eject_moves")}}
     replayed = arguments_of(older)["search"]
-    assert (replayed.eject, replayed.rounds, replayed.eject_moves) == (False, 2, None)
+    assert (replayed.restart, replayed.eject, replayed.rounds, replayed.eject_moves) == (
+        None, False, 2, None)
     assert arguments_of(memetic.request)["search"] == SMALL
     # memetic stops on a stall by default; the paper's variants run all their generations.
     assert memetic.request["patience"] == MEMETIC_PATIENCE

@@ -50,7 +50,9 @@ class SearchConfig:
             towards it alone raises the cost.
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
-            optima that stalls has converged; None: never).
+            optima that stalls has converged; None: never). Below the default patience of
+            ``solve`` (10 generations without a better plan in any run), so that a run stuck
+            in a poor basin restarts before the batch stops.
         infeasible: infeasible individuals kept per run beside the ``population`` feasible
             ones (HGS's infeasible subpopulation; 0: none). With it, the education searches
             under a penalty of infeasibility that adapts per run, so that a child may cross
@@ -70,7 +72,7 @@ class SearchConfig:
     wide: int | None = None
     wide_flexible: int | None = 32
     eject: bool = True
-    restart: int | None = 10
+    restart: int | None = 5
     infeasible: int = 0
 
     def __post_init__(self):
