@@ -3,12 +3,16 @@ bound on the number of UAVs any feasible plan needs.
 
 The checks hold under every timing policy: a point served by a UAV of its own starts at the
 earliest when the UAV, taking off at 0, arrives (every policy may start it then or later, and
-may wait on the ground for free), and hovers only for its inspection.
+may wait on the ground for free), and hovers only for its inspection. Where a flight through
+other points can be shorter than the direct leg (smooth paths, the metres of sharp turns, a
+given matrix: the triangle inequality may fail), the checks read the shortest flight through
+any nodes instead (:func:`shortest_flights`), so that they still hold.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -32,6 +36,25 @@ class Finding:
         return f"{where}: {self.reason}"
 
 
+def shortest_flights(distances: np.ndarray) -> np.ndarray:
+    """(m, m) metres: the shortest flight between every two nodes, directly or through any
+    others (Floyd-Warshall over the matrix ``distances`` (m, m)), read-only. The matrix
+    itself where it obeys the triangle inequality (shortest paths on the grid, straight
+    lines), up to a rounding. Cached for the last few matrices (O(m^3): about 1 s for 1000
+    points)."""
+    d = np.ascontiguousarray(distances, dtype=np.float64)
+    return _closure(d.shape, d.tobytes())
+
+
+@functools.lru_cache(maxsize=4)
+def _closure(shape: tuple[int, int], data: bytes) -> np.ndarray:
+    d = np.frombuffer(data, dtype=np.float64).reshape(shape).copy()
+    for k in range(shape[0]):
+        np.minimum(d, d[:, k:k + 1] + d[k:k + 1, :], out=d)
+    d.setflags(write=False)
+    return d
+
+
 def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
     """Fewest UAVs any feasible plan can use: the largest of five bounds.
 
@@ -39,7 +62,8 @@ def fleet_lower_bound(params: Params, distances: np.ndarray) -> int:
       fleet, the inspections hover ``sum(A_i)`` seconds and every point is flown into at least
       along its shortest leg in.
     - Windows: two points conflict when one UAV can serve neither after the other (starting
-      the first as early as it may, the second's tolerance window has closed on arrival);
+      the first as early as it may, the second's tolerance window has closed on arrival, by
+      the shortest flights of :func:`shortest_flights`);
       points that conflict pairwise need a UAV each, so a clique of conflicts (found
       greedily) bounds the fleet.
     - Capacity: the loads summed, over one UAV's capacity.
@@ -129,7 +153,7 @@ def _workload_bound(params: Params, distances: np.ndarray) -> int:
 
 def _conflict_clique(params: Params, distances: np.ndarray) -> list[int]:
     """Point indices (0..n-1) that conflict pairwise in time (see :func:`fleet_lower_bound`)."""
-    d = np.asarray(distances, dtype=np.float64)
+    d = shortest_flights(distances)
     speed = float(params.speed)
     earliest = np.maximum(d[0, 1:] / speed, np.asarray(params.tolerance_start, np.float64))
     done = earliest + np.asarray(params.service, np.float64)
@@ -145,13 +169,16 @@ def _conflict_clique(params: Params, distances: np.ndarray) -> list[int]:
 
 
 def point_findings(params: Params, distances: np.ndarray, ids) -> list[Finding]:
-    """The points that even a UAV of their own cannot serve, each with the reason.
+    """The points that no UAV can serve, each with the reason: it cannot arrive within the
+    tolerance window, nor fly there and back on a battery (by the shortest flights of
+    :func:`shortest_flights`, which are the direct legs where the triangle inequality holds),
+    nor carry the load.
 
     Args:
         params: one run's parameters. distances: (n + 1, n + 1) metres, the depot first.
         ids: the points' ids, in order.
     """
-    d = np.asarray(distances, dtype=np.float64)
+    d = shortest_flights(distances)
     p = {k: np.asarray(v, dtype=np.float64) for k, v in dataclasses.asdict(params).items()}
     arrival = d[0, 1:] / p["speed"]
     battery = ((d[0, 1:] + d[1:, 0]) / p["speed"] / p["cruise_limit"]
@@ -164,7 +191,7 @@ def point_findings(params: Params, distances: np.ndarray, ids) -> list[Finding]:
                 f"earliest arrival at {arrival[k]:.1f} s ({d[0, k + 1]:.1f} m from the depot)")))
         if battery[k] > 1 + BATTERY_TOL:
             findings.append(Finding(int(point), (
-                f"the round trip to it alone uses {100 * battery[k]:.0f} % of a battery "
+                f"the shortest round trip to it uses {100 * battery[k]:.0f} % of a battery "
                 f"({d[0, k + 1] + d[k + 1, 0]:.1f} m of flight, {p['service'][k]:g} s of "
                 "inspection)")))
         if p["load"][k] > p["capacity"] * (1 + BATTERY_TOL):

@@ -12,8 +12,10 @@ every node but the last (node ``i``'s tree gives its paths to all ``j > i``; the
 symmetric). Each distance is then recounted from its path's steps (axis, face- and
 space-diagonal), so it is exact, symmetric and independent of the order of the steps; the 3D
 octile distance remains the closed form on an open grid. Of the equally short paths between two
-nodes, the tree keeps the first one the search settles. The searches cover only
-:func:`search_box`, the part of the grid that can matter (not the empty sky above the roofs).
+nodes, the tree keeps the first one the search settles, so the turns a path makes (and the
+metres of sharp turns, :mod:`jaxga.turns`) may depend on the order of the nodes, which fixes
+which of two nodes roots the search. The searches cover only :func:`search_box`, the part of
+the grid that can matter (not the empty sky above the roofs).
 
 This runs once per scenario on the CPU (NumPy and SciPy); the result is cached on disk, keyed
 by everything that changes it, so a second run loads it instantly.

@@ -13,6 +13,8 @@ import dataclasses
 import numpy as np
 from scipy import ndimage
 
+from .errors import ScenarioError
+
 
 @dataclasses.dataclass(frozen=True)
 class Box:
@@ -68,6 +70,11 @@ class Grid:
     paths: str = "grid"
     max_turn: float | None = None
     turn_metres: float | None = None
+
+    def __post_init__(self):
+        if (self.max_turn is None) != (self.turn_metres is None):
+            raise ScenarioError("grid: max_turn and turn_metres go together (got max_turn="
+                                f"{self.max_turn!r}, turn_metres={self.turn_metres!r})")
 
     @property
     def extent(self) -> tuple[float, float, float]:

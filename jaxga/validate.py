@@ -170,8 +170,10 @@ class DocumentChecks:
             raise self.fail(f"grid.{given[0]}", f"needs {other} too", g[given[0]])
         if not given:
             return {}
-        return {"max_turn": self.number(g["max_turn"], "grid.max_turn", positive=True,
-                                        maximum=180.0),
+        max_turn = self.number(g["max_turn"], "grid.max_turn", minimum=0.0)
+        if max_turn >= 180.0:  # no turn is sharper than 180 degrees
+            raise self.fail("grid.max_turn", "must be below 180 (degrees)", g["max_turn"])
+        return {"max_turn": max_turn,
                 "turn_metres": self.number(g["turn_metres"], "grid.turn_metres", minimum=0.0,
                                            maximum=MAX_LENGTH)}
 

@@ -95,6 +95,23 @@ def test_the_fleet_bound_holds_for_every_feasible_plan():
     assert feasible >= 4 and impossible >= 2, (feasible, impossible)
 
 
+def test_a_point_reached_sooner_through_another_is_not_named():
+    """Where the direct leg to a point is longer than a flight through another point (the
+    metres of sharp turns, a given matrix), the checks read the shorter flight: point 2 lies
+    100 m from the depot but 20 m away through point 1, so the route 0-1-2-0 serves it
+    before its window closes at 30 s, and neither it nor the fleet of one is reported."""
+    _, params, ids = random_problem(np.random.default_rng(0), 2, fleet=1)
+    distances = np.array([[0.0, 10.0, 100.0], [10.0, 0.0, 10.0], [100.0, 10.0, 0.0]])
+    f = lambda x: np.asarray(x, dtype=np.float64)  # noqa: E731
+    params = params.replace(speed=f(1.0), service=f([0.0, 0.0]), window_start=f([0.0, 0.0]),
+                            tolerance_start=f([0.0, 0.0]), window_end=f([50.0, 30.0]),
+                            tolerance_end=f([50.0, 30.0]), cruise_limit=f(1000.0),
+                            hover_limit=f(1000.0))
+    assert evaluate_indices(distances, params, [[1, 2]], policy="wait", ids=ids).feasible
+    assert diagnose(params, distances, ids[1:]) == []
+    assert fleet_lower_bound(params, distances) == 1
+
+
 def test_the_workload_bound_holds_and_binds():
     """Windows crowded into a short span: the workload bound (what the inspections due in a
     span need) is never above the fewest UAVs of a feasible plan, it binds (above 1) here,

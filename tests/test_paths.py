@@ -1,4 +1,4 @@
-"""Altitude limits and smoothed (any-angle) paths on the grid."""
+"""Altitude limits, smoothed (any-angle) paths and the cost of sharp turns on the grid."""
 
 from __future__ import annotations
 
@@ -8,14 +8,13 @@ import numpy as np
 import pytest
 
 import jaxga
-from jaxga.distances import compute_flight_map
-from jaxga.distances import cache_key
+from jaxga.distances import cache_key, compute_flight_map
 from jaxga.errors import ScenarioError
 from jaxga.grid import Box, Grid, altitude_blocked, occupancy
 from jaxga.report import scenario_summary
 from jaxga.scenario_io import scenario_from_document
 from jaxga.smoothing import line_of_sight
-from jaxga.turns import turn_angles
+from jaxga.turns import sharp_turns, turn_angles
 
 
 def _free_path(fm, blocked, i, j) -> None:
@@ -117,8 +116,8 @@ def test_sharp_turns_cost_their_metres_on_each_leg():
     """An L-shaped corridor (one cell wide) forces the smooth path from one end to the other
     round its corner: one 90 degree turn, which costs ``turn_metres`` when ``max_turn`` is
     below 90 and nothing at 90 or above; a straight leg costs nothing either way."""
-    blocked_rows = Box((1.0, 1.0, 0.0), (10.0, 10.0, 1.0))  # the corridor: x = 0 or y = 10
-    grid = Grid((11, 11, 1), 1.0, (blocked_rows,), paths="smooth")
+    inside = Box((1.0, 0.0, 0.0), (11.0, 10.0, 1.0))  # free: the column x = 0, the row y = 10
+    grid = Grid((11, 11, 1), 1.0, (inside,), paths="smooth")
     nodes = np.array([[0.5, 0.5, 0.5], [10.5, 10.5, 0.5], [0.5, 10.5, 0.5]])
     plain = compute_flight_map(grid, nodes)
     np.testing.assert_allclose(turn_angles(plain.path(0, 1)), [90.0])
@@ -134,16 +133,36 @@ def test_sharp_turns_cost_their_metres_on_each_leg():
     keys = {cache_key(g, nodes) for g in (grid, sharp_grid,
                                           dataclasses.replace(sharp_grid, turn_metres=1.0))}
     assert len(keys) == 3
+    with pytest.raises(ScenarioError, match="max_turn and turn_metres go together"):
+        dataclasses.replace(grid, max_turn=60.0)
+
+
+def test_a_turn_counts_only_when_sharper_than_max_turn():
+    """A grid path on an open grid turns by exactly 45 degrees (from a diagonal to an axis
+    step): at ``max_turn`` 45 it costs nothing, at 44.9 each such turn costs its metres."""
+    grid = Grid((12, 8, 1), 1.0)
+    nodes = np.array([[0.5, 0.5, 0.5], [9.5, 3.5, 0.5]])
+    plain = compute_flight_map(grid, nodes)
+    angles = turn_angles(plain.path(0, 1))
+    assert len(angles) >= 1 and np.allclose(angles, 45.0)
+    for max_turn, counted in [(45.0, 0), (44.9, len(angles))]:
+        fm = compute_flight_map(dataclasses.replace(grid, max_turn=max_turn, turn_metres=4.0),
+                                nodes)
+        assert fm.distances[0, 1] == pytest.approx(plain.distances[0, 1] + 4.0 * counted)
 
 
 def test_turn_keys_are_validated_and_kept(tiny_document):
+    """The turn keys round-trip through the document and show in the summary; a bad value, a
+    key without the other or a type that is not a number is an error naming the field."""
     tiny_document["grid"].update(max_turn=45.0, turn_metres=3.0)
     scenario = scenario_from_document(tiny_document)
     assert (scenario.grid.max_turn, scenario.grid.turn_metres) == (45.0, 3.0)
     assert scenario_from_document(scenario.to_document()).grid == scenario.grid
     assert "turns over 45 deg cost 3 m" in scenario_summary(scenario)
-    for change, field in [({"max_turn": 0.0}, "grid.max_turn"),
-                          ({"max_turn": 181.0}, "grid.max_turn"),
+    for change, field in [({"max_turn": -1.0}, "grid.max_turn"),
+                          ({"max_turn": 180.0}, "grid.max_turn: must be below 180"),
+                          ({"max_turn": True}, "grid.max_turn: expected a number"),
+                          ({"turn_metres": "2"}, "grid.turn_metres: expected a number"),
                           ({"turn_metres": -1.0}, "grid.turn_metres"),
                           ({"turn_metres": None}, "grid.max_turn: needs grid.turn_metres"),
                           ({"max_turn": None}, "grid.turn_metres: needs grid.max_turn")]:
@@ -154,13 +173,24 @@ def test_turn_keys_are_validated_and_kept(tiny_document):
 
 def test_smooth_paths_shorten_factory20():
     """On factory20, smoothed paths shorten the total over every pair and the distance of a
-    plan (docs/model.md gives the amounts)."""
+    plan, and with turns over 30 degrees at 2 m each they turn sharply far less often than
+    grid paths (docs/model.md quotes these amounts)."""
     scenario = jaxga.load_scenario("factory20")
     smooth = dataclasses.replace(scenario, grid=dataclasses.replace(scenario.grid,
                                                                     paths="smooth"))
-    plain = jaxga.flight_map(scenario).distances
-    shortened = jaxga.flight_map(smooth, use_cache=False).distances
-    assert (shortened <= plain + 1e-9).all() and shortened.sum() < plain.sum()
+    plain = jaxga.flight_map(scenario)
+    shortened = jaxga.flight_map(smooth, use_cache=False)
+    assert (shortened.distances <= plain.distances + 1e-9).all()
+    assert shortened.distances.sum() < plain.distances.sum()
     routes = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
-    assert (jaxga.evaluate(smooth, routes, flight_map=jaxga.flight_map(smooth)).distance
-            < jaxga.evaluate(scenario, routes).distance)
+
+    def flown(s, fm):
+        return jaxga.evaluate(s, routes, flight_map=fm).distance
+
+    assert flown(scenario, plain) == pytest.approx(719.85, abs=0.005)
+    assert flown(smooth, shortened) == pytest.approx(685.82, abs=0.005)
+    for s, fm, count, metres in [(scenario, plain, 854, 875.85), (smooth, shortened, 71, 693.82)]:
+        turns = sharp_turns(fm.path_cells, fm.path_offsets, 30.0)
+        assert turns.sum() // 2 == count
+        turned = dataclasses.replace(fm, distances=fm.distances + 2.0 * turns)
+        assert flown(s, turned) == pytest.approx(metres, abs=0.005)
