@@ -219,6 +219,19 @@ def identity(request: Mapping[str, Any], chunk: int) -> str:
                         "chunk": chunk if request["patience"] else None})
 
 
+def _search_of_its_day(search: dict) -> dict:
+    """The memetic options a record ``search`` lacks, as its search ran: a record made
+    before route ejection existed ran without it; one made before iterations applied several
+    moves applied two, without a cap after ejection; one made before restarts existed (they
+    came with the second move) ran without them and applied one move per iteration; one
+    made before ``wide_flexible`` existed looked as deep under every policy (``wide``)."""
+    day = {"eject": False, "rounds": 2, "eject_moves": None,
+           "wide_flexible": search.get("wide")}
+    if "restart" not in search:
+        day.update(restart=None, rounds=1)
+    return day
+
+
 def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
     """The :func:`jaxga.solve` keyword arguments of a request record (:func:`read_recorded`
     reads its scenario).
@@ -234,11 +247,8 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
         arguments = {name: values[name] for name in RECORDED}
         arguments["overrides"] = arguments.pop("params")
         if arguments["search"] is not None:
-            # A record made before restarts existed ran without them, one made before route
-            # ejection existed ran without it, one made before iterations applied several
-            # moves applied two, without a cap after ejection.
-            arguments["search"] = SearchConfig(**{"restart": None, "eject": False, "rounds": 2,
-                                                  "eject_moves": None, **arguments["search"]})
+            arguments["search"] = SearchConfig(**{**_search_of_its_day(arguments["search"]),
+                                                  **arguments["search"]})
         arguments["ga_params"] = GAParams(**{k: np.asarray(v)
                                              for k, v in request["ga_params"].items()})
         if request.get("initial"):

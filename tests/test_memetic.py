@@ -36,15 +36,18 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     assert memetic.request["search"] == {**SMALL.__dict__}
     assert memetic.request["population"] == SMALL.population
     # A record from before a field of the search existed replays the search of its day.
-    older = {**memetic.request, "search": {k: v for k, v in memetic.request["search"].items()
-                                           if k not in ("restart", "eject", "rounds",
-                                                        "eject_moves")}}
-    replayed = arguments_of(older)["search"]
-    assert (replayed.restart, replayed.eject, replayed.rounds, replayed.eject_moves) == (
-        None, False, 2, None)
+    def replay_without(*names):
+        search = {k: v for k, v in memetic.request["search"].items() if k not in names}
+        return arguments_of({**memetic.request, "search": search})["search"]
+
+    older = replay_without("eject", "rounds", "eject_moves")
+    assert (older.restart, older.eject, older.rounds, older.eject_moves) == (2, False, 2, None)
+    oldest = replay_without("restart", "eject", "rounds", "eject_moves", "wide_flexible")
+    assert (oldest.restart, oldest.rounds, oldest.wide_flexible) == (None, 1, SMALL.wide)
     assert arguments_of(memetic.request)["search"] == SMALL
     # memetic stops on a stall by default; the paper's variants run all their generations.
     assert memetic.request["patience"] == MEMETIC_PATIENCE
+    assert SearchConfig().restart < MEMETIC_PATIENCE  # a stalled run restarts before the stop
     assert default_patience("memetic", 3) == 3 and default_patience("hybrid", None) is None
 
 

@@ -46,18 +46,18 @@ def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
     est = screen.Estimator(routes, ctx, screen.schedule(routes, ctx, inst, "wait"), inst, ROWS)
     costs = route_costs(routes, inst, "wait")
     near = neighbours(inst, 6)
-    compared = fleet_changes = 0
+    compared = opened = emptied = 0
     for family in FAMILIES:
         for extra, to_depot in zip(family.variants, family.to_depot):
             u, v = _pairs(near, to_depot, False)
             rough = jax.vmap(lambda a, b: family.estimate(a, b, est, *extra))(u, v)
             proposal = jax.vmap(lambda a, b: family.propose(a, b, ctx, *extra))(u, v)
             exact = price(routes, costs, proposal, inst, "wait", ROWS)
-            rows = np.asarray(exact.rows)
-            between = (rows[:, 0] != rows[:, 1]) & np.isfinite(exact.gain) & np.isfinite(rough)
-            np.testing.assert_allclose(np.asarray(rough)[between],
-                                       np.asarray(exact.gain)[between],
-                                       rtol=1e-5, atol=1e-3)
+            rows, gain = np.asarray(exact.rows), np.asarray(exact.gain)
+            between = (rows[:, 0] != rows[:, 1]) & np.isfinite(gain)
+            np.testing.assert_allclose(np.asarray(rough)[between], gain[between],
+                                       rtol=1e-5, atol=1e-4)
             compared += between.sum()
-            fleet_changes += (np.abs(np.asarray(exact.gain)[between]) > 50.0).sum()  # +-100 fixed
-    assert compared > 200 and fleet_changes > 5, (compared, fleet_changes)
+            opened += (gain[between] < -50.0).sum()  # a UAV more: -100 yuan fixed
+            emptied += (gain[between] > 50.0).sum()
+    assert compared > 200 and opened > 5 and emptied > 5, (compared, opened, emptied)
