@@ -40,13 +40,13 @@ def shortest_flights(distances: np.ndarray) -> np.ndarray:
     """(m, m) metres: the shortest flight between every two nodes, directly or through any
     others (Floyd-Warshall over the matrix ``distances`` (m, m)), read-only. The matrix
     itself where it obeys the triangle inequality (shortest paths on the grid, straight
-    lines), up to a rounding. Cached for the last few matrices (O(m^3): about 1 s for 1000
+    lines), up to a rounding. Cached for the last two matrices (O(m^3): about 1 s for 1000
     points)."""
     d = np.ascontiguousarray(distances, dtype=np.float64)
     return _closure(d.shape, d.tobytes())
 
 
-@functools.lru_cache(maxsize=4)
+@functools.lru_cache(maxsize=2)
 def _closure(shape: tuple[int, int], data: bytes) -> np.ndarray:
     d = np.frombuffer(data, dtype=np.float64).reshape(shape).copy()
     for k in range(shape[0]):
