@@ -153,9 +153,6 @@ def _disjoint(routes, costs, priced: moves.Priced, inst: Instance, rounds: int, 
     ``max_routes`` routes, and no more than ``budget`` moves in all. Returns the routes,
     their costs and the number of moves applied."""
 
-    def total(c, r):
-        return total_cost(c, (lengths(r) > 0).sum(), inst)
-
     def one(carry, first):
         routes, costs, touched, count, going = carry
         gain = jnp.where(touched[priced.rows].any(axis=1), -jnp.inf, priced.gain)
@@ -163,7 +160,8 @@ def _disjoint(routes, costs, priced: moves.Priced, inst: Instance, rounds: int, 
         new_routes, new_costs = _apply(routes, costs, priced.rows[m], priced.routes[m],
                                        priced.costs[m])
         ok = going & (gain[m] > slack) & (count < budget) & (first | (
-            (total(new_costs, new_routes) < total(costs, routes) - slack)
+            (total_cost(new_costs, new_routes, inst)
+             < total_cost(costs, routes, inst) - slack)
             & ((lengths(new_routes) > 0).sum() <= max_routes)))
         keep = lambda a, b: jnp.where(ok, a, b)  # noqa: E731
         return (keep(new_routes, routes), keep(new_costs, costs),
@@ -193,8 +191,7 @@ def _step(carry, inst: Instance, near, policy: str, max_routes: int | jax.Array,
     priced = moves.price(routes, costs, candidates(routes, inst, near, policy, max_routes,
                                                    screen, depth, rank),
                          inst, policy, max_routes)
-    slack = EPSILON * jnp.maximum(jnp.abs(total_cost(costs, (lengths(routes) > 0).sum(),
-                                                     inst)), 1.0)
+    slack = EPSILON * jnp.maximum(jnp.abs(total_cost(costs, routes, inst)), 1.0)
     many_routes, many_costs, many = _disjoint(routes, costs, priced, inst, rounds, slack,
                                               max_routes, max_moves - applied)
     best = jnp.argmax(priced.gain)
@@ -247,8 +244,7 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
                                             jnp.where(active, 0, depth).astype(jnp.int32),
                                             _no_move(routes.shape[1])), routes))
     carry = jax.lax.while_loop(lambda c: (c.rank < depth) & (c.applied < max_moves), step, carry)
-    return Educated(carry.routes, total_cost(carry.costs, (lengths(carry.routes) > 0).sum(),
-                                             inst), carry.applied)
+    return Educated(carry.routes, total_cost(carry.costs, carry.routes, inst), carry.applied)
 
 
 class _Carry(NamedTuple):

@@ -135,12 +135,12 @@ def ordered_sum(values: jax.Array) -> jax.Array:
     return functools.reduce(jnp.add, [values[k] for k in range(values.shape[0])])
 
 
-def total_cost(costs: jax.Array, used: jax.Array, inst: Instance) -> jax.Array:
-    """Penalised cost of a solution from its route costs (R,) and its number of non-empty
-    routes: their sum (:func:`ordered_sum`) plus the fleet penalty."""
-    return ordered_sum(costs) + timing.fleet_penalty(used, inst)
+def total_cost(costs: jax.Array, routes: jax.Array, inst: Instance) -> jax.Array:
+    """Penalised cost of a solution (R, L) from its route costs (R,): their sum
+    (:func:`ordered_sum`) plus the fleet penalty of its non-empty routes."""
+    return ordered_sum(costs) + timing.fleet_penalty((lengths(routes) > 0).sum(), inst)
 
 
 def solution_cost(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
     """() penalised cost of a solution (R, L), as the oracle's ``penalised_cost``."""
-    return total_cost(route_costs(routes, inst, policy), (lengths(routes) > 0).sum(), inst)
+    return total_cost(route_costs(routes, inst, policy), routes, inst)
