@@ -224,6 +224,7 @@ def check_scenario(scenario, overrides=None, flight_map=None) -> list[Finding]:
     from .distances import flight_map as scenario_flight_map
     from .params import params_from_scenario, with_overrides
 
+    scenario.require_single_fleet("the feasibility checks")
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
     params = with_overrides(params_from_scenario(scenario), overrides or {})
     return diagnose(params, fm.distances, scenario.node_ids[1:])

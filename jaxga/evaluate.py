@@ -32,10 +32,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from .distances import flight_map as scenario_flight_map
-from .errors import RouteError
+from .errors import ParameterError, RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
 from .plan import Plan, Route, Violation, Visit, strip_depot
+from .scenario import TYPE_RATES
 
 # Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
 TIME_EPS = 1e-9
@@ -100,23 +101,35 @@ def _flexible_starts(offsets, s, e, S, E, early_per_s, late_per_s) -> np.ndarray
     return offsets + c
 
 
+@dataclasses.dataclass(frozen=True)
+class Vehicle:
+    """What flies a route: the matrix row of its centre (``depot``), the parameters of its
+    UAV type, and the names a plan shows (None where the scenario names neither)."""
+
+    depot: int
+    params: Params
+    centre: str | None = None
+    uav_type: str | None = None
+
+
 def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, policy: str,
-                   ids: np.ndarray) -> tuple[Route, list[Violation]]:
+                   ids: np.ndarray, depot: int = 0) -> tuple[Route, list[Violation]]:
     """Schedule one sortie.
 
     Args:
         nodes: matrix indices of the points in visiting order (1..n; the depot is implicit).
-        distances: (n + 1, n + 1) metres.
-        params: float parameters (:class:`Params`).
+        distances: (N, N) metres, N = n + 1 (more with several centres).
+        params: float parameters (:class:`Params`) of the UAV flying it.
         policy: ``"wait"``, ``"no_wait"`` or ``"flexible"``.
-        ids: (n + 1,) node ids, for the report.
+        ids: (N,) node ids, for the report.
+        depot: the matrix row of the centre it takes off from and returns to.
 
     Returns:
         The route and its violations (``route`` left unset on them).
     """
     p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
     pts = np.asarray(nodes, dtype=int) - 1
-    stops = np.concatenate([[0], np.asarray(nodes, dtype=int), [0]])
+    stops = np.concatenate([[depot], np.asarray(nodes, dtype=int), [depot]])
     legs = distances[stops[:-1], stops[1:]]
     travel = legs / p["speed"]
     s, e = p["window_start"][pts], p["window_end"][pts]
@@ -176,28 +189,36 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
 
 
 def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Sequence[int]], *,
-                     policy: str, ids: np.ndarray, flight_map=None) -> Plan:
+                     policy: str, ids: np.ndarray, flight_map=None,
+                     vehicles: Sequence[Vehicle] | None = None) -> Plan:
     """Evaluate routes given as matrix indices (1..n) of the points.
 
     Args:
-        distances: (n + 1, n + 1) metres.
+        distances: (N, N) metres, N = n + 1 (more with several centres).
         params: float parameters.
         routes: each route's point indices in visiting order; empty routes are dropped.
-        policy: ``"wait"`` or ``"no_wait"``.
-        ids: (n + 1,) node ids (0 first).
+        policy: ``"wait"``, ``"no_wait"`` or ``"flexible"``.
+        ids: (N,) node ids (0 first).
         flight_map: when given, each route carries its waypoints.
+        vehicles: what flies each route (one per route, empty ones included); default every
+            route from row 0 with ``params``. At most ``params.fleet`` routes in all; the
+            counts per centre and type are for the caller to check (:func:`evaluate` does).
     """
     p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
-    built, violations = [], []
-    for nodes in (r for r in routes if len(r)):
-        route, broken = schedule_route(nodes, distances, params, policy, ids)
+    fleet = vehicles or [Vehicle(0, params)] * len(routes)
+    built, violations, flown = [], [], []
+    for nodes, vehicle in ((r, v) for r, v in zip(routes, fleet, strict=True) if len(r)):
+        route, broken = schedule_route(nodes, distances, vehicle.params, policy, ids,
+                                       vehicle.depot)
+        route = dataclasses.replace(route, centre=vehicle.centre, uav_type=vehicle.uav_type)
         if flight_map is not None:
-            route = _with_path(route, nodes, flight_map)
+            route = _with_path(route, nodes, flight_map, vehicle.depot)
         violations += [_on_route(v, len(built)) for v in broken]
         built.append(route)
+        flown.append((nodes, vehicle))
 
     counts = Counter(i for r in routes for i in r)
-    for index in range(1, len(ids)):
+    for index in range(1, len(p["service"]) + 1):  # the points (rows past them: centres)
         if counts[index] == 0:
             violations.append(Violation("unvisited", 1.0, point=int(ids[index])))
         elif counts[index] > 1:
@@ -205,11 +226,19 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
     if len(built) > p["fleet"]:
         violations.append(Violation("fleet", float(len(built) - p["fleet"])))
 
-    served = sum(p["service"][np.asarray(r, dtype=int) - 1].sum() for r in routes if len(r))
+    fixed = flight = hover = 0.0
+    for name in dict.fromkeys(v.uav_type for _, v in flown):  # each type's rates, in order
+        group = [(nodes, v, r) for (nodes, v), r in zip(flown, built) if v.uav_type == name]
+        rates = {k: np.asarray(group[0][1].params[k], dtype=np.float64)
+                 for k in ("fixed", "flight_per_m", "hover_per_s")}
+        served = sum(p["service"][np.asarray(nodes, dtype=int) - 1].sum() for nodes, _, _ in group)
+        fixed += float(rates["fixed"] * len(group))
+        flight += float(rates["flight_per_m"] * sum(r.distance for _, _, r in group))
+        hover += float(rates["hover_per_s"] * served)
     costs = {
-        "fixed": float(p["fixed"] * len(built)),
-        "flight": float(p["flight_per_m"] * sum(r.distance for r in built)),
-        "hover": float(p["hover_per_s"] * served),
+        "fixed": fixed,
+        "flight": flight,
+        "hover": hover,
         "penalty": float(sum(v.penalty for r in built for v in r.schedule)),
     }
     return Plan(routes=tuple(built), costs=costs, violations=tuple(violations), policy=policy)
@@ -226,7 +255,8 @@ def penalised_cost(plan: Plan, distances: np.ndarray, params: Params) -> float:
 
 
 def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None = None,
-             policy: str | None = None, flight_map=None, with_paths: bool = True) -> Plan:
+             policy: str | None = None, flight_map=None, with_paths: bool = True,
+             vehicles: Sequence[tuple[str | None, str | None]] | None = None) -> Plan:
     """Evaluate a route set of a scenario, routes given by point id.
 
     Args:
@@ -237,9 +267,16 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
         policy: timing policy (default: the scenario's).
         flight_map: a precomputed :class:`jaxga.distances.FlightMap` (default: computed or cached).
         with_paths: attach the waypoints to each route.
+        vehicles: per route, the id of its centre and the name of its UAV type (a plan
+            document's ``centre`` and ``type``; :func:`jaxga.plan.vehicles_from_plan`); None,
+            or None in a pair, for the scenario's only centre or type. With several centres
+            or types, each route must name its own.
 
     Raises:
-        RouteError: a route names an unknown id or passes the depot in its middle.
+        RouteError: a route names an unknown id, centre or type, passes the depot in its
+            middle, or names no centre or type where the scenario has several.
+        ParameterError: ``params`` change a UAV type's number (speed, battery, capacity, a
+            rate of it) in a scenario of several types, which set them per type.
 
     Examples:
         >>> from jaxga import load_scenario
@@ -260,19 +297,106 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
                 )
         indices.append([index_of[pid] for pid in nodes])
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
-    return evaluate_indices(
-        fm.distances,
-        params if params is not None else params_from_scenario(scenario),
-        indices,
-        policy=policy or scenario.policy,
-        ids=scenario.node_ids,
-        flight_map=fm if with_paths else None,
-    )
+    params = params if params is not None else params_from_scenario(scenario)
+    fleet = route_vehicles(scenario, params, vehicles, len(routes))
+    plan = evaluate_indices(fm.distances, params, indices, policy=policy or scenario.policy,
+                            ids=scenario.node_ids, flight_map=fm if with_paths else None,
+                            vehicles=fleet if scenario.named else None)
+    if not scenario.mixed:
+        return plan
+    flown = [v for nodes, v in zip(indices, fleet) if nodes]
+    return dataclasses.replace(plan, violations=plan.violations
+                               + tuple(station_violations(scenario, flown, plan.routes)))
+
+
+def type_params(params: Params, scenario, uav_type: int) -> Params:
+    """The parameters of a UAV of the scenario's type ``uav_type`` (an index): its speed,
+    battery limits, capacity (None: the total load, which no route exceeds) and the rates it
+    sets (else ``[costs]``'s) over ``params``. ``params`` itself in a scenario of one type."""
+    if len(scenario.type_names) == 1:
+        return params
+    t, c = scenario.uav_types[uav_type], scenario.costs
+    capacity = max(float(np.sum(params.load)), 1.0) if t.capacity is None else t.capacity
+    values = {"speed": t.speed, "cruise_limit": t.cruise_limit, "hover_limit": t.hover_limit,
+              "capacity": capacity,
+              **{k: getattr(c, k) if getattr(t, k) is None else getattr(t, k)
+                 for k in TYPE_RATES}}
+    return params.replace(**{k: np.asarray(v, dtype=np.float64) for k, v in values.items()})
+
+
+def check_type_overrides(scenario, params: Params) -> None:
+    """Refuse ``params`` that change a number a UAV type sets, in a scenario of several types.
+
+    Raises:
+        ParameterError: naming the parameter and the types.
+    """
+    if len(scenario.type_names) == 1:
+        return
+    own = params_from_scenario(scenario)
+    for name in ("speed", "cruise_limit", "hover_limit", "capacity", *TYPE_RATES):
+        if not np.array_equal(np.asarray(getattr(params, name), dtype=np.float64),
+                              np.asarray(getattr(own, name), dtype=np.float64)):
+            raise ParameterError(
+                f"parameter {name!r}: the scenario's UAV types ({', '.join(scenario.type_names)})"
+                " set it each for itself; change it in [[fleet.types]]")
+
+
+def route_vehicles(scenario, params: Params, vehicles, count: int) -> list[Vehicle]:
+    """The :class:`Vehicle` of each of ``count`` routes from their (centre id, type name)
+    pairs (see :func:`evaluate`; the names ``depot`` and ``default`` where the scenario
+    names no centre or type)."""
+    check_type_overrides(scenario, params)
+    if vehicles is not None and len(vehicles) != count:
+        raise RouteError(f"vehicles: {len(vehicles)} (centre, type) pair(s) for {count} routes")
+    out = []
+    for r, (centre, uav_type) in enumerate(vehicles or [(None, None)] * count):
+        c = _named(scenario.centre_ids, centre, "centre", r)
+        t = _named(scenario.type_names, uav_type, "UAV type", r)
+        out.append(Vehicle(scenario.centre_node(c), type_params(params, scenario, t),
+                           scenario.centre_ids[c], scenario.type_names[t]))
+    return out
+
+
+def _named(names: tuple[str, ...], name: str | None, what: str, route: int) -> int:
+    """The index of ``name`` among ``names``; None is the only one."""
+    if name is None:
+        if len(names) == 1:
+            return 0
+        raise RouteError(f"routes: route {route + 1} names no {what}; the scenario has "
+                         f"{len(names)} ({', '.join(names)}), so each route names its own")
+    if name not in names:
+        raise RouteError(f"routes: route {route + 1} names {what} {name!r}, which the scenario "
+                         f"does not have ({', '.join(names)})")
+    return names.index(name)
+
+
+def station_violations(scenario, flown: Sequence[Vehicle], routes: Sequence[Route]
+                       ) -> list[Violation]:
+    """The violations of a plan's non-empty routes (``routes``, flown by ``flown``) against
+    where the UAVs stand: more routes of a type from a centre than stand there
+    (``stationed``, on the first route beyond), and points a route's type may not serve
+    (``type``)."""
+    out = []
+    counts = Counter((v.uav_type, v.centre) for v in flown)
+    for (uav_type, centre), used in counts.items():
+        t = scenario.type_names.index(uav_type)
+        stationed = (scenario.uav_types[t].count.get(centre, 0) if scenario.uav_types
+                     else scenario.fleet.size)
+        if used > stationed:
+            beyond = [r for r, v in enumerate(flown)
+                      if (v.uav_type, v.centre) == (uav_type, centre)][stationed]
+            out.append(Violation("stationed", float(used - stationed), route=beyond))
+    if scenario.point_types is not None:
+        allowed = dict(zip(scenario.ids.tolist(), scenario.point_types))
+        for r, (v, route) in enumerate(zip(flown, routes)):
+            out += [Violation("type", 1.0, point=visit.point, route=r) for visit in route.schedule
+                    if allowed[visit.point] is not None and v.uav_type not in allowed[visit.point]]
+    return out
 
 
 def _on_route(violation: Violation, route: int) -> Violation:
     return Violation(violation.kind, violation.amount, point=violation.point, route=route)
 
 
-def _with_path(route: Route, nodes: Sequence[int], flight_map) -> Route:
-    return dataclasses.replace(route, path=flight_map.route_path([0, *nodes, 0]))
+def _with_path(route: Route, nodes: Sequence[int], flight_map, depot: int) -> Route:
+    return dataclasses.replace(route, path=flight_map.route_path([depot, *nodes, depot]))

@@ -108,7 +108,7 @@ def legs(plan: Plan, route: int, scenario: Scenario, fm: FlightMap) -> list[Leg]
     take-off, or the end of the inspection before) to its arrival (the next arrival, or the
     landing), at constant speed along its waypoints."""
     r = plan.routes[route]
-    index = {int(pid): k for k, pid in enumerate(scenario.node_ids)}
+    index = {0: centre_row(scenario, r), **{int(pid): k + 1 for k, pid in enumerate(scenario.ids)}}
     visits = visits_of(r)
     out = []
     for a, b in zip(r.points[:-1], r.points[1:]):
@@ -127,6 +127,20 @@ def legs(plan: Plan, route: int, scenario: Scenario, fm: FlightMap) -> list[Leg]
     return out
 
 
+def centre_row(scenario: Scenario, route: Route) -> int:
+    """The matrix row of the centre ``route`` flies from (row 0 for a scenario that names no
+    centres)."""
+    if route.centre is None:
+        return 0
+    return scenario.centre_node(scenario.centre_ids.index(route.centre))
+
+
+def _vehicle(route: Route) -> dict:
+    """A route's ``type`` and ``depot`` as the formats write them: the names the scenario
+    gives, else ``default`` and 0."""
+    return {"type": route.uav_type or UAV_TYPE, "depot": 0 if route.centre is None else route.centre}
+
+
 def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
     """One row per waypoint of each UAV's path, in order: ``uav`` (1-based), ``type``,
     ``depot``, ``x``, ``y``, ``z`` (metres), ``t`` (seconds), ``event`` (takeoff, pass,
@@ -137,7 +151,7 @@ def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
         visits = visits_of(r)
 
         def row(xyz, t, event, point="", u=u):
-            return {"uav": u + 1, "type": UAV_TYPE, "depot": 0, "x": round(float(xyz[0]), 6),
+            return {"uav": u + 1, **_vehicle(plan.routes[u]), "x": round(float(xyz[0]), 6),
                     "y": round(float(xyz[1]), 6), "z": round(float(xyz[2]), 6),
                     "t": round(float(t), 6), "event": event, "point": point}
 
@@ -207,7 +221,7 @@ def geojson(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> di
         route_legs = legs(plan, u, scenario, fm)
         path = np.vstack([route_legs[0].waypoints] + [g.waypoints[1:] for g in route_legs[1:]])
         feature({"type": "LineString", "coordinates": [_position(origin, w) for w in path]},
-                kind="route", uav=u + 1, type=UAV_TYPE, depot=0, distance_m=r.distance,
+                kind="route", uav=u + 1, **_vehicle(r), distance_m=r.distance,
                 depart_s=r.depart, return_s=r.return_, battery=r.battery)
         visits = visits_of(r)
         for leg in route_legs:
@@ -217,8 +231,10 @@ def geojson(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> di
                         kind="inspection", uav=u + 1, point=v.point, arrival_s=v.arrival,
                         start_s=v.start, end_s=v.end, wait_s=v.wait, early_s=v.early,
                         late_s=v.late, penalty=v.penalty)
-    feature({"type": "Point", "coordinates": _position(origin, fm.path(0, 0)[0])},
-            kind="depot", depot=0)
+    for k, centre in enumerate(scenario.centre_ids):
+        row = scenario.centre_node(k)
+        feature({"type": "Point", "coordinates": _position(origin, fm.path(row, row)[0])},
+                kind="depot", depot=centre if scenario.centres else 0)
     for obstacle in (scenario.grid.obstacles if scenario.grid is not None else ()):
         low, high = _heights(obstacle)
         feature({"type": "Polygon", "coordinates": [_lon_lat(origin, _footprint(obstacle))]},

@@ -66,16 +66,22 @@ class Params:
 
 def params_from_scenario(scenario) -> Params:
     """The scenario's own parameters as float64 NumPy arrays. Without a capacity, the fleet's
-    ``capacity`` is the total load (at least 1), which no route exceeds."""
+    ``capacity`` is the total load (at least 1), which no route exceeds. With UAV types, the
+    fleet's numbers are those of the first type (:func:`jaxga.evaluate.type_params` gives
+    the others')."""
     f, c = scenario.fleet, scenario.costs
     load = scenario.loads
+    first = scenario.uav_types[0] if scenario.uav_types else None
+    def rate(name):  # the first UAV type's own rate, else [costs]'s
+        own = None if first is None else getattr(first, name)
+        return getattr(c, name) if own is None else own
     scalar = lambda x: np.asarray(x, dtype=np.float64)  # noqa: E731
     return Params(
         speed=scalar(f.speed),
         fleet=scalar(f.size),
-        fixed=scalar(c.fixed),
-        flight_per_m=scalar(c.flight_per_m),
-        hover_per_s=scalar(c.hover_per_s),
+        fixed=scalar(rate("fixed")),
+        flight_per_m=scalar(rate("flight_per_m")),
+        hover_per_s=scalar(rate("hover_per_s")),
         early_per_s=scalar(c.early_per_s),
         late_per_s=scalar(c.late_per_s),
         cruise_limit=scalar(f.cruise_limit),

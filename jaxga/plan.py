@@ -50,8 +50,11 @@ class Visit:
 class Violation:
     """A broken constraint. ``kind`` is one of ``early`` / ``late`` (start outside the tolerance
     window, ``amount`` seconds), ``battery`` (``amount``: fraction above a full battery),
-    ``capacity`` (``amount``: fraction of the capacity above it), ``fleet`` (``amount``: UAVs above the fleet size), ``unvisited`` and ``repeated`` (a point
-    not inspected, or inspected more than once)."""
+    ``capacity`` (``amount``: fraction of the capacity above it), ``fleet`` (``amount``: UAVs
+    above the fleet size), ``stationed`` (``amount``: routes of the route's type from its
+    centre beyond the UAVs stationed there; on the first of them), ``type`` (the route's UAV
+    type may not serve the point), ``unvisited`` and ``repeated`` (a point not inspected, or
+    inspected more than once)."""
 
     kind: str
     amount: float
@@ -72,6 +75,9 @@ class Violation:
             "battery": f"needs {100 * (1 + self.amount):.1f} % of a battery",
             "capacity": f"carries {100 * (1 + self.amount):.1f} % of a UAV's capacity",
             "fleet": f"{self.amount:g} more UAV(s) than the fleet has",
+            "stationed": f"{self.amount:g} more UAV(s) of its type than its centre has, "
+                         "from here on",
+            "type": "is not served by the route's UAV type",
             "unvisited": "is not inspected",
             "repeated": f"is inspected {self.amount + 1:g} times",
         }[self.kind]
@@ -93,6 +99,8 @@ class Route:
         schedule: the visits in order.
         path: A* waypoints depot to depot, metres, shape (k, 3); None when not computed.
         load: the points' loads summed, units of the fleet's capacity.
+        centre: the id of its security centre, where the scenario names them; else None.
+        uav_type: the name of its UAV type, where the scenario names them; else None.
     """
 
     points: tuple[int, ...]
@@ -105,6 +113,8 @@ class Route:
     schedule: tuple[Visit, ...]
     path: np.ndarray | None = None
     load: float = 0.0
+    centre: str | None = None
+    uav_type: str | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -158,6 +168,8 @@ class Plan:
             ],
             "routes": [
                 {
+                    **({} if r.centre is None else {"centre": r.centre}),
+                    **({} if r.uav_type is None else {"type": r.uav_type}),
                     "points": list(r.points),
                     "distance": r.distance,
                     "flight_s": r.flight_s,
@@ -191,25 +203,50 @@ def strip_depot(nodes, route: int) -> list[int]:
 
 
 def parse_routes(text: str) -> list[list[int]]:
-    """Routes from the command-line form ``"0-2-16-0;0-14-5-0"`` (depot ends optional).
-
-    Raises:
-        RouteError: a part is not a whole number, or the depot appears inside a route.
+    """The routes of the command-line form of :func:`parse_sorties`, as point ids without the
+    depot.
 
     Examples:
         >>> parse_routes("0-2-16-0; 14-5")
         [[2, 16], [14, 5]]
     """
-    routes = []
+    return parse_sorties(text)[0]
+
+
+def parse_sorties(text: str) -> tuple[list[list[int]], list[tuple[str | None, str | None]]]:
+    """Routes from the command-line form ``"0-2-16-0;0-14-5-0"`` (depot ends optional), each
+    optionally led by its centre and UAV type, ``"north/quad-s: 0-2-16-0"`` (either may be
+    left empty: ``"north/: ..."``).
+
+    Returns:
+        The routes as point ids without the depot, and each route's (centre, type), None
+        where not given.
+
+    Raises:
+        RouteError: a part is not a whole number, or the depot appears inside a route.
+
+    Examples:
+        >>> parse_sorties("0-2-16-0; 14-5")
+        ([[2, 16], [14, 5]], [(None, None), (None, None)])
+        >>> parse_sorties("north/quad-s: 2-16; south/: 5")[1]
+        [('north', 'quad-s'), ('south', None)]
+    """
+    routes, vehicles = [], []
     for k, part in enumerate(p.strip() for p in text.split(";")):
         if not part:
             continue
+        vehicle, _, ids = part.rpartition(":")
+        centre, slash, uav_type = vehicle.partition("/")
+        if vehicle and not slash:
+            raise RouteError(f"routes: route {k + 1} {part!r}: name its vehicle as "
+                             "CENTRE/TYPE: before the ids, e.g. north/quad-s: 0-2-16-0")
         try:
-            nodes = [int(x) for x in part.split("-")]
+            nodes = [int(x) for x in ids.split("-")]
         except ValueError:
             raise RouteError(f"routes: route {k + 1} {part!r} is not a list of ids like 0-2-16-0") from None
         routes.append(strip_depot(nodes, k + 1))
-    return routes
+        vehicles.append((centre.strip() or None, uav_type.strip() or None))
+    return routes, vehicles
 
 
 def routes_from_plan(document: Any, source: str = "the document") -> list[list[int]]:
@@ -238,6 +275,21 @@ def routes_from_plan(document: Any, source: str = "the document") -> list[list[i
             raise RouteError(f"{source}: route {k + 1} has no 'points' list of point ids")
         out.append(strip_depot(points, k + 1))
     return out
+
+
+def vehicles_from_plan(document: Any) -> list[tuple[str | None, str | None]]:
+    """Each route's ``(centre, type)`` in a plan document (see :func:`routes_from_plan`), None
+    where a route names none (a plan of a scenario without named centres or types).
+
+    Examples:
+        >>> vehicles_from_plan({"routes": [{"centre": "north", "type": "quad-s",
+        ...                                 "points": [0, 2, 0]}, {"points": [0, 5, 0]}]})
+        [('north', 'quad-s'), (None, None)]
+    """
+    routes_from_plan(document)  # the same checks of the document
+    plan = document.get("best", document)
+    return [tuple(r.get(key) if isinstance(r.get(key), str) else None
+                  for key in ("centre", "type")) for r in plan["routes"]]
 
 
 def read_document(path: str | Path) -> Any:

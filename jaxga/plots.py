@@ -16,6 +16,7 @@ from matplotlib.patches import Circle, Rectangle
 from .errors import ScenarioError
 from .grid import Box
 from .plan import Plan
+from .scenario import Centre
 
 COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b",
            "#e377c2", "#7f7f7f", "#bcbd22"]
@@ -34,6 +35,8 @@ def _save(fig: Figure, path: Path) -> Path:
 # Beyond these, a route map drops the per-UAV legend and the point labels (they would hide
 # the map; the plan's tables hold them).
 LEGEND_ROUTES = 12
+LINE_STYLES = ["-", "--", ":", "-."]  # the routes of one UAV type, told apart
+CENTRE_MARKERS = ["s", "^", "D", "p", "h", "v"]  # one per security centre
 LABELLED_POINTS = 50
 
 
@@ -64,7 +67,7 @@ def route_map(plan: Plan, scenario, path: str | Path) -> Path:
         x0, y0, x1, y1 = lo[0] - margin, lo[1] - margin, hi[0] + margin, hi[1] + margin
         z0, z1 = min(0.0, lo[-1]), max(hi[-1] + margin, 1.0)
         min_arrow = 0.04 * max(x1 - x0, y1 - y0)
-    _draw_routes(top, view, plan, min_arrow)
+    _draw_routes(top, view, plan, min_arrow, scenario.type_names)
     _draw_points(top, view, scenario)
 
     top.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x (m)", ylabel="y (m)", aspect="equal",
@@ -95,22 +98,38 @@ def _draw_obstacles(top, view, obstacles) -> None:
                           lw=0.8)
 
 
-def _draw_routes(top, view, plan: Plan, min_arrow: float) -> None:
-    """Each UAV's waypoints in its own colour, with an arrow on each leg longer than
-    ``min_arrow`` metres on the top view."""
-    for k, route in enumerate(plan.routes):
-        colour = COLOURS[k % len(COLOURS)]
+def _route_styles(plan: Plan, type_names: tuple[str, ...]) -> list[tuple[str, str]]:
+    """Each route's (colour, line style): its own colour; with several UAV types, its type's
+    colour, and a line style of its own among the routes of that type."""
+    if len(type_names) == 1:
+        return [(COLOURS[k % len(COLOURS)], "-") for k in range(plan.uavs)]
+    seen: dict[str, int] = {}
+    styles = []
+    for route in plan.routes:
+        rank = seen[route.uav_type] = seen.get(route.uav_type, -1) + 1
+        styles.append((COLOURS[type_names.index(route.uav_type) % len(COLOURS)],
+                       LINE_STYLES[rank % len(LINE_STYLES)]))
+    return styles
+
+
+def _draw_routes(top, view, plan: Plan, min_arrow: float, type_names: tuple[str, ...]) -> None:
+    """Each UAV's waypoints in its colour (:func:`_route_styles`), with an arrow on each leg
+    longer than ``min_arrow`` metres on the top view."""
+    for k, (route, (colour, style)) in enumerate(zip(plan.routes,
+                                                     _route_styles(plan, type_names))):
         waypoints = route.path if route.path is not None else np.zeros((0, 3))
-        label = (f"UAV {k + 1}: {route.distance:.0f} m, {100 * route.battery:.0f} % battery"
-                 if plan.uavs <= LEGEND_ROUTES else None)
-        top.plot(waypoints[:, 0], waypoints[:, 1], color=colour, lw=2, label=label)
+        vehicle = "" if route.centre is None else f" ({route.uav_type} from {route.centre})"
+        label = (f"UAV {k + 1}{vehicle}: {route.distance:.0f} m, "
+                 f"{100 * route.battery:.0f} % battery" if plan.uavs <= LEGEND_ROUTES else None)
+        top.plot(waypoints[:, 0], waypoints[:, 1], color=colour, lw=2, ls=style, label=label)
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             if np.hypot(*(b - a)[:2]) > min_arrow:
                 mid = (a + b) / 2
                 top.annotate("", xy=mid[:2] + (b - a)[:2] * 0.01, xytext=mid[:2],
                              arrowprops=dict(arrowstyle="->", color=colour, lw=1.5))
         if view is not None and waypoints.shape[1] == 3:
-            view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color=colour, lw=2)
+            view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color=colour, lw=2,
+                      ls=style)
 
 
 def _draw_points(top, view, scenario) -> None:
@@ -122,10 +141,15 @@ def _draw_points(top, view, scenario) -> None:
     for pid, (x, y) in zip(scenario.ids, pts[:, :2]) if labelled else ():
         top.annotate(str(pid), (x, y), xytext=(5, 5), textcoords="offset points", fontsize=9,
                      zorder=6)
-    top.scatter(*scenario.depot[:2], marker="s", s=120, c="black", zorder=6, label="depot")
+    centres = scenario.centres or [Centre("depot", scenario.depot)]
+    for k, centre in enumerate(centres):
+        marker = CENTRE_MARKERS[k % len(CENTRE_MARKERS)]
+        top.scatter(*centre.position[:2], marker=marker, s=140, c="black", zorder=6,
+                    label="depot" if not scenario.centres else f"centre {centre.id}")
+        if view is not None:
+            view.scatter(*centre.position, marker=marker, c="black", s=60)
     if view is not None:
         view.scatter(pts[:, 0], pts[:, 1], pts[:, 2], c="black", s=15)
-        view.scatter(*scenario.depot, marker="s", c="black", s=50)
 
 
 def _box_3d(ax, lo, hi, colour):

@@ -49,6 +49,17 @@ def _flight_rules(g) -> list[str]:
     return rules
 
 
+_RATE_UNITS = (("fixed", "yuan/UAV"), ("flight_per_m", "yuan/m"), ("hover_per_s", "yuan/s"))
+
+
+def _fleet_line(size: int, f, name: str | None = None) -> str:
+    """A fleet's or a UAV type's line of the summary."""
+    return (f"{'fleet' if name is None else 'type':<11}{'' if name is None else name + ': '}"
+            f"{size} UAVs at {f.speed:g} m/s; battery: {f.cruise_limit:g} s flight, "
+            f"{f.hover_limit:g} s hover" + ("" if f.capacity is None else
+                                            f"; capacity {f.capacity:g}"))
+
+
 def scenario_summary(scenario) -> str:
     """The scenario's map, fleet, costs and points as text."""
     g, f, c = scenario.grid, scenario.fleet, scenario.costs
@@ -63,34 +74,46 @@ def scenario_summary(scenario) -> str:
                  if scenario.metric == "euclidean" else "map        none: a given distance matrix")
     depot = "-" if scenario.depot is None else scenario.depot.tolist()
     positions = scenario.positions if scenario.positions is not None else [()] * scenario.n
+    centres = ([f"depot      {depot}"] if not scenario.centres else
+               [f"centre     {k.id}: {k.position.tolist()}" for k in scenario.centres])
+    fleets = ([_fleet_line(f.size, f)] if not scenario.uav_types else
+              [_fleet_line(t.size, t, t.name) + "; " + ", ".join(
+                  f"{n} at {k}" for k, n in t.count.items())
+               + "".join(f"; {getattr(t, r):g} {unit}" for r, unit in _RATE_UNITS
+                         if getattr(t, r) is not None)
+               for t in scenario.uav_types])
     lines = [
         f"scenario   {scenario.name}  ({scenario.source})",
         where,
-        f"depot      {depot}",
-        f"fleet      {f.size} UAVs at {f.speed:g} m/s; battery: {f.cruise_limit:g} s flight, "
-        f"{f.hover_limit:g} s hover" + ("" if f.capacity is None else f"; capacity {f.capacity:g}"),
+        *centres,
+        *fleets,
         f"costs      {c.fixed:g} yuan/UAV, {c.flight_per_m:g} yuan/m, {c.hover_per_s:g} yuan/s "
         f"inspecting; early {c.early_per_s:g} yuan/s, late {c.late_per_s:g} yuan/s",
         f"timing     policy {scenario.policy}",
         "",
     ]
     loaded = scenario.load is not None
+    typed = scenario.point_types or [None] * scenario.n
     rows = [
         [int(i), ", ".join(f"{x:g}" for x in p) or "-", f"[{w[0]:g}, {w[1]:g}]",
          f"[{t[0]:g}, {t[1]:g}]", float(a)] + ([float(q)] if loaded else [])
-        for i, p, w, t, a, q in zip(scenario.ids, positions, scenario.windows,
-                                    scenario.tolerances, scenario.service, scenario.loads)
+        + ([", ".join(k or ("any",))] if scenario.point_types else [])
+        for i, p, w, t, a, q, k in zip(scenario.ids, positions, scenario.windows,
+                                       scenario.tolerances, scenario.service, scenario.loads,
+                                       typed)
     ]
     table = format_table(["id", "position (m)", "window (s)", "tolerance (s)", "service (s)"]
-                         + (["load"] if loaded else []),
+                         + (["load"] if loaded else [])
+                         + (["types"] if scenario.point_types else []),
                          rows, title=f"{scenario.n} inspection points")
     return "\n".join(lines) + table
 
 
-def distance_table(ids: np.ndarray, distances: np.ndarray) -> str:
-    """The distance matrix (metres, one decimal) with node ids on both axes."""
-    rows = [[int(i)] + [f"{d:.1f}" for d in row] for i, row in zip(ids, distances)]
-    return format_table(["m"] + [str(int(i)) for i in ids], rows,
+def distance_table(labels: Sequence[object], distances: np.ndarray) -> str:
+    """The distance matrix (metres, one decimal) with the nodes' labels (their ids, a
+    centre's id) on both axes."""
+    rows = [[i] + [f"{d:.1f}" for d in row] for i, row in zip(labels, distances)]
+    return format_table(["m"] + [str(i) for i in labels], rows,
                         title="A* distances (m), depot = 0")
 
 
@@ -98,14 +121,17 @@ def plan_report(plan: Plan) -> str:
     """The plan's routes, per-UAV figures, schedule, cost split and violations as text."""
     out = []
     loaded = any(r.load > 0 for r in plan.routes)
+    named = any(r.centre is not None for r in plan.routes)
     route_rows = [
-        [k + 1, "-".join(map(str, r.points)), r.distance, r.depart, r.return_, r.flight_s,
-         r.hover_s, f"{100 * r.battery:.1f} %"] + ([r.load] if loaded else [])
+        [k + 1] + ([r.centre, r.uav_type] if named else [])
+        + ["-".join(map(str, r.points)), r.distance, r.depart, r.return_, r.flight_s,
+           r.hover_s, f"{100 * r.battery:.1f} %"] + ([r.load] if loaded else [])
         for k, r in enumerate(plan.routes)
     ]
     out.append(format_table(
-        ["uav", "route", "distance (m)", "depart (s)", "return (s)", "flight (s)", "hover (s)",
-         "battery"] + (["load"] if loaded else []), route_rows,
+        ["uav"] + (["centre", "type"] if named else [])
+        + ["route", "distance (m)", "depart (s)", "return (s)", "flight (s)", "hover (s)",
+           "battery"] + (["load"] if loaded else []), route_rows,
         title=f"{plan.uavs} UAV(s), policy {plan.policy}"))
     visit_rows = [
         [k + 1, v.point, v.arrival, v.start, v.wait, v.end,

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ScenarioError
 from .grid import Grid, obstacle_table
 
 
@@ -34,6 +35,41 @@ class Fleet:
     cruise_limit: float
     hover_limit: float
     capacity: float | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Centre:
+    """A security centre: UAVs take off there and return to it. ``id`` names it (a string),
+    ``position`` in metres, shape (d,)."""
+
+    id: str
+    position: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class UavType:
+    """A type of UAV: its speed (m/s), battery limits (seconds of flight and of hover), payload
+    capacity (None: no limit), cost rates (yuan; None: those of ``[costs]``) and how many of it
+    stand at each centre (``count``: centre id -> UAVs, centres without any left out)."""
+
+    name: str
+    speed: float
+    cruise_limit: float
+    hover_limit: float
+    count: dict[str, int]
+    capacity: float | None = None
+    fixed: float | None = None
+    flight_per_m: float | None = None
+    hover_per_s: float | None = None
+
+    @property
+    def size(self) -> int:
+        """UAVs of this type over all centres."""
+        return sum(self.count.values())
+
+
+TYPE_RATES = ("fixed", "flight_per_m", "hover_per_s")
+"""The cost rates a UAV type may set for itself (else ``[costs]``'s)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,6 +105,14 @@ class Scenario:
             None when the distances come from the grid or the positions.
         load: what each point's visit loads onto its UAV (units of ``fleet.capacity``), shape
             (n,); None when no point has a load.
+        centres: the security centres of a ``[[depots]]`` document, the first at ``depot``;
+            empty for a single ``[depot]``. Matrix rows: the first centre is row 0, the others
+            follow the points (:meth:`centre_node`).
+        uav_types: the UAV types of a ``[[fleet.types]]`` document; empty for the numbers of
+            ``[fleet]``. ``fleet`` then holds the first type's numbers and ``size`` the UAVs
+            of every type.
+        point_types: per point, the names of the types allowed to serve it (None: any), or
+            None when no point restricts them.
         source: where the scenario came from (a path or ``"<memory>"``), for messages.
         reader: how to read ``source`` again when it is not a scenario document (for
             example ``{"format": "solomon", ...}``, :func:`jaxga.read_solomon`'s options);
@@ -88,6 +132,9 @@ class Scenario:
     service: np.ndarray
     distances: np.ndarray | None = None
     load: np.ndarray | None = None
+    centres: tuple[Centre, ...] = ()
+    uav_types: tuple[UavType, ...] = ()
+    point_types: tuple[tuple[str, ...] | None, ...] | None = None
     source: str = "<memory>"
     reader: dict[str, Any] | None = None
 
@@ -102,20 +149,65 @@ class Scenario:
 
     @property
     def node_ids(self) -> np.ndarray:
-        """Ids of the distance matrix's rows: the depot 0, then the points in file order."""
-        return np.concatenate([[0], self.ids]).astype(int)
+        """Ids of the distance matrix's rows: the depot 0, then the points in file order, then
+        the other centres (0 each: a route's ends are id 0 whatever its centre)."""
+        return np.concatenate([[0], self.ids, np.zeros(len(self.centres[1:]))]).astype(int)
 
     @property
     def node_positions(self) -> np.ndarray | None:
-        """Positions of the depot and the points, metres, shape (n + 1, d); None without."""
+        """Positions of the matrix's rows (the depot, the points, the other centres), metres,
+        shape (n + number of centres, d); None without."""
         if self.depot is None:
             return None
-        return np.vstack([self.depot[None, :], self.positions])
+        return np.vstack([self.depot[None, :], self.positions,
+                          *[c.position[None, :] for c in self.centres[1:]]])
 
     @property
     def node_labels(self) -> list[str]:
-        """The depot and the points as messages name them: ``depot``, ``point 7``..."""
-        return ["depot"] + [f"point {int(i)}" for i in self.ids]
+        """The matrix's rows as messages name them: ``depot`` (``centre north`` for a named
+        one), ``point 7``..."""
+        centres = [f"centre {c.id}" for c in self.centres] or ["depot"]
+        return centres[:1] + [f"point {int(i)}" for i in self.ids] + centres[1:]
+
+    @property
+    def centre_ids(self) -> tuple[str, ...]:
+        """The centres' ids, ``("depot",)`` for a single ``[depot]``."""
+        return tuple(c.id for c in self.centres) or ("depot",)
+
+    @property
+    def type_names(self) -> tuple[str, ...]:
+        """The UAV types' names, ``("default",)`` for the numbers of ``[fleet]``."""
+        return tuple(t.name for t in self.uav_types) or ("default",)
+
+    @property
+    def mixed(self) -> bool:
+        """Whether the scenario has several centres or several UAV types."""
+        return len(self.centre_ids) > 1 or len(self.type_names) > 1
+
+    @property
+    def named(self) -> bool:
+        """Whether the scenario names its centres or types (``[[depots]]``,
+        ``[[fleet.types]]``), so that plans show them."""
+        return bool(self.centres or self.uav_types)
+
+    def centre_node(self, centre: int) -> int:
+        """The matrix row of the centre of index ``centre`` (0 for the first)."""
+        return 0 if centre == 0 else self.n + centre
+
+    def require_single_fleet(self, what: str) -> None:
+        """Refuse a scenario with several centres or UAV types for ``what`` (a stage that
+        models one of each), with a one-line error.
+
+        Raises:
+            ScenarioError: naming the scenario, its centres and types.
+        """
+        if self.mixed:
+            raise ScenarioError(
+                f"scenario {self.name!r} has {len(self.centre_ids)} centre(s) "
+                f"({', '.join(self.centre_ids)}) and {len(self.type_names)} UAV type(s) "
+                f"({', '.join(self.type_names)}): not yet supported by {what}, which takes "
+                "one centre and one type; jaxga evaluate and export take plans of it "
+                "(docs/scenarios.md)")
 
     @property
     def loads(self) -> np.ndarray:
@@ -155,13 +247,22 @@ class Scenario:
             document["grid"] = {"metric": "euclidean"}
         else:
             document["distances"] = self.distances.tolist()
-        if self.depot is not None:
+        if self.centres:
+            document["depots"] = [{"id": c.id, "position": c.position.tolist()}
+                                  for c in self.centres]
+        elif self.depot is not None:
             document["depot"] = {"position": self.depot.tolist()}
         positions = self.positions if self.positions is not None else [None] * self.n
         loads = [None] * self.n if self.load is None else self.load
+        allowed = self.point_types or [None] * self.n
+        if self.uav_types:
+            fleet = {"types": [{k: v for k, v in dataclasses.asdict(t).items() if v is not None}
+                               for t in self.uav_types]}
+        else:
+            fleet = {k: v for k, v in dataclasses.asdict(self.fleet).items() if v is not None}
         return {
             **document,
-            "fleet": {k: v for k, v in dataclasses.asdict(self.fleet).items() if v is not None},
+            "fleet": fleet,
             "costs": dataclasses.asdict(self.costs),
             "timing": {"policy": self.policy},
             "points": [
@@ -172,9 +273,10 @@ class Scenario:
                     "tolerance": t.tolist(),
                     "service": float(a),
                     **({} if q is None else {"load": float(q)}),
+                    **({} if k is None else {"types": list(k)}),
                 }
-                for i, p, w, t, a, q in zip(
-                    self.ids, positions, self.windows, self.tolerances, self.service, loads
-                )
+                for i, p, w, t, a, q, k in zip(
+                    self.ids, positions, self.windows, self.tolerances, self.service, loads,
+                    allowed)
             ],
         }

@@ -22,7 +22,7 @@ import numpy as np
 from .errors import ScenarioError
 from .grid import Grid
 from .params import POLICIES
-from .scenario import Costs, Fleet, Scenario
+from .scenario import Centre, Costs, Fleet, Scenario, UavType
 from .validate import (MAX_ID, MAX_LOAD, METRICS, DocumentChecks, check_placement,
                        check_windows)
 
@@ -94,16 +94,23 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     """
     check = DocumentChecks(source)
     top = check.table(document, "", required=("fleet", "costs", "points"),
-                      optional=("name", "timing", "grid", "depot", "distances"))
+                      optional=("name", "timing", "grid", "depot", "depots", "distances"))
     name = check.string(top.get("name", Path(source).stem), "name")
     grid, metric = _read_map(check, top)
-    depot = _read_depot(check, top, metric)
+    if "depots" in top:
+        centres = _read_centres(check, top, metric)
+        depot = centres[0].position.tolist()
+    else:
+        centres, depot = (), _read_depot(check, top, metric)
 
-    fleet, costs = check.fleet(top["fleet"]), check.costs(top["costs"])
+    fleet, uav_types = _read_fleet(check, top["fleet"], tuple(c.id for c in centres) or
+                                   ("depot",))
+    costs = check.costs(top["costs"])
     t = check.table(top.get("timing", {}), "timing", optional=("policy",))
     policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
 
-    ids, positions, windows, tolerances, service, load = _read_points(check, top["points"], depot)
+    ids, positions, windows, tolerances, service, load, allowed = _read_points(
+        check, top["points"], depot, tuple(u.name for u in uav_types))
     distances = (check.matrix(top["distances"], "distances", len(ids) + 1) if metric == "matrix"
                  else None)
     def located(values):  # positions exist exactly when the depot has one
@@ -115,6 +122,8 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
         windows=np.asarray(windows, dtype=float), tolerances=np.asarray(tolerances, dtype=float),
         service=np.asarray(service, dtype=float), distances=distances,
         load=None if all(q is None for q in load) else np.array([q or 0.0 for q in load]),
+        centres=centres, uav_types=uav_types,
+        point_types=None if all(k is None for k in allowed) else tuple(allowed),
         source=source,
     )
     if grid is not None:
@@ -156,14 +165,53 @@ def _read_depot(check: DocumentChecks, top: dict[str, Any], metric: str) -> list
     return check.coordinates(d["position"], "depot.position", 3 if metric == "grid" else (2, 3))
 
 
-def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -> tuple[list, ...]:
-    """``(ids, positions, windows, tolerances, service, load)`` of the points, in file order
-    (a load None where a point gives none). Points have positions of the depot's length
-    exactly when the depot has one."""
+def _read_centres(check: DocumentChecks, top: dict[str, Any], metric: str) -> tuple[Centre, ...]:
+    """The ``[[depots]]`` array: centres of unique ids with positions (3 numbers on a grid, 2
+    or 3 without one, all of one length); a given matrix has one centre's row."""
+    if "depot" in top:
+        raise ScenarioError(f"{check.source}: depots: give one [depot] or an array of "
+                            "[[depots]], not both")
+    raw = check.array(top["depots"], "depots")
+    if not raw:
+        raise check.fail("depots", "at least one centre is needed", raw)
+    if metric == "matrix" and len(raw) > 1:
+        raise check.fail("depots", "a given distances matrix has one centre (row 0); several "
+                         "centres need positions (a grid, or metric = \"euclidean\")", raw)
+    centres: list[Centre] = []
+    for k, d in enumerate(raw):
+        d = check.table(d, f"depots[{k}]", required=("id", "position"))
+        cid = check.string(d["id"], f"depots[{k}].id")
+        if cid in [c.id for c in centres]:
+            raise check.fail(f"depots[{k}].id", "duplicate centre id", cid)
+        length = 3 if metric == "grid" else len(centres[0].position) if centres else (2, 3)
+        position = check.coordinates(d["position"], f"depots[{k}] ({cid}).position", length)
+        centres.append(Centre(cid, np.asarray(position, dtype=float)))
+    return tuple(centres)
+
+
+def _read_fleet(check: DocumentChecks, value: Any, centres: tuple[str, ...]
+                ) -> tuple[Fleet, tuple[UavType, ...]]:
+    """The ``[fleet]`` table: its numbers, or ``[[fleet.types]]`` (then the :class:`Fleet` of
+    the first type's numbers with every type's UAVs as its size)."""
+    if not isinstance(value, dict) or "types" not in value:
+        return check.fleet(value), ()
+    check.table(value, "fleet", required=("types",))
+    types = check.uav_types(value["types"], centres)
+    first = types[0]
+    return Fleet(size=sum(t.size for t in types), speed=first.speed,
+                 cruise_limit=first.cruise_limit, hover_limit=first.hover_limit,
+                 capacity=first.capacity), types
+
+
+def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None,
+                 type_names: tuple[str, ...]) -> tuple[list, ...]:
+    """``(ids, positions, windows, tolerances, service, load, types)`` of the points, in file
+    order (a load None where a point gives none, types None where it allows any). Points have
+    positions of the depot's length exactly when the depot has one."""
     raw_points = check.array(value, "points")
     if not raw_points:
         raise ScenarioError(f"{check.source}: points: at least one inspection point is needed")
-    ids, positions, windows, tolerances, service, load = [], [], [], [], [], []
+    ids, positions, windows, tolerances, service, load, allowed = [], [], [], [], [], [], []
     seen: dict[int, int] = {}
     for k, p in enumerate(raw_points):
         field = f"points[{k}]"
@@ -171,7 +219,8 @@ def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -
             raise ScenarioError(f"{check.source}: {field}.position: the depot has no position, "
                                 "so no point may have one (give every node a position, or none)")
         p = check.table(p, field, required=("id", "window", "service")
-                        + (() if depot is None else ("position",)), optional=("tolerance", "load"))
+                        + (() if depot is None else ("position",)),
+                        optional=("tolerance", "load", "types"))
         pid = int(check.number(p["id"], f"{field}.id", integer=True, minimum=1, maximum=MAX_ID))
         if pid in seen:
             raise ScenarioError(
@@ -190,7 +239,26 @@ def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None) -
         service.append(check.number(p["service"], f"{field}.service", minimum=0.0))
         load.append(check.number(p["load"], f"{field}.load", minimum=0.0, maximum=MAX_LOAD)
                     if "load" in p else None)
-    return ids, positions, windows, tolerances, service, load
+        allowed.append(_allowed_types(check, p, f"{field}.types", type_names))
+    return ids, positions, windows, tolerances, service, load, allowed
+
+
+def _allowed_types(check: DocumentChecks, point: dict[str, Any], field: str,
+                   type_names: tuple[str, ...]) -> tuple[str, ...] | None:
+    """A point's ``types``: names of the fleet's UAV types, at least one, none twice (None
+    when the point gives none)."""
+    if "types" not in point:
+        return None
+    if not type_names:
+        raise check.fail(field, "the fleet has no [[fleet.types]] to name", point["types"])
+    names = check.array(point["types"], field)
+    if not names:
+        raise check.fail(field, "name at least one UAV type (or leave types out)", names)
+    for k, name in enumerate(names):
+        check.choice(name, f"{field}[{k}]", type_names)
+    if len(set(names)) < len(names):
+        raise check.fail(field, "names a type twice", names)
+    return tuple(names)
 
 
 def scenario_from_matrices(distances: Any, windows: Any, service: Any, *,

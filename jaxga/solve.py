@@ -136,6 +136,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         overrides = params
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
+    scenario.require_single_fleet("the solver")
     patience = requests.default_patience(variant, patience)
     chunk = requests.default_chunk(variant, chunk)
     checked = requests.check(

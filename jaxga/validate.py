@@ -21,7 +21,7 @@ import numpy as np
 from .errors import ScenarioError
 from .grid import (PATHS, Box, Cylinder, Grid, Obstacle, altitude_blocked, cell_of, occupancy,
                    reachable)
-from .scenario import Costs, Fleet
+from .scenario import TYPE_RATES, Costs, Fleet, UavType
 
 OBSTACLE_KINDS = ("building", "no_fly")
 CONNECTIVITIES = (26, 6)
@@ -189,6 +189,44 @@ class DocumentChecks:
             capacity=(self.number(f["capacity"], "fleet.capacity", positive=True,
                                   maximum=MAX_LOAD) if "capacity" in f else None),
         )
+
+    def uav_types(self, value: Any, centres: tuple[str, ...]) -> tuple[UavType, ...]:
+        """The ``[[fleet.types]]`` array: UAV types of unique names, each stationed at known
+        ``centres``; at least one UAV in all."""
+        raw = self.array(value, "fleet.types")
+        if not raw:
+            raise self.fail("fleet.types", "at least one UAV type is needed", value)
+        types: list[UavType] = []
+        for k, t in enumerate(raw):
+            field = f"fleet.types[{k}]"
+            t = self.table(t, field, required=("name", "speed", "cruise_limit", "hover_limit",
+                                               "count"),
+                           optional=("capacity", *TYPE_RATES))
+            name = self.string(t["name"], f"{field}.name")
+            if name in [u.name for u in types]:
+                raise self.fail(f"{field}.name", "duplicate UAV type name", name)
+            field = f"fleet.types[{k}] ({name})"
+            count = self.table(t["count"], f"{field}.count", optional=centres)
+            optional = {key: self.number(t[key], f"{field}.{key}", minimum=0.0)
+                        for key in TYPE_RATES if key in t}
+            if "capacity" in t:
+                optional["capacity"] = self.number(t["capacity"], f"{field}.capacity",
+                                                   positive=True, maximum=MAX_LOAD)
+            types.append(UavType(
+                name=name,
+                speed=self.number(t["speed"], f"{field}.speed", positive=True),
+                cruise_limit=self.number(t["cruise_limit"], f"{field}.cruise_limit",
+                                         positive=True),
+                hover_limit=self.number(t["hover_limit"], f"{field}.hover_limit", positive=True),
+                count={c: int(self.number(count[c], f"{field}.count.{_key(c)}", integer=True,
+                                          minimum=0, maximum=MAX_ID))
+                       for c in centres if c in count},
+                **optional,
+            ))
+        if sum(t.size for t in types) == 0:
+            raise self.fail("fleet.types", "at least one UAV must stand at a centre (every "
+                            "count is 0)", [t.count for t in types])
+        return tuple(types)
 
     def costs(self, value: Any) -> Costs:
         """The ``[costs]`` table."""

@@ -8,7 +8,7 @@ import sys
 from ..errors import RouteError
 from ..evaluate import evaluate
 from ..params import OVERRIDE_NAMES, POLICIES, params_from_scenario, with_overrides
-from ..plan import Plan, parse_routes, read_routes
+from ..plan import Plan, parse_sorties, read_document, routes_from_plan, vehicles_from_plan
 from ..report import plan_report
 from .options import EXIT_INFEASIBLE, parse_sets, read_scenario, scenario_map, scenario_parent
 
@@ -27,7 +27,9 @@ def add(sub) -> None:
     )
     routes = parser.add_mutually_exclusive_group(required=True)
     routes.add_argument("--routes", metavar="ROUTES",
-                        help='routes by point id, ";" between UAVs, e.g. "0-2-16-0;0-14-5-0"')
+                        help='routes by point id, ";" between UAVs, e.g. "0-2-16-0;0-14-5-0"; '
+                             "with several centres or UAV types each route leads with its "
+                             'own: "north/quad-s: 0-2-16-0; south/quad-l: 0-14-5-0"')
     routes.add_argument("--plan", metavar="FILE",
                         help="read the routes from a plan document: a plan.json written by "
                              "solve --out, or the best plan of a solve.json (only its routes "
@@ -43,16 +45,19 @@ def run(args) -> int:
     """Evaluate the routes and print the plan (exit 3 when it may not be flown)."""
     scenario = read_scenario(args)
     params = with_overrides(params_from_scenario(scenario), parse_sets(args.set))
-    routes = parse_routes(args.routes) if args.routes is not None else _plan_routes(args.plan)
+    routes, vehicles = (parse_sorties(args.routes) if args.routes is not None
+                        else _plan_routes(args.plan))
     plan = evaluate(scenario, routes, params=params, policy=args.policy,
-                    flight_map=scenario_map(args, scenario))
+                    flight_map=scenario_map(args, scenario), vehicles=vehicles)
     return print_plan(plan, args.json)
 
 
-def _plan_routes(path: str) -> list[list[int]]:
-    """The routes of the plan file of --plan; its errors name the option."""
+def _plan_routes(path: str) -> tuple[list[list[int]], list[tuple[str | None, str | None]]]:
+    """The routes of the plan file of --plan and their (centre, type); its errors name the
+    option."""
     try:
-        return read_routes(path)
+        document = read_document(path)
+        return routes_from_plan(document, path), vehicles_from_plan(document)
     except RouteError as exc:
         raise RouteError(f"--plan {exc}") from None
 

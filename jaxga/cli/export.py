@@ -10,7 +10,7 @@ from ..errors import ParameterError, RouteError
 from ..evaluate import evaluate
 from ..export import FORMATS, Origin, export
 from ..params import params_from_scenario, with_overrides
-from ..plan import read_document, routes_from_plan
+from ..plan import read_document, routes_from_plan, vehicles_from_plan
 from ..request import read_source
 from ..scenario_io import load_scenario
 from .outputs import check_folder, wrote
@@ -76,7 +76,7 @@ def run(args) -> int:
                              "name the plan's with --set NAME=VALUE")
     fm = flight_map(scenario)
     plan = evaluate(scenario, routes, params=params, policy=document.get("policy"),
-                    flight_map=fm)
+                    flight_map=fm, vehicles=vehicles_from_plan(document))
     out = check_folder("--out", args.out or Path(args.plan).parent)
     origin = None if args.origin is None else Origin.parse(args.origin)
     print(wrote(out, export(plan, scenario, fm, args.format, out, origin)))

@@ -25,8 +25,11 @@ def run(args) -> int:
     scenario = read_scenario(args)
     fm = scenario_map(args, scenario)
     params = params_from_scenario(scenario)
-    findings = check_scenario(scenario, flight_map=fm)
-    bound = fleet_lower_bound(params, fm.distances)
+    if scenario.mixed:  # the checks model one centre and one UAV type
+        findings, bound = [], None
+    else:
+        findings = check_scenario(scenario, flight_map=fm)
+        bound = fleet_lower_bound(params, fm.distances)
     if args.json:
         print(json.dumps({**scenario.to_document(), "ids": scenario.node_ids.tolist(),
                           "distances": fm.distances.tolist(), "fleet_lower_bound": bound,
@@ -34,7 +37,13 @@ def run(args) -> int:
         return 0
     print(scenario_summary(scenario))
     print()
-    print(distance_table(scenario.node_ids, fm.distances))
+    labels = scenario.node_ids.tolist()
+    if scenario.centres:  # named centres: row 0 and the rows after the points
+        labels = [scenario.centre_ids[0], *labels[1:scenario.n + 1], *scenario.centre_ids[1:]]
+    print(distance_table(labels, fm.distances))
+    if bound is None:
+        print("\nfeasibility checks: not made (they model one centre and one UAV type)")
+        return 0
     print(f"\nfeasibility checks: any plan needs at least {bound} UAV(s) "
           f"({int(params.fleet)} available); "
           + ("no point is impossible to serve" if not findings else

@@ -1,0 +1,242 @@
+"""Several security centres and UAV types: the scenario document, the oracle, the plan and the
+commands that take such plans (docs/scenarios.md, "Several centres and UAV types")."""
+
+import csv
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+import jaxga
+from jaxga.cli import main
+from jaxga.errors import ParameterError, RouteError, ScenarioError
+from jaxga.evaluate import evaluate
+from jaxga.params import params_from_scenario, with_overrides
+from jaxga.plan import vehicles_from_plan
+from jaxga.scenario_io import scenario_from_document
+from jaxga.toml_text import to_toml
+
+TWO_CENTRES = "factory20-two-centres"
+
+
+def line_document(**changes):
+    """Two centres 100 m apart on a line, a point near each, and two UAV types: ``slow`` at
+    ``a`` and ``fast`` at ``b`` (one each)."""
+    document = {
+        "name": "line",
+        "grid": {"metric": "euclidean"},
+        "depots": [{"id": "a", "position": [0.0, 0.0]}, {"id": "b", "position": [100.0, 0.0]}],
+        "fleet": {"types": [
+            {"name": "slow", "speed": 1.0, "cruise_limit": 1000.0, "hover_limit": 500.0,
+             "count": {"a": 1}},
+            {"name": "fast", "speed": 2.0, "cruise_limit": 400.0, "hover_limit": 200.0,
+             "fixed": 150.0, "flight_per_m": 0.01, "hover_per_s": 0.005, "count": {"b": 1}},
+        ]},
+        "costs": {"fixed": 100.0, "flight_per_m": 0.002, "hover_per_s": 0.001,
+                  "early_per_s": 0.5, "late_per_s": 10.0},
+        "points": [
+            {"id": 1, "position": [10.0, 0.0], "window": [0.0, 1000.0], "service": 10.0},
+            {"id": 2, "position": [90.0, 0.0], "window": [0.0, 1000.0], "service": 10.0},
+        ],
+    }
+    document.update(changes)
+    return document
+
+
+def line_scenario(**changes):
+    return scenario_from_document(line_document(**changes))
+
+
+def test_each_route_flies_from_its_centre_with_its_type():
+    scenario = line_scenario()
+    plan = evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")])
+    assert plan.feasible
+    slow, fast = plan.routes
+    # slow: 10 m out and back at 1 m/s, 10 s of inspection; fast: 10 m each way at 2 m/s
+    assert (slow.distance, slow.flight_s, slow.depart, slow.return_) == (20.0, 20.0, 0.0, 30.0)
+    assert (fast.distance, fast.flight_s, fast.depart, fast.return_) == (20.0, 10.0, 0.0, 20.0)
+    assert slow.battery == pytest.approx(20 / 1000 + 10 / 500)
+    assert fast.battery == pytest.approx(10 / 400 + 10 / 200)
+    assert (slow.centre, slow.uav_type, fast.centre, fast.uav_type) == ("a", "slow", "b", "fast")
+    # fixed: 100 ([costs]) + 150 (fast's own); flight 0.002 x 20 + 0.01 x 20; hover 0.001 x 10
+    # + 0.005 x 10
+    assert plan.costs["fixed"] == 250.0
+    assert plan.costs["flight"] == pytest.approx(0.04 + 0.2)
+    assert plan.costs["hover"] == pytest.approx(0.01 + 0.05)
+    np.testing.assert_allclose(slow.path[[0, -1]], [[0.0, 0.0], [0.0, 0.0]])
+    np.testing.assert_allclose(fast.path[[0, -1]], [[100.0, 0.0], [100.0, 0.0]])
+
+
+def test_a_route_from_the_far_centre_flies_further():
+    plan = evaluate(line_scenario(), [[1], [2]], vehicles=[("b", "fast"), ("a", "slow")])
+    assert [r.distance for r in plan.routes] == [180.0, 180.0]
+    assert [r.flight_s for r in plan.routes] == [90.0, 180.0]
+    assert plan.feasible and plan.costs["flight"] == pytest.approx(0.01 * 180 + 0.002 * 180)
+
+
+def test_stationed_counts_and_allowed_types_are_violations():
+    scenario = line_scenario()
+    plan = evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("a", "slow")])
+    (v,) = plan.violations
+    assert (v.kind, v.amount, v.route) == ("stationed", 1.0, 1)
+    assert "more UAV(s) of its type than its centre has" in v.describe()
+
+    document = line_document()
+    document["points"][1]["types"] = ["fast"]
+    plan = evaluate(scenario_from_document(document), [[1, 2]], vehicles=[("a", "slow")])
+    (v,) = plan.violations
+    assert (v.kind, v.point, v.route) == ("type", 2, 0)
+    assert evaluate(scenario_from_document(document), [[1, 2]],
+                    vehicles=[("b", "fast")]).feasible
+
+
+def test_routes_must_name_their_centre_and_type_where_there_are_several():
+    scenario = line_scenario()
+    with pytest.raises(RouteError, match="route 1 names no centre; the scenario has 2 \\(a, b\\)"):
+        evaluate(scenario, [[1, 2]])
+    with pytest.raises(RouteError, match="route 2 names UAV type 'quick'"):
+        evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "quick")])
+    with pytest.raises(RouteError, match="1 \\(centre, type\\) pair\\(s\\) for 2 routes"):
+        evaluate(scenario, [[1], [2]], vehicles=[("a", "slow")])
+    # one centre: a route may leave it out
+    one_doc = line_document(depots=[{"id": "a", "position": [0.0, 0.0]}])
+    one_doc["fleet"]["types"][1]["count"] = {"a": 1}
+    one = scenario_from_document(one_doc)
+    plan = evaluate(one, [[1, 2]], vehicles=[(None, "fast")])
+    assert (plan.routes[0].centre, plan.routes[0].uav_type) == ("a", "fast")
+    assert plan.routes[0].distance == 180.0  # 0 -> 10 -> 90 -> 0
+
+
+def test_type_numbers_are_not_overridden_in_a_mixed_fleet():
+    scenario = line_scenario()
+    params = with_overrides(params_from_scenario(scenario), {"speed": 3.0})
+    with pytest.raises(ParameterError, match="parameter 'speed': the scenario's UAV types "
+                                             "\\(slow, fast\\) set it each for itself"):
+        evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")], params=params)
+    params = with_overrides(params_from_scenario(scenario), {"penalty_scale": 2.0})
+    assert evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")],
+                    params=params).feasible
+
+
+def test_one_named_centre_and_type_is_the_single_fleet_of_today():
+    """A [[depots]] / [[fleet.types]] document of one of each gives the engine what the
+    classic document gives: the same parameters and distances (the solver takes it)."""
+    classic = jaxga.load_scenario("factory20-open")
+    document = classic.to_document()
+    fleet = document.pop("fleet")
+    document["depots"] = [{"id": "gate", "position": document.pop("depot")["position"]}]
+    document["fleet"] = {"types": [{"name": "quad", "speed": fleet["speed"],
+                                    "cruise_limit": fleet["cruise_limit"],
+                                    "hover_limit": fleet["hover_limit"],
+                                    "count": {"gate": fleet["size"]}}]}
+    named = scenario_from_document(document)
+    named.require_single_fleet("the solver")
+    assert not named.mixed and named.named
+    jax_params = params_from_scenario(named)
+    for name, value in params_from_scenario(classic).items():
+        np.testing.assert_array_equal(jax_params[name], value)
+    np.testing.assert_array_equal(jaxga.flight_map(named).distances,
+                                  jaxga.flight_map(classic).distances)
+    routes = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
+    a, b = evaluate(classic, routes), evaluate(named, routes)
+    assert a.cost == b.cost and a.violations == b.violations
+    assert (b.routes[0].centre, b.routes[0].uav_type) == ("gate", "quad")
+    assert "centre" not in a.to_dict()["routes"][0]
+    assert b.to_dict()["routes"][0]["centre"] == "gate"
+
+
+def test_the_shipped_two_centre_scenario_reads_and_round_trips():
+    s = jaxga.load_scenario(TWO_CENTRES)
+    assert s.centre_ids == ("west", "east") and s.type_names == ("quad-s", "quad-l")
+    assert s.mixed and s.fleet.size == 6
+    assert [t.count for t in s.uav_types] == [{"west": 3, "east": 1}, {"east": 2}]
+    assert s.node_positions.shape == (s.n + 2, 3)
+    assert s.node_labels[0] == "centre west" and s.node_labels[-1] == "centre east"
+    assert s.centre_node(1) == s.n + 1
+    assert [i for i, k in zip(s.ids, s.point_types) if k] == [6, 16]
+    again = scenario_from_document(tomllib.loads(to_toml(s.to_document())))
+    assert again.fingerprint() == s.fingerprint()
+    fm = jaxga.flight_map(s)
+    assert fm.distances.shape == (s.n + 2, s.n + 2)
+    # the east centre's row: its distances to the points, not the west centre's
+    assert fm.distances[s.n + 1, 1] < fm.distances[0, 1]
+
+
+# A plan of the two-centre factory: three of the paper's quadcopters from the west centre,
+# the long-endurance UAV from the east for the far point 1.
+KNOWN_PLAN = ("west/quad-s: 0-2-19-11-7-9-20-10-13-0; west/quad-s: 0-14-5-12-6-3-4-0; "
+              "west/quad-s: 0-15-16-18-8-17-0; east/quad-l: 0-1-0")
+
+
+def test_the_known_plan_of_the_two_centre_scenario(tmp_path, capsys):
+    assert main(["evaluate", TWO_CENTRES, "--routes", KNOWN_PLAN, "--json"]) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document["feasible"] and document["uavs"] == 4
+    assert document["costs"]["fixed"] == 450.0  # 3 x 100 + 150
+    assert document["cost"] == pytest.approx(452.2643, abs=1e-4)
+    assert [(r["centre"], r["type"]) for r in document["routes"]] == [
+        ("west", "quad-s")] * 3 + [("east", "quad-l")]
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(document))
+    assert vehicles_from_plan(document)[3] == ("east", "quad-l")
+    assert main(["evaluate", TWO_CENTRES, "--plan", str(path)]) == 0
+    table = capsys.readouterr().out
+    assert "centre  type" in table and "east    quad-l  0-1-0" in table
+
+    assert main(["export", str(path), "--scenario", TWO_CENTRES, "--format", "csv",
+                 "--out", str(tmp_path)]) == 0
+    rows = list(csv.DictReader((tmp_path / "waypoints.csv").open()))
+    east = [r for r in rows if r["uav"] == "4"]
+    assert {(r["type"], r["depot"]) for r in east} == {("quad-l", "east")}
+    assert [float(east[k][c]) for k in (0, -1) for c in "xy"] == [95.5, 62.5, 95.5, 62.5]
+
+
+def test_the_solver_refuses_several_centres_in_one_line(capsys):
+    with pytest.raises(ScenarioError, match="not yet supported by the solver"):
+        jaxga.solve(TWO_CENTRES)
+    assert main(["solve", TWO_CENTRES]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "jaxga evaluate and export take plans of it" in err
+    assert main(["info", TWO_CENTRES]) == 0
+    out = capsys.readouterr().out
+    assert "centre     east: [95.0, 62.0, 0.0]" in out and "type       quad-l: 2 UAVs" in out
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d.update(depot={"position": [0.0, 0.0]}), "give one \\[depot\\] or an array"),
+    (lambda d: d["depots"].append({"id": "a", "position": [5.0, 5.0]}),
+     "depots\\[2\\].id: duplicate centre id"),
+    (lambda d: d["depots"][1].update(position=[1.0, 2.0, 3.0]),
+     "depots\\[1\\] \\(b\\).position: expected an array of 2 numbers"),
+    (lambda d: d["fleet"]["types"][0]["count"].update(c=1),
+     "fleet.types\\[0\\] \\(slow\\).count.c: unknown key \\(allowed here: a, b\\)"),
+    (lambda d: d["fleet"]["types"][1].update(name="slow"),
+     "fleet.types\\[1\\].name: duplicate UAV type name"),
+    (lambda d: d["fleet"]["types"][1].update(speed=0),
+     "fleet.types\\[1\\] \\(fast\\).speed: must be positive"),
+    (lambda d: [t.update(count={}) for t in d["fleet"]["types"]],
+     "at least one UAV must stand at a centre"),
+    (lambda d: d["fleet"].update(size=3), "fleet.size: unknown key \\(allowed here: types\\)"),
+    (lambda d: d["points"][0].update(types=["quick"]),
+     "points\\[0\\] \\(id 1\\).types\\[0\\]: must be one of 'slow', 'fast'"),
+    (lambda d: d["points"][0].update(types=[]), "name at least one UAV type"),
+    (lambda d: d["points"][0].update(types=["slow", "slow"]), "names a type twice"),
+])
+def test_bad_documents_name_the_field(change, message):
+    document = line_document()
+    change(document)
+    with pytest.raises(ScenarioError, match=message):
+        scenario_from_document(document)
+
+
+def test_point_types_need_named_types_and_a_matrix_one_centre():
+    classic = jaxga.load_scenario("factory20-open").to_document()
+    classic["points"][0]["types"] = ["quad"]
+    with pytest.raises(ScenarioError, match="the fleet has no \\[\\[fleet.types\\]\\] to name"):
+        scenario_from_document(classic)
+    document = line_document()
+    del document["grid"]
+    document["distances"] = [[0.0, 1.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 0.0]]
+    with pytest.raises(ScenarioError, match="a given distances matrix has one centre"):
+        scenario_from_document(document)
