@@ -266,7 +266,8 @@ class Batch:
         search = self.config.search
         floors = jnp.asarray(fleet_floors(self.flight_map.distances, per_run + [per_run[-1]] * extra)
                              if search is not None and search.eject
-                             else np.zeros(self.padded, np.int32))  # 0: nothing reads it
+                             and per_run[0].vehicles is None  # the bound models one type
+                             else np.zeros(self.padded, np.int32))  # 0: never binds
         if self.across is not None:
             keys, batched, floors = put((keys, batched, floors), self.across)
         weight = np.array([violation_weight(np, self.flight_map.distances, p) for p in per_run])

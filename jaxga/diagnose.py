@@ -179,7 +179,7 @@ def point_findings(params: Params, distances: np.ndarray, ids) -> list[Finding]:
         ids: the points' ids, in order.
     """
     d = shortest_flights(distances)
-    p = {k: np.asarray(v, dtype=np.float64) for k, v in dataclasses.asdict(params).items()}
+    p = params.arrays()
     arrival = d[0, 1:] / p["speed"]
     battery = ((d[0, 1:] + d[1:, 0]) / p["speed"] / p["cruise_limit"]
                + p["service"] / p["hover_limit"])

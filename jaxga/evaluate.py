@@ -30,13 +30,14 @@ from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from .distances import flight_map as scenario_flight_map
-from .errors import ParameterError, RouteError
+from .errors import RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
+from .fleets import Vehicle, fleet_uavs, route_vehicles, station_violations
 from .plan import Plan, Route, Violation, Visit, strip_depot
-from .scenario import TYPE_RATES
 
 # Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
 TIME_EPS = 1e-9
@@ -101,17 +102,6 @@ def _flexible_starts(offsets, s, e, S, E, early_per_s, late_per_s) -> np.ndarray
     return offsets + c
 
 
-@dataclasses.dataclass(frozen=True)
-class Vehicle:
-    """What flies a route: the matrix row of its centre (``depot``), the parameters of its
-    UAV type, and the names a plan shows (None where the scenario names neither)."""
-
-    depot: int
-    params: Params
-    centre: str | None = None
-    uav_type: str | None = None
-
-
 def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, policy: str,
                    ids: np.ndarray, depot: int = 0) -> tuple[Route, list[Violation]]:
     """Schedule one sortie.
@@ -127,7 +117,7 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
     Returns:
         The route and its violations (``route`` left unset on them).
     """
-    p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
+    p = params.arrays()
     pts = np.asarray(nodes, dtype=int) - 1
     stops = np.concatenate([[depot], np.asarray(nodes, dtype=int), [depot]])
     legs = distances[stops[:-1], stops[1:]]
@@ -204,7 +194,7 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
             route from row 0 with ``params``. At most ``params.fleet`` routes in all; the
             counts per centre and type are for the caller to check (:func:`evaluate` does).
     """
-    p = {k: np.asarray(v, dtype=np.float64) for k, v in params.items()}
+    p = params.arrays()
     fleet = vehicles or [Vehicle(0, params)] * len(routes)
     built, violations, flown = [], [], []
     for nodes, vehicle in ((r, v) for r, v in zip(routes, fleet, strict=True) if len(r)):
@@ -247,7 +237,7 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
 def penalised_cost(plan: Plan, distances: np.ndarray, params: Params) -> float:
     """The GA's fitness of a plan (lower is better): its cost plus the infeasibility penalty of
     :mod:`jaxga.penalty` for each violation and its size."""
-    p = params.replace(**{k: np.asarray(v, dtype=np.float64) for k, v in params.items()})
+    p = params.replace(**params.arrays())
     scale = float(horizon(np, p))
     size = sum(v.amount / scale if v.kind in ("early", "late") else v.amount
                for v in plan.violations)
@@ -309,89 +299,56 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
                                + tuple(station_violations(scenario, flown, plan.routes)))
 
 
-def type_params(params: Params, scenario, uav_type: int) -> Params:
-    """The parameters of a UAV of the scenario's type ``uav_type`` (an index): its speed,
-    battery limits, capacity (None: the total load, which no route exceeds) and the rates it
-    sets (else ``[costs]``'s) over ``params``. ``params`` itself in a scenario of one type."""
-    if len(scenario.type_names) == 1:
-        return params
-    t, c = scenario.uav_types[uav_type], scenario.costs
-    capacity = max(float(np.sum(params.load)), 1.0) if t.capacity is None else t.capacity
-    values = {"speed": t.speed, "cruise_limit": t.cruise_limit, "hover_limit": t.hover_limit,
-              "capacity": capacity,
-              **{k: getattr(c, k) if getattr(t, k) is None else getattr(t, k)
-                 for k in TYPE_RATES}}
-    return params.replace(**{k: np.asarray(v, dtype=np.float64) for k, v in values.items()})
+def evaluate_routes(scenario, distances: np.ndarray, params: Params,
+                    routes: Sequence[Sequence[int]], *, policy: str, flight_map=None) -> Plan:
+    """Evaluate an engine's routes (matrix indices 1..n) of ``scenario``; with several
+    centres or UAV types, each route flown by the UAV :func:`assign_uavs` gives it.
 
-
-def check_type_overrides(scenario, params: Params) -> None:
-    """Refuse ``params`` that change a number a UAV type sets, in a scenario of several types.
-
-    Raises:
-        ParameterError: naming the parameter and the types.
+    Args:
+        distances: the scenario's (N, N) metres.
+        params: the run's parameters.
+        routes: each route's point indices in visiting order.
+        policy: timing policy.
+        flight_map: when given, each route carries its waypoints.
     """
-    if len(scenario.type_names) == 1:
-        return
-    own = params_from_scenario(scenario)
-    for name in ("speed", "cruise_limit", "hover_limit", "capacity", *TYPE_RATES):
-        if not np.array_equal(np.asarray(getattr(params, name), dtype=np.float64),
-                              np.asarray(getattr(own, name), dtype=np.float64)):
-            raise ParameterError(
-                f"parameter {name!r}: the scenario's UAV types ({', '.join(scenario.type_names)})"
-                " set it each for itself; change it in [[fleet.types]]")
+    if not scenario.named:
+        return evaluate_indices(distances, params, routes, policy=policy,
+                                ids=scenario.node_ids, flight_map=flight_map)
+    routes = [r for r in routes if len(r)]
+    vehicles = route_vehicles(scenario, params, assign_uavs(scenario, distances, params,
+                                                            routes, policy), len(routes))
+    plan = evaluate_indices(distances, params, routes, policy=policy, ids=scenario.node_ids,
+                            flight_map=flight_map, vehicles=vehicles)
+    if not scenario.mixed:
+        return plan
+    return dataclasses.replace(plan, violations=plan.violations
+                               + tuple(station_violations(scenario, vehicles, plan.routes)))
 
 
-def route_vehicles(scenario, params: Params, vehicles, count: int) -> list[Vehicle]:
-    """The :class:`Vehicle` of each of ``count`` routes from their (centre id, type name)
-    pairs (see :func:`evaluate`; the names ``depot`` and ``default`` where the scenario
-    names no centre or type)."""
-    check_type_overrides(scenario, params)
-    if vehicles is not None and len(vehicles) != count:
-        raise RouteError(f"vehicles: {len(vehicles)} (centre, type) pair(s) for {count} routes")
-    out = []
-    for r, (centre, uav_type) in enumerate(vehicles or [(None, None)] * count):
-        c = _named(scenario.centre_ids, centre, "centre", r)
-        t = _named(scenario.type_names, uav_type, "UAV type", r)
-        out.append(Vehicle(scenario.centre_node(c), type_params(params, scenario, t),
-                           scenario.centre_ids[c], scenario.type_names[t]))
-    return out
-
-
-def _named(names: tuple[str, ...], name: str | None, what: str, route: int) -> int:
-    """The index of ``name`` among ``names``; None is the only one."""
-    if name is None:
-        if len(names) == 1:
-            return 0
-        raise RouteError(f"routes: route {route + 1} names no {what}; the scenario has "
-                         f"{len(names)} ({', '.join(names)}), so each route names its own")
-    if name not in names:
-        raise RouteError(f"routes: route {route + 1} names {what} {name!r}, which the scenario "
-                         f"does not have ({', '.join(names)})")
-    return names.index(name)
-
-
-def station_violations(scenario, flown: Sequence[Vehicle], routes: Sequence[Route]
-                       ) -> list[Violation]:
-    """The violations of a plan's non-empty routes (``routes``, flown by ``flown``) against
-    where the UAVs stand: more routes of a type from a centre than stand there
-    (``stationed``, on the first route beyond), and points a route's type may not serve
-    (``type``)."""
-    out = []
-    counts = Counter((v.uav_type, v.centre) for v in flown)
-    for (uav_type, centre), used in counts.items():
-        t = scenario.type_names.index(uav_type)
-        stationed = (scenario.uav_types[t].count.get(centre, 0) if scenario.uav_types
-                     else scenario.fleet.size)
-        if used > stationed:
-            beyond = [r for r, v in enumerate(flown)
-                      if (v.uav_type, v.centre) == (uav_type, centre)][stationed]
-            out.append(Violation("stationed", float(used - stationed), route=beyond))
-    if scenario.point_types is not None:
-        allowed = dict(zip(scenario.ids.tolist(), scenario.point_types))
-        for r, (v, route) in enumerate(zip(flown, routes)):
-            out += [Violation("type", 1.0, point=visit.point, route=r) for visit in route.schedule
-                    if allowed[visit.point] is not None and v.uav_type not in allowed[visit.point]]
-    return out
+def assign_uavs(scenario, distances: np.ndarray, params: Params,
+                routes: Sequence[Sequence[int]], policy: str) -> list[tuple[str, str]]:
+    """The (centre id, type name) of each non-empty route: the assignment of routes to the
+    fleet's UAVs (:func:`jaxga.fleets.fleet_uavs`) of least total penalised cost, each route
+    priced alone as each UAV flies it (``scipy.optimize.linear_sum_assignment``, exact); a
+    route beyond the fleet's size gets the first UAV (a ``stationed`` violation)."""
+    uavs = fleet_uavs(scenario)
+    names = [(scenario.centre_ids[c], scenario.type_names[t]) for c, t in uavs]
+    kinds = sorted(set(names), key=names.index)
+    priced = {}
+    for kind in kinds:  # one pricing per kind of UAV, shared by the UAVs of that kind
+        vehicle = route_vehicles(scenario, params, [kind], 1)
+        for i, nodes in enumerate(routes):
+            alone = evaluate_indices(distances, params, [nodes], policy=policy,
+                                     ids=scenario.node_ids, vehicles=vehicle)
+            broken = [v for v in alone.violations if v.kind != "unvisited"]
+            broken += station_violations(scenario, vehicle, alone.routes)
+            priced[i, kind] = penalised_cost(dataclasses.replace(alone, violations=tuple(broken)),
+                                             distances, params)
+    cost = np.array([[priced[i, kind] for kind in names] for i in range(len(routes))])
+    chosen = [names[0]] * len(routes)
+    for i, u in zip(*linear_sum_assignment(cost)):
+        chosen[i] = names[u]
+    return chosen
 
 
 def _on_route(violation: Violation, route: int) -> Violation:

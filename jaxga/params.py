@@ -24,6 +24,39 @@ SPLITS = ("optimal", "greedy")
 
 
 @chex.dataclass(frozen=True)
+class Vehicles:
+    """The UAVs of a fleet of several centres or UAV types, one row each, as the engine flies
+    them (:func:`jaxga.fleets.fleet_rows`): shape (R,) per field, R = the fleet's size + 1; the
+    last row is a spare that may serve no point (it lets a move open a route while another
+    empties). Float arrays; ``depot`` holds whole numbers.
+
+    Attributes:
+        depot: the matrix row of its centre.
+        speed, cruise_limit, hover_limit, capacity, fixed, flight_per_m, hover_per_s: its
+            type's numbers (see :class:`Params`).
+        barred: (R, n + 1) 1 where its type may not serve the node (0 at the depot, node 0).
+        kinds: (K,) the first row of each kind of UAV (a centre and a type with UAVs there),
+            by which the split prices a route.
+    """
+
+    depot: chex.Array
+    speed: chex.Array
+    cruise_limit: chex.Array
+    hover_limit: chex.Array
+    capacity: chex.Array
+    fixed: chex.Array
+    flight_per_m: chex.Array
+    hover_per_s: chex.Array
+    barred: chex.Array
+    kinds: chex.Array
+
+
+VEHICLE_FIELDS = ("speed", "cruise_limit", "hover_limit", "capacity", "fixed", "flight_per_m",
+                  "hover_per_s")
+"""The fields of :class:`Params` that a UAV type sets for itself."""
+
+
+@chex.dataclass(frozen=True)
 class Params:
     """Numeric parameters of one run. Scalars have shape (), per-point fields shape (n,).
 
@@ -44,6 +77,9 @@ class Params:
         service: inspection times A_i, seconds.
         capacity: load one UAV may carry (a route over it is a violation, like the battery).
         load: what each point's visit loads onto its UAV, units of ``capacity``.
+        vehicles: with several centres or UAV types, the engine's UAVs (:class:`Vehicles`;
+            the scalars above are then the first type's, for what every UAV shares: the
+            initial tours, the ranking of moves); None for one centre and one type.
     """
 
     speed: chex.Array
@@ -62,6 +98,12 @@ class Params:
     service: chex.Array
     capacity: chex.Array
     load: chex.Array
+    vehicles: Vehicles | None = None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The fields as float64 NumPy arrays (``vehicles`` left out), as the oracle reads
+        them."""
+        return {k: np.asarray(v, dtype=np.float64) for k, v in self.items() if k != "vehicles"}
 
 
 def params_from_scenario(scenario) -> Params:

@@ -33,10 +33,10 @@ def _register_trees() -> None:
     """Let ``jax.export`` serialise the package's pytree nodes (their auxiliary data is the
     dataclass field names)."""
     from .ga.engine import Chunk, GAState
-    from .params import GAParams, Params
+    from .params import GAParams, Params, Vehicles
     from .search.engine import MemeticState
 
-    for cls in (Params, GAParams, GAState, MemeticState):
+    for cls in (Params, Vehicles, GAParams, GAState, MemeticState):
         jax.export.register_pytree_node_serialization(
             cls, serialized_name=f"jaxga.{cls.__name__}",
             serialize_auxdata=lambda names: json.dumps(list(names)).encode(),

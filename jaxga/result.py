@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .distances import FlightMap
-from .evaluate import evaluate_indices
+from .evaluate import evaluate_routes
 from .ga.decode import routes_of
 from .params import Config, Params
 from .plan import Plan
@@ -130,9 +130,8 @@ class Result:
         flat = self.best_run() if index is None else self._flat(index)
         routes = routes_of(self.tours.reshape(-1, self.scenario.n)[flat],
                            self.starts.reshape(-1, self.scenario.n)[flat])
-        return evaluate_indices(self.flight_map.distances, self.params[flat], routes,
-                                policy=self.config.policy, ids=self.scenario.node_ids,
-                                flight_map=self.flight_map)
+        return evaluate_routes(self.scenario, self.flight_map.distances, self.params[flat],
+                               routes, policy=self.config.policy, flight_map=self.flight_map)
 
     def best_run(self) -> int:
         """Flat index of the best run: feasible before infeasible, then fewest violations, then

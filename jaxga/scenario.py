@@ -206,8 +206,8 @@ class Scenario:
                 f"scenario {self.name!r} has {len(self.centre_ids)} centre(s) "
                 f"({', '.join(self.centre_ids)}) and {len(self.type_names)} UAV type(s) "
                 f"({', '.join(self.type_names)}): not yet supported by {what}, which takes "
-                "one centre and one type; jaxga evaluate and export take plans of it "
-                "(docs/scenarios.md)")
+                "one centre and one type (the memetic variant, evaluate and export take "
+                "several: docs/scenarios.md)")
 
     @property
     def loads(self) -> np.ndarray:

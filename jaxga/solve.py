@@ -25,7 +25,7 @@ from .batch import Batch, Stage
 from .descent import run_stages
 from .diagnose import route_points_bound
 from .errors import JaxgaError, ParameterError
-from .evaluate import evaluate_indices
+from .evaluate import evaluate_routes
 from .ga.decode import routes_of, tile_size
 from .params import WEIGHT_LIMIT, Config, GAParams, Params, variant_ga_params
 from .penalty import violation_weight
@@ -136,7 +136,6 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         overrides = params
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
-    scenario.require_single_fleet("the solver")
     patience = requests.default_patience(variant, patience)
     chunk = requests.default_chunk(variant, chunk)
     checked = requests.check(
@@ -165,8 +164,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
                                          .astype(np.uint32)))
 
     def score(stage: Stage) -> list[Plan]:
-        return [evaluate_indices(fm.distances, p, routes_of(t, s), policy=config.policy,
-                                 ids=scenario.node_ids)
+        return [evaluate_routes(scenario, fm.distances, p, routes_of(t, s), policy=config.policy)
                 for t, s, p in zip(stage.tour, stage.starts, per_run)]
 
     def reporter(stage: int):
@@ -191,7 +189,9 @@ def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: in
     it binds), and on CPU the decode tile and the memetic run tile. None changes a feasible plan's cost; the bound
     removes only routes that break a window, a battery or the capacity from the search, so a run whose
     best plan is infeasible may end elsewhere."""
-    longest = max(route_points_bound(p, distances) for p in run_params)
+    # (the bound models one UAV type from node 0: none for several centres or types)
+    longest = (n if run_params[0].vehicles is not None else
+               max(route_points_bound(p, distances) for p in run_params))
     longest = -(-longest // ROUTE_POINTS_STEP) * ROUTE_POINTS_STEP
     if longest < n and longest * config.max_routes >= n:
         config = dataclasses.replace(config, max_route_points=longest)

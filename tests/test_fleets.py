@@ -1,18 +1,26 @@
-"""Several security centres and UAV types: the scenario document, the oracle, the plan and the
-commands that take such plans (docs/scenarios.md, "Several centres and UAV types")."""
+"""Several security centres and UAV types: the scenario document, the oracle, the engine's
+rows, the memetic solver, and the commands that take such plans (docs/scenarios.md, "Several
+centres and UAV types")."""
 
 import csv
+import dataclasses
 import json
 import tomllib
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import jaxga
 from jaxga.cli import main
 from jaxga.errors import ParameterError, RouteError, ScenarioError
-from jaxga.evaluate import evaluate
+from jaxga.evaluate import (assign_uavs, evaluate, evaluate_indices, evaluate_routes,
+                            penalised_cost)
+from jaxga.fleets import fleet_rows, fleet_uavs, route_vehicles, row_vehicle, station_violations
+from jaxga.ga.instance import make_instance
 from jaxga.params import params_from_scenario, with_overrides
+from jaxga.search.timing import route_costs
 from jaxga.plan import vehicles_from_plan
 from jaxga.scenario_io import scenario_from_document
 from jaxga.toml_text import to_toml
@@ -134,7 +142,7 @@ def test_one_named_centre_and_type_is_the_single_fleet_of_today():
     named.require_single_fleet("the solver")
     assert not named.mixed and named.named
     jax_params = params_from_scenario(named)
-    for name, value in params_from_scenario(classic).items():
+    for name, value in params_from_scenario(classic).arrays().items():
         np.testing.assert_array_equal(jax_params[name], value)
     np.testing.assert_array_equal(jaxga.flight_map(named).distances,
                                   jaxga.flight_map(classic).distances)
@@ -192,15 +200,93 @@ def test_the_known_plan_of_the_two_centre_scenario(tmp_path, capsys):
     assert [float(east[k][c]) for k in (0, -1) for c in "xy"] == [95.5, 62.5, 95.5, 62.5]
 
 
-def test_the_solver_refuses_several_centres_in_one_line(capsys):
-    with pytest.raises(ScenarioError, match="not yet supported by the solver"):
-        jaxga.solve(TWO_CENTRES)
-    assert main(["solve", TWO_CENTRES]) == 2
+def test_the_paper_variants_and_checks_refuse_several_centres_in_one_line(capsys):
+    with pytest.raises(ScenarioError, match="not yet supported by the hybrid variant"):
+        jaxga.solve(TWO_CENTRES, variant="hybrid")
+    with pytest.raises(ScenarioError, match="not yet supported by the feasibility checks"):
+        jaxga.check_scenario(jaxga.load_scenario(TWO_CENTRES))
+    assert main(["solve", TWO_CENTRES, "--variant", "sga"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "jaxga evaluate and export take plans of it" in err
+    assert err.count("\n") == 1 and "the memetic variant, evaluate and export take" in err
     assert main(["info", TWO_CENTRES]) == 0
     out = capsys.readouterr().out
     assert "centre     east: [95.0, 62.0, 0.0]" in out and "type       quad-l: 2 UAVs" in out
+
+
+def test_solve_settings_may_not_change_what_the_types_set():
+    with pytest.raises(ParameterError, match="parameter 'fleet': the scenario's UAV types "
+                                             "station 6 UAVs"):
+        jaxga.solve(TWO_CENTRES, overrides={"fleet": 3})
+    with pytest.raises(ParameterError, match="parameter 'flight_per_m'"):
+        jaxga.solve(TWO_CENTRES, overrides={"energy_scale": 2.0})
+
+
+def test_routes_get_the_uavs_of_least_cost():
+    scenario = line_scenario()
+    p = params_from_scenario(scenario)
+    fm = jaxga.flight_map(scenario)
+    # point 1 by centre a, point 2 by centre b: each route near its own centre's UAV
+    assert assign_uavs(scenario, fm.distances, p, [[2], [1]], "wait") == [("b", "fast"),
+                                                                       ("a", "slow")]
+    plan = evaluate_routes(scenario, fm.distances, p, [[2], [1]], policy="wait")
+    assert [r.distance for r in plan.routes] == [20.0, 20.0] and plan.feasible
+    # three routes for two UAVs: the third flies as the first UAV, beyond its count
+    plan = evaluate_routes(scenario, fm.distances, p, [[1], [2], [1]], policy="wait")
+    assert "stationed" in {v.kind for v in plan.violations}
+
+
+@pytest.mark.parametrize("policy", ["wait", "no_wait", "flexible"])
+def test_the_engine_flies_each_row_as_the_oracle_flies_its_uav(policy):
+    """Random routes in random rows: the JAX cost of each route, flown by its row's UAV
+    (centre, type, barred points), equals the oracle's penalised cost of that route."""
+    scenario = jaxga.load_scenario(TWO_CENTRES)
+    base = params_from_scenario(scenario)
+    fm = jaxga.flight_map(scenario)
+    inst = make_instance(fm.distances, base.replace(vehicles=fleet_rows(scenario, base)))
+    uavs = len(fleet_uavs(scenario))
+    costs = jax.jit(route_costs, static_argnums=2)
+    rng = np.random.default_rng(7)
+    for _ in range(6):
+        parts = np.split(rng.permutation(scenario.n) + 1,
+                         np.sort(rng.choice(np.arange(1, scenario.n), uavs - 1, replace=False)))
+        routes = np.zeros((uavs + 1, scenario.n), np.int32)
+        rows = rng.permutation(uavs)
+        for row, part in zip(rows, parts):
+            routes[row, :len(part)] = part
+        got = np.asarray(costs(jnp.asarray(routes), inst, policy))
+        for row, part in zip(rows, parts):
+            vehicle = route_vehicles(scenario, base, [row_vehicle(scenario, row)], 1)
+            alone = evaluate_indices(fm.distances, base, [part.tolist()], policy=policy,
+                                     ids=scenario.node_ids, vehicles=vehicle)
+            broken = tuple(v for v in alone.violations if v.kind != "unvisited")
+            broken += tuple(station_violations(scenario, vehicle, alone.routes))
+            want = penalised_cost(dataclasses.replace(alone, violations=broken), fm.distances,
+                                  base)
+            assert got[row] == pytest.approx(want, rel=2e-6)
+        assert got[uavs] == 0.0  # the spare row is empty
+
+
+def test_the_memetic_solver_plans_several_centres_and_types(tmp_path, capsys):
+    """One batched solve of the two-centre factory: every run's plan is feasible and names
+    its routes' centres and types; the plan document reads back to the same cost; a run
+    alone gives the batch's result, bit for bit."""
+    options = dict(generations=6, population=20, patience=None)
+    both = jaxga.solve(TWO_CENTRES, seeds=2, **options)
+    assert all(p.feasible for p in both.plans)
+    plan = both.plan()
+    kinds = {(r.centre, r.uav_type) for r in plan.routes}
+    assert kinds <= {("west", "quad-s"), ("east", "quad-s"), ("east", "quad-l")}
+    assert plan.cost <= 302.0  # at least as good as three paper quadcopters from west
+    alone = jaxga.solve(TWO_CENTRES, seeds=[1], **options)
+    np.testing.assert_array_equal(alone.best_history[0], both.best_history[1])
+    assert alone.plans[0].cost == both.plans[1].cost
+
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(plan.to_dict()))
+    assert main(["evaluate", TWO_CENTRES, "--plan", str(path), "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["cost"] == pytest.approx(plan.cost, rel=1e-12)
+    assert [r["type"] for r in again["routes"]] == [r.uav_type for r in plan.routes]
 
 
 @pytest.mark.parametrize("change, message", [

@@ -139,7 +139,7 @@ def documents(draw):
 def _assert_usable(scenario) -> None:
     """The scenario's parameters are finite and it survives a round trip through its document."""
     params = params_from_scenario(scenario)
-    for name, value in params.items():
+    for name, value in params.arrays().items():
         assert np.all(np.isfinite(value)), name
     again = scenario_from_document(scenario.to_document(), source=scenario.source)
     assert again.fingerprint() == scenario.fingerprint()

@@ -242,7 +242,10 @@ def scenario_map(args, scenario):
 
 
 def warn_findings(scenario, overrides: dict, fm, prefix: str = "") -> None:
-    """Print, before a GA run, what no plan can satisfy (the run goes on; it ends infeasible)."""
+    """Print, before a GA run, what no plan can satisfy (the run goes on; it ends infeasible);
+    nothing for several centres or UAV types, which the checks do not model."""
+    if scenario.mixed:
+        return
     for finding in check_scenario(scenario, overrides, flight_map=fm):
         print(f"warning: {prefix}{finding}", file=sys.stderr)
 

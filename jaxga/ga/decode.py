@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..params import SPLITS
-from .instance import Instance
+from .instance import Instance, at_row
 from .loops import varying
 from .routes import (
     accumulate, at_candidates, candidates, empty_route, extend, fleet_penalty, is_feasible,
@@ -66,14 +66,47 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
     """
     n = tour.shape[0]
     width = n if max_points is None else min(max_points, n)
-    stops = stops_along(tour, inst)
-    offsets = no_wait_offsets(stops)
-    cands = candidates(stops, offsets, policy)
     slots = jnp.arange(width)
+    kinds = None if inst.vehicles is None else inst.vehicles.kinds
+
+    def timing(kind):
+        """The tour's stops, no-wait offsets and candidate shifts as UAV ``kind`` flies it
+        (None: the instance's one UAV type)."""
+        at = inst if kind is None else at_row(inst, kind)
+        stops = stops_along(tour, at)
+        offsets = no_wait_offsets(stops)
+        return stops, offsets, candidates(stops, offsets, policy)
+
+    def opened(cands):
+        """Every slot's empty route and scan."""
+        return (jax.vmap(lambda _: empty_route())(slots),
+                None if cands is None else jax.vmap(lambda _: open_scan(cands, jnp.inf,
+                                                                        policy))(slots))
+
+    def grown(routes, scans, fresh, active, j, kind, timed):
+        """Slot by slot, the routes and scans with point ``j`` appended (the fresh slot's
+        route starting at ``j``), and the cost of each as one route flown by ``kind``
+        (``timed``: its :func:`timing`)."""
+        at = inst if kind is None else at_row(inst, kind)
+        stops, offsets, cands = timed
+        routes = _where(fresh, jax.vmap(lambda _: empty_route())(slots), routes)
+        stop = _take(stops, j)
+        routes = _where(active, jax.vmap(lambda r: extend(r, stop, at))(routes), routes)
+        if scans is not None:
+            start = open_scan(cands, stops.takeoff[j] - offsets[j], policy)
+            scans = _where(fresh, jax.vmap(lambda _: start)(slots), scans)
+            point = at_candidates(cands, stop, offsets[j], j, at)
+            scans = _where(active, jax.vmap(lambda s: accumulate(s, point, cands))(scans),
+                           scans)
+        cost = jax.vmap(lambda r, s: route_cost(r, s, cands, at, policy))(routes, scans)
+        return routes, scans, cost
+
     # Slot j % width holds the route that starts at position j; origin: that start (-1: none).
-    routes = jax.vmap(lambda _: empty_route())(slots)
-    scans = None if cands is None else jax.vmap(
-        lambda _: open_scan(cands, jnp.inf, policy))(slots)
+    # With several kinds of UAV (centre and type), every slot's route is kept as each kind
+    # flies it, and a segment costs what its cheapest kind pays (the kinds' counts aside:
+    # the education gives each route its UAV).
+    timed = timing(None) if kinds is None else jax.vmap(timing)(kinds)
+    routes, scans = opened(timed[2]) if kinds is None else jax.vmap(lambda t: opened(t[2]))(timed)
     origin = jnp.full(width, -1, jnp.int32)
     # best[k, q]: least cost of covering the first q points with exactly k routes.
     best = jnp.full((max_routes + 1, n + 1), jnp.inf, jnp.float32).at[0, 0].set(0.0)
@@ -83,17 +116,14 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
         routes, scans, origin, best, pred = carry
         fresh = slots == j % width
         origin = jnp.where(fresh, j, origin)
-        routes = _where(fresh, jax.vmap(lambda _: empty_route())(slots), routes)
-        stop = _take(stops, j)
         active = origin >= 0
-        routes = _where(active, jax.vmap(lambda r: extend(r, stop, inst))(routes), routes)
-        if scans is not None:
-            opened = open_scan(cands, stops.takeoff[j] - offsets[j], policy)
-            scans = _where(fresh, jax.vmap(lambda _: opened)(slots), scans)
-            point = at_candidates(cands, stop, offsets[j], j, inst)
-            scans = _where(active, jax.vmap(lambda s: accumulate(s, point, cands))(scans),
-                           scans)
-        cost = jax.vmap(lambda r, s: route_cost(r, s, cands, inst, policy))(routes, scans)
+        if kinds is None:
+            routes, scans, cost = grown(routes, scans, fresh, active, j, None, timed)
+        else:
+            routes, scans, cost = jax.vmap(
+                lambda r, s, k, t: grown(r, s, fresh, active, j, k, t))(routes, scans, kinds,
+                                                                       timed)
+            cost = cost.min(axis=0)
         before = best[:-1, jnp.maximum(origin, 0)]
         through = before + jnp.where(active, cost, jnp.inf)[None, :]
         least = through.min(axis=1)

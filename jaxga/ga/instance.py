@@ -7,7 +7,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..params import Params
+from ..params import VEHICLE_FIELDS, Params, Vehicles
 from ..penalty import horizon, violation_weight
 
 
@@ -34,6 +34,15 @@ class Instance(NamedTuple):
     # () bool: under ``wait``, a start past its tolerance window counts from the window's end
     # for the points after it (time warp, jaxga.search.penalty); None: never.
     warp: jax.Array | None = None
+    # With several centres or UAV types (jaxga.params.Vehicles): every UAV's numbers, one row
+    # per row of a solution's (R, L) array, as float32 (the depot row as int32, barred as
+    # bool); None for one centre and one type. The fields above then describe the first
+    # UAV, and :func:`at_row` gives the instance as a row's UAV flies it.
+    vehicles: Vehicles | None = None
+    # The matrix row of the centre a route flies from (None: 0), and (n + 1,) bool the nodes
+    # its UAV may not serve (None: any): set by :func:`at_row`.
+    depot: jax.Array | None = None
+    barred: jax.Array | None = None
 
     @property
     def n(self) -> int:
@@ -44,7 +53,14 @@ class Instance(NamedTuple):
 def make_instance(distances: jax.Array, params: Params) -> Instance:
     """Build the :class:`Instance` of one run from its distances (metres) and parameters."""
     distances = jnp.asarray(distances, dtype=jnp.float32)
-    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.float32), params)
+    vehicles = params.vehicles
+    params = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.float32), params.replace(vehicles=None))
+    if vehicles is not None:
+        vehicles = vehicles.replace(depot=jnp.asarray(vehicles.depot).astype(jnp.int32),
+                                    kinds=jnp.asarray(vehicles.kinds).astype(jnp.int32),
+                                    barred=jnp.asarray(vehicles.barred) > 0,
+                                    **{k: jnp.asarray(getattr(vehicles, k), jnp.float32)
+                                       for k in VEHICLE_FIELDS})
     by_node = lambda x: jnp.concatenate([jnp.zeros((1,), x.dtype), x])  # noqa: E731
     return Instance(
         distances=distances,
@@ -58,4 +74,32 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
         params=params,
         weight=violation_weight(jnp, distances, params),
         horizon=horizon(jnp, params),
+        vehicles=vehicles,
     )
+
+
+def at_row(inst: Instance, row: jax.Array) -> Instance:
+    """The instance as the UAV of solution row ``row`` (an int, or traced) flies it: its
+    centre, its type's numbers, the points it may not serve, and flight times from its own
+    speed (``travel`` is then None: legs are timed from ``distances``). ``inst`` itself
+    without vehicles."""
+    v = inst.vehicles
+    if v is None:
+        return inst
+    params = inst.params.replace(**{k: getattr(v, k)[row] for k in VEHICLE_FIELDS})
+    return inst._replace(params=params, travel=None, depot=v.depot[row], barred=v.barred[row],
+                         vehicles=None)
+
+
+def depot_of(inst: Instance) -> jax.Array | int:
+    """The matrix row of the instance's centre (0 where it names none)."""
+    return 0 if inst.depot is None else inst.depot
+
+
+def flight_time(inst: Instance, a, b) -> jax.Array:
+    """Seconds of flight from node ``a`` to node ``b`` (broadcasting) at the instance's
+    speed: ``travel``, or where a row's own speed has none, the same division of
+    ``distances``."""
+    if inst.travel is None:
+        return inst.distances[a, b] / inst.params.speed
+    return inst.travel[a, b]

@@ -31,7 +31,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .instance import Instance
+from .instance import Instance, depot_of, flight_time
 
 # float32 slack: seconds for starts against window bounds, a fraction for the battery (and the
 # capacity), and the share of a route's penalty within which schedules count as equally good
@@ -57,6 +57,7 @@ class Stop(NamedTuple):
     tolerance_end: jax.Array
     service: jax.Array
     load: jax.Array      # what the visit loads onto the UAV
+    barred: jax.Array | None = None  # bool: the UAV may not serve the point (None: any may)
 
 
 def stops_along(tour, inst: Instance) -> Stop:
@@ -68,14 +69,17 @@ def stops_along(tour, inst: Instance) -> Stop:
 
 
 def stops_from(previous, nodes, inst: Instance) -> Stop:
-    """Stops for ``nodes`` reached from ``previous`` nodes (broadcasting)."""
+    """Stops for ``nodes`` reached from ``previous`` nodes (broadcasting); the depot is the
+    instance's centre (:func:`jaxga.ga.instance.at_row`), node 0 where it has none."""
+    depot, d = depot_of(inst), inst.distances
     return Stop(
-        leg=inst.travel[previous, nodes], leg_metres=inst.distances[previous, nodes],
-        takeoff=inst.travel[0, nodes], takeoff_metres=inst.distances[0, nodes],
-        home=inst.distances[nodes, 0],
+        leg=flight_time(inst, previous, nodes), leg_metres=d[previous, nodes],
+        takeoff=flight_time(inst, depot, nodes), takeoff_metres=d[depot, nodes],
+        home=d[nodes, depot],
         window_start=inst.window_start[nodes], window_end=inst.window_end[nodes],
         tolerance_start=inst.tolerance_start[nodes], tolerance_end=inst.tolerance_end[nodes],
         service=inst.service[nodes], load=inst.load[nodes],
+        barred=None if inst.barred is None else inst.barred[nodes],
     )
 
 
@@ -103,13 +107,15 @@ class RouteState(NamedTuple):
     earliest_shift: jax.Array  # least shift keeping every start >= S (relative to take-off)
     latest_takeoff: jax.Array  # latest take-off keeping every start <= E (no_wait)
     fits_tolerance: jax.Array  # bool: some flexible schedule keeps every start in tolerance
+    barred: jax.Array   # points its UAV may not serve (float32; 0 where every UAV may)
 
 
 def empty_route() -> RouteState:
     """A route with no point yet."""
     zero = jnp.zeros((), jnp.float32)
     return RouteState(jnp.zeros((), jnp.int32), zero, zero, zero, zero, zero, zero, zero, zero,
-                      zero, zero, zero, jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool))
+                      zero, zero, zero, jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool),
+                      zero)
 
 
 def window_penalty(start, stop: Stop, inst: Instance):
@@ -150,6 +156,7 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
         earliest_shift=earliest,
         latest_takeoff=jnp.minimum(route.latest_takeoff, stop.tolerance_end - offset),
         fits_tolerance=route.fits_tolerance & (earliest <= stop.tolerance_end - offset + TIME_TOL),
+        barred=route.barred if stop.barred is None else route.barred + stop.barred,
     )
 
 
@@ -335,11 +342,12 @@ def is_feasible(route: RouteState, scan, cands, inst: Instance, policy: str):
         windows_ok = route.fits_tolerance
     wait = route.wait if scan is None else window_terms(route, scan, cands, inst, policy).waited
     return (windows_ok & (battery(route, wait, inst) <= 1.0 + BATTERY_TOL)
-            & (overload(route, inst) == 0.0))
+            & (overload(route, inst) == 0.0) & (route.barred == 0))
 
 
 def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
-    """Penalised cost of the closed route (C_e + C_d d + C_h A + penalties + infeasibility)."""
+    """Penalised cost of the closed route (C_e + C_d d + C_h A + penalties + infeasibility;
+    each point its UAV may not serve is a violation, as the oracle's ``type``)."""
     p = inst.params
     penalty, count, excess, wait = window_terms(route, scan, cands, inst, policy)
     use = battery(route, wait, inst)
@@ -348,7 +356,8 @@ def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
     cost = (p.fixed + p.flight_per_m * (route.dist + route.home) + p.hover_per_s * route.service
             + penalty)
     size = excess / inst.horizon + jnp.where(over, use - 1.0, 0.0) + overloaded
-    return cost + inst.weight * (count + over + (overloaded > 0) + size)
+    # each point the UAV may not serve: a violation of size 1, as the oracle's ``type``
+    return cost + inst.weight * (count + over + (overloaded > 0) + size + 2.0 * route.barred)
 
 
 def fleet_penalty(routes, inst: Instance):

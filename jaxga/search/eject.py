@@ -24,7 +24,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..ga.instance import Instance
+from ..ga.instance import Instance, at_row
 from .routes import lengths
 from .timing import route_cost, route_costs
 
@@ -56,12 +56,15 @@ def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
     chosen = jnp.where(preferred.any(), preferred, allowed).ravel()
     q, j = row_index.ravel(), slot_index.ravel()
     if rows * slots > PRICED:
-        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), 0)
+        home = 0 if inst.vehicles is None else inst.vehicles.depot[:, None]  # each row's centre
+        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), home)
+        after = jnp.where(routes > 0, routes, home)
         d = inst.distances
-        detour = (d[before, node] + d[node, routes] - d[before, routes]).ravel()
+        detour = (d[before, node] + d[node, after] - d[before, after]).ravel()
         picked = jax.lax.top_k(jnp.where(chosen, -detour, -jnp.inf), PRICED)[1]
         q, j, chosen = q[picked], j[picked], chosen[picked]
-    priced = jax.vmap(lambda a, b: route_cost(inserted(routes[a], b, node), inst, policy))(q, j)
+    priced = jax.vmap(lambda a, b: route_cost(inserted(routes[a], b, node), at_row(inst, a),
+                                              policy))(q, j)
     best = jnp.argmin(jnp.where(chosen, priced - costs[q], jnp.inf))
     row, slot = q[best], j[best]
     return routes.at[row].set(inserted(routes[row], slot, node)), costs.at[row].set(priced[best])

@@ -93,7 +93,8 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
     ranked by estimated gain, the ``screen`` from place ``rank * screen`` on, among the first
     ``depth * screen`` (``rank`` may be traced, below ``depth``; where a variant has fewer
     moves, the last ``screen`` of them, so deep ranks repeat moves); stacked family by
-    family, variant by variant, shape (M,)."""
+    family, variant by variant, shape (M,); with several centres or UAV types, then every
+    exchange of two rows' routes (:func:`jaxga.search.moves.exchanges`)."""
     ctx = moves.context(routes, inst.n)
     if screen is not None:
         est = estimates.Estimator(routes, ctx, estimates.schedule(routes, ctx, inst, policy), inst,
@@ -119,6 +120,8 @@ def candidates(routes: jax.Array, inst: Instance, near: jax.Array, policy: str,
 
         proposal = jax.vmap(variant)(u, v, *args)
         parts.append(jax.tree.map(lambda x: x.reshape(-1, *x.shape[2:]), proposal))
+    if inst.vehicles is not None:  # a route may change its UAV: every pair, priced exactly
+        parts.append(moves.exchanges(ctx))
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *parts)
 
 

@@ -14,6 +14,8 @@ are gathers on fixed-size arrays and are priced by re-timing only the routes the
   ``u``), so that ``u`` and ``v`` become consecutive;
 - 2-opt*: exchange the tails of ``u``'s and ``v``'s routes, after ``v`` or from ``v`` on
   (with ``v = 0``, ``u``'s tail opens a route of its own);
+- with several centres or UAV types, the exchange of two rows' routes (a row is a UAV, so
+  a route changes the UAV that flies it);
 - 2-opt* with a swap at the cut: the tails after ``u`` and after ``v`` are exchanged as by
   2-opt*, and ``v``'s predecessor changes sides with them (``u``'s route continues with it,
   ``v`` stays, followed by ``u``'s tail): a 2-opt* chained with an exchange of two
@@ -31,7 +33,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..ga.instance import Instance
+from ..ga.instance import Instance, at_row
 from ..ga.routes import fleet_penalty
 from .routes import Where, lengths, locate
 from .timing import route_cost
@@ -166,6 +168,23 @@ def two_opt_star_swap(u, v, ctx: Context) -> Proposal:
     return _proposal(ru, rv, a, b, jnp.zeros((), bool), valid)
 
 
+def exchange(a, b, ctx: Context) -> Proposal:
+    """Rows ``a`` and ``b`` trade routes: with several centres or UAV types, where a row is a
+    UAV, each route changes the UAV that flies it (an empty row gives one a UAV unused so
+    far). Invalid for a row with itself or two empty rows."""
+    L = ctx.slots
+    la, lb = ctx.size[a], ctx.size[b]
+    to_a, _ = _route([_run(b, 0, lb, L)], L)
+    to_b, _ = _route([_run(a, 0, la, L)], L)
+    return _proposal(a, b, to_a, to_b, jnp.zeros((), bool), (a != b) & (la + lb > 0))
+
+
+def exchanges(ctx: Context) -> Proposal:
+    """Every :func:`exchange` of two rows a < b, stacked (R (R - 1) / 2,)."""
+    a, b = jnp.triu_indices(ctx.size.shape[0], k=1)
+    return jax.vmap(lambda i, j: exchange(i, j, ctx))(a.astype(jnp.int32), b.astype(jnp.int32))
+
+
 class Priced(NamedTuple):
     """The priced moves of a neighbourhood, leading axis M."""
 
@@ -189,7 +208,8 @@ def price(routes: jax.Array, costs: jax.Array, moves: Proposal, inst: Instance, 
     """
     flat = routes.ravel()
     new = jnp.where(moves.index >= 0, flat[jnp.maximum(moves.index, 0)], 0)
-    new_costs = jax.vmap(jax.vmap(lambda r: route_cost(r, inst, policy)))(new)
+    new_costs = jax.vmap(jax.vmap(lambda r, k: route_cost(r, at_row(inst, k), policy)))(
+        new, moves.rows)
     ra, rb = moves.rows[:, 0], moves.rows[:, 1]
     two = ra != rb
     used_rows = lengths(routes) > 0

@@ -25,7 +25,7 @@ LATE_WEIGHT = 1.0
 def correlation(inst: Instance) -> jax.Array:
     """(n, n) float32 seconds: the symmetric correlation of every pair of points, +inf on the
     diagonal."""
-    travel = inst.travel[1:, 1:]
+    travel = inst.travel[1:inst.n + 1, 1:inst.n + 1]  # the points (rows past them: centres)
     opens, closes = inst.window_start[1:], inst.window_end[1:]
     arrival = (opens + inst.service[1:])[:, None] + travel
     cost = (travel + WAIT_WEIGHT * jnp.maximum(opens[None, :] - arrival, 0.0)

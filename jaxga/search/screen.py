@@ -9,7 +9,9 @@ schedule. Under ``wait`` and ``flexible`` that schedule is the route's own (unde
 under ``no_wait`` each end is the earliest the tolerance windows allow (a start may precede
 its agreed window there), so the estimate is optimistic where starting early can pay. The local search
 prices exactly only the moves of largest estimated gain (:mod:`jaxga.search.local_search`),
-so an estimate's error costs search quality, never exactness.
+so an estimate's error costs search quality, never exactness. With several centres or UAV
+types the schedule is each route's own UAV's, and the estimates read the first UAV's
+numbers (its centre for the depot's edges, its rates and speed).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..ga.instance import Instance
+from ..ga.instance import Instance, at_row, depot_of, flight_time
 from ..ga.loops import varying
 from ..ga.routes import TIME_TOL
 from .moves import Context
@@ -44,10 +46,13 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
     previous = jnp.concatenate([jnp.zeros_like(routes[:, :1]), routes[:, :-1]], axis=1)
     following = jnp.concatenate([routes[:, 1:], jnp.zeros_like(routes[:, :1])], axis=1)
 
-    def times(route, before):
+    def times(route, before, row):
+        at = at_row(inst, row)  # the row's UAV: its centre and speed
+
         def step(clock, x):
             node, prev, active = x
-            arrival = jnp.where(prev == 0, inst.travel[0, node], clock + inst.travel[prev, node])
+            arrival = jnp.where(prev == 0, flight_time(at, depot_of(at), node),
+                                clock + flight_time(at, prev, node))
             start = jnp.maximum(arrival, inst.window_start[node])
             served = start
             if inst.warp is not None:  # the start stays late; the points after it are not
@@ -60,11 +65,12 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
         return jax.lax.scan(step, varying(jnp.zeros((), jnp.float32), route),
                             (route, before, route > 0))[1]
 
+    rows = jnp.arange(routes.shape[0])
     if policy == "flexible":
-        start = jax.vmap(lambda r: flexible_starts(r, inst))(routes)
+        start = jax.vmap(lambda r, k: flexible_starts(r, at_row(inst, k)))(routes, rows)
         end = start + inst.service[routes]
     else:
-        start, end = jax.vmap(times)(routes, previous)
+        start, end = jax.vmap(times)(routes, previous, rows)
     target = jnp.where(on, routes, n + 1).ravel()
 
     def put(values):

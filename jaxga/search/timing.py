@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 
 from ..ga import routes as timing
-from ..ga.instance import Instance
+from ..ga.instance import Instance, at_row
 from ..ga.loops import varying
 from .routes import lengths
 
@@ -124,8 +124,10 @@ def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
 
 
 def route_costs(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
-    """(R,) penalised cost of each route of a solution (R, L)."""
-    return jax.vmap(lambda r: route_cost(r, inst, policy))(routes)
+    """(R,) penalised cost of each route of a solution (R, L), each flown by its row's UAV
+    (:func:`jaxga.ga.instance.at_row`)."""
+    rows = jnp.arange(routes.shape[0])
+    return jax.vmap(lambda r, k: route_cost(r, at_row(inst, k), policy))(routes, rows)
 
 
 def ordered_sum(values: jax.Array) -> jax.Array:

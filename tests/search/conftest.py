@@ -45,7 +45,7 @@ def route_oracle(distances, params, route, policy, ids):
     without the "unvisited" entries of the points other routes would serve (0 if empty)."""
     if not route:
         return 0.0
-    p = params.replace(**{k: np.asarray(v, dtype=np.float64) for k, v in params.items()})
+    p = params.replace(**params.arrays())
     unvisited = len(ids) - 1 - len(route)
     return (oracle(distances, params, [route], policy, ids)
             - 2.0 * float(violation_weight(np, distances, p)) * unvisited)
