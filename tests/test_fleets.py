@@ -326,3 +326,40 @@ def test_point_types_need_named_types_and_a_matrix_one_centre():
     document["distances"] = [[0.0, 1.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 0.0]]
     with pytest.raises(ScenarioError, match="a given distances matrix has one centre"):
         scenario_from_document(document)
+
+
+def test_generated_factories_with_centres_and_types(tmp_path, capsys):
+    """jaxga generate --depots --types: the one-type factory of the same seed with centres
+    on free ground cells apart, the other types faster and dearer, and the known plan
+    (c1/t1) still feasible under every policy; one centre and one type stay the document of
+    today."""
+    from jaxga.generate import generate
+    from jaxga.grid import cell_of, occupancy
+
+    plain = generate(12, 4, shape=(40, 40, 10))
+    assert generate(12, 4, shape=(40, 40, 10), depots=1, types=1) == plain
+    mixed = generate(12, 4, shape=(40, 40, 10), depots=3, types=2)
+    assert mixed.plan == plain.plan and mixed.document["points"][0]["window"] == \
+        plain.document["points"][0]["window"]
+    scenario = scenario_from_document(mixed.document)
+    assert scenario.centre_ids == ("c1", "c2", "c3") and scenario.type_names == ("t1", "t2")
+    np.testing.assert_array_equal(scenario.depot, plain.document["depot"]["position"])
+    blocked = occupancy(scenario.grid)
+    cells = {cell_of(scenario.grid, c.position) for c in scenario.centres}
+    assert len(cells) == 3 and not any(blocked[c] for c in cells)
+    slow, fast = scenario.uav_types
+    assert slow.count["c1"] == plain.document["fleet"]["size"] and fast.speed > slow.speed
+    assert fast.fixed > scenario.costs.fixed and fast.cruise_limit > slow.cruise_limit
+    for policy in ("wait", "no_wait", "flexible"):
+        plan = evaluate(scenario, mixed.plan, policy=policy,
+                        vehicles=[("c1", "t1")] * len(mixed.plan))
+        assert plan.feasible, policy
+
+    out = tmp_path / "g.toml"
+    assert main(["generate", "--points", "12", "--seed", "4", "--depots", "2", "--types",
+                 "2", "--out", str(out)]) == 0
+    line = next(x for x in out.read_text().splitlines() if x.startswith("# known feasible"))
+    capsys.readouterr()
+    assert main(["evaluate", str(out), "--routes", line.split(": ", 1)[1]]) == 0
+    assert main(["generate", "--points", "4", "--types", "9", "--out", str(out)]) == 2
+    assert "types: expected an integer from 1 to 8 (got 9)" in capsys.readouterr().err

@@ -37,6 +37,7 @@ from ..distances import flight_map
 from ..grid import Grid, occupancy, reachable
 from ..scenario_io import scenario_from_document
 from .document import format_routes, scenario_document, scenario_text, write_scenario
+from .fleet import centre_cells, with_fleet
 from .layout import cell_centre, draw_map, draw_points, in_metres
 from .options import Options, check_options
 from .plan import planned_arrivals, sweep_routes, windows_around
@@ -47,7 +48,8 @@ __all__ = ["Generated", "Options", "format_routes", "generate", "scenario_text",
 class Generated(NamedTuple):
     """A generated scenario: ``document`` (docs/scenarios.md, as :meth:`Scenario.to_document`
     gives it)
-    and ``plan``, the known feasible routes by point id, depot left out."""
+    and ``plan``, the known feasible routes by point id, depot left out (with several
+    centres or types, each flown by type ``t1`` from centre ``c1``: :data:`jaxga.generate.document.KNOWN_VEHICLE`)."""
 
     document: dict[str, Any]
     plan: list[list[int]]
@@ -80,8 +82,8 @@ def generate(points: int, seed: int, **options: Any) -> Generated:
         (6, True)
     """
     opts = check_options(points, seed, options)
-    map_rng, point_rng, plan_rng, window_rng = (
-        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
+    map_rng, point_rng, plan_rng, window_rng, fleet_rng = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5))
     depot, obstacles = draw_map(map_rng, opts)
     grid = Grid(opts.shape, opts.resolution, tuple(in_metres(ob, opts.resolution)
                                                    for ob in obstacles))
@@ -108,5 +110,8 @@ def generate(points: int, seed: int, **options: Any) -> Generated:
     fleet = len(routes) + int(plan_rng.integers(opts.spare_uavs[0], opts.spare_uavs[1] + 1))
     document = scenario_document(opts, points, seed, grid, depot_m, positions, service,
                                  windows, tolerances, fleet)
+    if opts.depots > 1 or opts.types > 1:
+        centres = centre_cells(fleet_rng, opts.depots, depot, region, {depot, *cells})
+        document = with_fleet(document, opts, fleet_rng, centres, opts.types)
     return Generated(scenario_from_document(document, source="<generate>").to_document(),
                      [[int(i) for i in route] for route in routes])

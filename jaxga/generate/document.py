@@ -13,6 +13,8 @@ from ..output import write_text
 from ..toml_text import to_toml
 from .options import Options
 
+# The centre and type of the known plan's routes with several centres or types.
+KNOWN_VEHICLE = "c1/t1"
 # Table 3 of the paper, as in factory20.
 PAPER_COSTS = {"fixed": 100.0, "flight_per_m": 0.002, "hover_per_s": 0.001,
                "early_per_s": 0.167, "late_per_s": 16.7}
@@ -41,14 +43,24 @@ def scenario_document(opts: Options, points: int, seed: int, grid: Grid, depot: 
     }
 
 
-def format_routes(plan: Sequence[Sequence[int]]) -> str:
-    """A plan in the command-line form of ``jaxga evaluate --routes``.
+def format_routes(plan: Sequence[Sequence[int]], vehicle: str | None = None) -> str:
+    """A plan in the command-line form of ``jaxga evaluate --routes``, each route led by
+    ``vehicle`` (``CENTRE/TYPE``) where given.
 
     Examples:
         >>> format_routes([[3, 7], [1, 2]])
         '0-3-7-0;0-1-2-0'
+        >>> format_routes([[3]], "c1/t1")
+        'c1/t1: 0-3-0'
     """
-    return ";".join("-".join(str(i) for i in (0, *route, 0)) for route in plan)
+    lead = "" if vehicle is None else f"{vehicle}: "
+    return ";".join(lead + "-".join(str(i) for i in (0, *route, 0)) for route in plan)
+
+
+def known_vehicle(document: dict[str, Any]) -> str | None:
+    """``CENTRE/TYPE`` of the known plan's routes in a generated document of several centres
+    or types (:mod:`jaxga.generate.fleet`: type ``t1`` from centre ``c1``); None for one."""
+    return KNOWN_VEHICLE if "depots" in document else None
 
 
 def scenario_text(document: dict[str, Any], plan: Sequence[Sequence[int]], *,
@@ -59,7 +71,7 @@ def scenario_text(document: dict[str, Any], plan: Sequence[Sequence[int]], *,
         *comments,
         "A random factory scenario (jaxga.generate); its windows are built around this plan,",
         "which is feasible under the policies wait, no_wait and flexible:",
-        f"known feasible plan: {format_routes(plan)}",
+        f"known feasible plan: {format_routes(plan, known_vehicle(document))}",
     ))
 
 

@@ -32,6 +32,8 @@ class Options:
             (alpha and delta; the paper's Table 3 by default).
         policy: the scenario's timing policy (the known plan is feasible under all three).
         name: the scenario's name (default ``factory{points}-s{seed}``).
+        depots, types: security centres and UAV types (1 each: a single ``[depot]`` and
+            ``[fleet]``; more: :mod:`jaxga.generate.fleet`).
     """
 
     shape: tuple[int, int, int] = (100, 100, 50)
@@ -52,6 +54,11 @@ class Options:
     hover_limit: float = 3600.0
     policy: str = "wait"
     name: str | None = None
+    depots: int = 1
+    types: int = 1
+
+
+MAX_KINDS = 8  # centres, and UAV types, a generated factory may have
 
 
 def check_options(points: Any, seed: Any, options: dict[str, Any]) -> Options:
@@ -94,6 +101,10 @@ def check_options(points: Any, seed: Any, options: dict[str, Any]) -> Options:
         raise fail("hard_share", "expected a number in [0, 1]", opts.hard_share)
     if opts.policy not in POLICIES:
         raise fail("policy", f"must be one of {', '.join(POLICIES)}", opts.policy)
+    for name in ("depots", "types"):
+        value = getattr(opts, name)
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_KINDS:
+            raise fail(name, f"expected an integer from 1 to {MAX_KINDS}", value)
     if opts.name is not None and (not isinstance(opts.name, str) or not opts.name):
         raise fail("name", "expected a non-empty string", opts.name)
     return opts
