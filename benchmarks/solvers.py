@@ -79,40 +79,78 @@ def _horizon(distances: np.ndarray, p) -> int:
 
 
 def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
-                 trace: list | None = None
+                 trace: list | None = None, vehicles: list | None = None
                  ) -> tuple[list[list[int]] | None, float, float | None]:
     """Solve one instance with OR-Tools routing (the model of the module docstring).
 
     Args:
-        distances: (n + 1, n + 1) metres, node 0 the depot.
+        distances: (N, N) metres, node 0 the depot, then the points (then other centres).
         p: a :class:`jaxga.Params`.
         time_limit: seconds of search (guided local search after path-cheapest-arc).
         fuzzy: soft lower bound s_i at theta1 (else a hard lower bound s_i).
         trace: if given, receives (seconds since the solve began, routes) for every solution
             the search finds.
+        vehicles: with several centres or UAV types, one ``(depot row, Params of its type,
+            (n,) bool points it may serve)`` per UAV: each flies from its centre and back
+            with its type's speed, battery, fixed cost, flight and inspection rates (the
+            inspection cost C_h A of a point then depends on who serves it, so it joins the
+            arcs into the point); None: ``p.fleet`` UAVs of ``p`` from node 0.
 
     Returns:
         (routes as node indices 1..n or None when no solution was found, wall seconds of the
-        solve, OR-Tools' objective in yuan).
+        solve, OR-Tools' objective in yuan). With ``vehicles``, one route per UAV in their
+        order, empty for a UAV left on the ground.
     """
-    n, fleet = len(p.service), int(p.fleet)
-    service = np.concatenate([[0.0], np.asarray(p.service, float)])
-    travel = distances / float(p.speed)
-    transit = np.ceil((travel + service[:, None]) * TIME_UNITS).astype(int)
-    flight = np.ceil(travel * TIME_UNITS).astype(int)
-    arc = np.rint(float(p.flight_per_m) * distances * ORTOOLS_COST_UNITS).astype(int)
-    manager = pywrapcp.RoutingIndexManager(n + 1, fleet, 0)
+    n = len(p.service)
+    fleet = int(p.fleet) if vehicles is None else len(vehicles)
+    kinds = [(0, p, None)] * fleet if vehicles is None else vehicles
+    service = np.zeros(distances.shape[0])
+    service[1:n + 1] = np.asarray(p.service, float)
+
+    def matrices(q):
+        """(transit, flight, arc) integer matrices of a UAV of parameters ``q``."""
+        travel = distances / float(q.speed)
+        arc = float(q.flight_per_m) * distances
+        if vehicles is not None:
+            arc = arc + float(q.hover_per_s) * service[None, :]
+        return (np.ceil((travel + service[:, None]) * TIME_UNITS).astype(int),
+                np.ceil(travel * TIME_UNITS).astype(int),
+                np.rint(arc * ORTOOLS_COST_UNITS).astype(int))
+
+    if vehicles is None:
+        manager = pywrapcp.RoutingIndexManager(n + 1, fleet, 0)
+    else:
+        starts = [int(depot) for depot, _, _ in vehicles]
+        manager = pywrapcp.RoutingIndexManager(distances.shape[0], fleet, starts, starts)
     routing = pywrapcp.RoutingModel(manager)
     node = manager.IndexToNode
 
     def callback(matrix):
         return routing.RegisterTransitCallback(lambda i, j: int(matrix[node(i), node(j)]))
 
-    routing.SetArcCostEvaluatorOfAllVehicles(callback(arc))
-    routing.SetFixedCostOfAllVehicles(int(round(float(p.fixed) * ORTOOLS_COST_UNITS)))
-    horizon = _horizon(distances, p)
-    routing.AddDimension(callback(transit), horizon, horizon, False, "time")
-    routing.AddDimension(callback(flight), 0, horizon, True, "flight")
+    slowest = min(float(q.speed) for _, q, _ in kinds)  # the horizon of the slowest UAV
+    horizon = _horizon(distances, p.replace(speed=np.asarray(slowest)))
+    if vehicles is None:
+        transit, flight, arc = matrices(p)
+        routing.SetArcCostEvaluatorOfAllVehicles(callback(arc))
+        routing.SetFixedCostOfAllVehicles(int(round(float(p.fixed) * ORTOOLS_COST_UNITS)))
+        routing.AddDimension(callback(transit), horizon, horizon, False, "time")
+        routing.AddDimension(callback(flight), 0, horizon, True, "flight")
+    else:
+        per_type = {}  # one set of callbacks per distinct type
+        for _, q, _ in vehicles:
+            per_type.setdefault(id(q), [callback(m) for m in matrices(q)])
+        own = [per_type[id(q)] for _, q, _ in vehicles]
+        for v, (_, q, _) in enumerate(vehicles):
+            routing.SetArcCostEvaluatorOfVehicle(own[v][2], v)
+            routing.SetFixedCostOfVehicle(int(round(float(q.fixed) * ORTOOLS_COST_UNITS)), v)
+        routing.AddDimensionWithVehicleTransits([c[0] for c in own], horizon, horizon, False,
+                                                "time")
+        routing.AddDimensionWithVehicleTransits([c[1] for c in own], 0, horizon, True, "flight")
+        for i in range(n):  # (this binding's SetAllowedVehiclesForIndex takes no list)
+            barred = [v for v, (_, _, serves) in enumerate(vehicles) if not serves[i]]
+            if barred:
+                routing.VehicleVar(manager.NodeToIndex(i + 1)).RemoveValues(barred)
     clock, flown = routing.GetDimensionOrDie("time"), routing.GetDimensionOrDie("flight")
     per_unit = ORTOOLS_COST_UNITS / TIME_UNITS
     for i in range(n):
@@ -124,9 +162,9 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
                                             int(round(float(p.early_per_s) * per_unit)))
         clock.SetCumulVarSoftUpperBound(index, _seconds(p.window_end[i]),
                                         int(round(float(p.late_per_s) * per_unit)))
-    alpha, delta = float(p.cruise_limit), float(p.hover_limit)
-    weight = int(math.ceil(BATTERY_UNITS * (delta / alpha - 1.0)))
-    for v in range(fleet):
+    for v, (_, q, _) in enumerate(kinds):
+        alpha, delta = float(q.cruise_limit), float(q.hover_limit)
+        weight = int(math.ceil(BATTERY_UNITS * (delta / alpha - 1.0)))
         start, end = routing.Start(v), routing.End(v)
         clock.SlackVar(start).SetValue(0)
         span = clock.CumulVar(end) - clock.CumulVar(start)
@@ -147,7 +185,7 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
                 route.append(node(index))
                 index = value(routing.NextVar(index))
             routes.append(route)
-        return [r for r in routes if r]
+        return [r for r in routes if r] if vehicles is None else routes
 
     started = time.perf_counter()
     if trace is not None:
@@ -230,7 +268,7 @@ def best_routes(result, first: int, count: int) -> list[list[int]]:
 
 def instance_key(scenario, params) -> tuple:
     """What identifies an instance: the scenario and every parameter value."""
-    return (scenario.name, tuple(np.asarray(v).tobytes() for v in params.values()))
+    return (scenario.name, tuple(v.tobytes() for v in params.arrays().values()))
 
 
 def solved(name: str, scenario, fm, params, time_limit: float):

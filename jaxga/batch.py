@@ -158,7 +158,7 @@ class Batch:
     """The compiled programs and device layout of a batch of ``runs`` runs."""
 
     flight_map: FlightMap
-    distances: jax.Array  # (n+1, n+1) float32 metres, on the devices
+    distances: jax.Array  # (N, N) float32 metres (N = n + 1, more with several centres)
     ga: GAParams
     initial: jax.Array  # (M, n) int32 warm-start tours of the first stage (M may be 0)
     config: Config

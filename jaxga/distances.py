@@ -60,18 +60,19 @@ class FlightMap:
     its flights are straight legs between ``positions``, or have no waypoints without them.
 
     Attributes:
-        distances: (n + 1, n + 1) float64 metres; row/column 0 is the depot, then the points in
-            the scenario's order. Zero diagonal; symmetric on a grid. With
+        distances: (N, N) float64 metres, N = n + 1: row/column 0 is the depot, then the
+            points in the scenario's order (then, with several centres, the other centres:
+            :meth:`jaxga.Scenario.centre_node`). Zero diagonal; symmetric on a grid. With
             ``grid.max_turn``, each leg's length plus its sharp turns' metres
             (:mod:`jaxga.turns`).
-        cells: (n + 1, 3) int grid cells of the depot and the points; None without a grid.
+        cells: (N, 3) int grid cells of the matrix's nodes; None without a grid.
         resolution: metres per cell; None without a grid.
         path_cells: (P, 3) int16 (int32 on grids of 2**15 cells or more along an axis) turning
             cells of all paths ``i -> j`` with ``i < j``, concatenated; None without a grid.
-        path_offsets: (n + 1, n + 1, 2) int ``(start, length)`` of path ``i -> j`` (``i < j``)
+        path_offsets: (N, N, 2) int ``(start, length)`` of path ``i -> j`` (``i < j``)
             in ``path_cells``; None without a grid.
-        positions: without a grid, the (n + 1, d) metres positions of the depot and the
-            points, or None; None on a grid.
+        positions: without a grid, the (N, d) metres positions of the matrix's nodes, or
+            None; None on a grid.
     """
 
     distances: np.ndarray

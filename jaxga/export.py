@@ -135,10 +135,11 @@ def centre_row(scenario: Scenario, route: Route) -> int:
     return scenario.centre_node(scenario.centre_ids.index(route.centre))
 
 
-def _vehicle(route: Route) -> dict:
+def _vehicle(route: Route, scenario: Scenario) -> dict:
     """A route's ``type`` and ``depot`` as the formats write them: the names the scenario
-    gives, else ``default`` and 0."""
-    return {"type": route.uav_type or UAV_TYPE, "depot": 0 if route.centre is None else route.centre}
+    gives (``[[fleet.types]]``, ``[[depots]]``), else ``default`` and 0."""
+    return {"type": route.uav_type or UAV_TYPE,
+            "depot": route.centre if scenario.centres else 0}
 
 
 def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
@@ -151,7 +152,8 @@ def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
         visits = visits_of(r)
 
         def row(xyz, t, event, point="", u=u):
-            return {"uav": u + 1, **_vehicle(plan.routes[u]), "x": round(float(xyz[0]), 6),
+            return {"uav": u + 1, **_vehicle(plan.routes[u], scenario),
+                    "x": round(float(xyz[0]), 6),
                     "y": round(float(xyz[1]), 6), "z": round(float(xyz[2]), 6),
                     "t": round(float(t), 6), "event": event, "point": point}
 
@@ -221,7 +223,7 @@ def geojson(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> di
         route_legs = legs(plan, u, scenario, fm)
         path = np.vstack([route_legs[0].waypoints] + [g.waypoints[1:] for g in route_legs[1:]])
         feature({"type": "LineString", "coordinates": [_position(origin, w) for w in path]},
-                kind="route", uav=u + 1, **_vehicle(r), distance_m=r.distance,
+                kind="route", uav=u + 1, **_vehicle(r, scenario), distance_m=r.distance,
                 depart_s=r.depart, return_s=r.return_, battery=r.battery)
         visits = visits_of(r)
         for leg in route_legs:

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import ParameterError, RouteError
-from .params import VEHICLE_FIELDS, Params, Vehicles, params_from_scenario
+from .params import VEHICLE_FIELDS, Params, Vehicles
 from .plan import Route, Violation
 from .scenario import TYPE_RATES
 
@@ -35,41 +35,32 @@ class Vehicle:
 
 def type_params(params: Params, scenario, uav_type: int) -> Params:
     """The parameters of a UAV of the scenario's type ``uav_type`` (an index): its speed,
-    battery limits, capacity (None: the total load, which no route exceeds) and the rates it
-    sets (else ``[costs]``'s) over ``params``. ``params`` itself in a scenario of one type."""
+    battery limits, capacity and rates over ``params``, from ``params.vehicles`` (where
+    ``NAME@TYPE`` overrides set them); ``params`` itself in a scenario of one type."""
     if len(scenario.type_names) == 1:
         return params
+    v = params.vehicles
+    if v is None:
+        raise ParameterError("params: a scenario of several UAV types needs every type's "
+                             "numbers in params.vehicles, as params_from_scenario gives them")
+    return params.replace(**{k: np.asarray(getattr(v, k)[uav_type], dtype=np.float64)
+                             for k in VEHICLE_FIELDS})
+
+
+def _type_numbers(scenario, uav_type: int, total_load: float) -> dict[str, float]:
+    """A type's numbers as its table gives them: its speed, battery, capacity (none: the
+    total load, at least 1, which no route exceeds) and rates (none: ``[costs]``'s)."""
     t, c = scenario.uav_types[uav_type], scenario.costs
-    capacity = max(float(np.sum(params.load)), 1.0) if t.capacity is None else t.capacity
-    values = {"speed": t.speed, "cruise_limit": t.cruise_limit, "hover_limit": t.hover_limit,
-              "capacity": capacity,
-              **{k: getattr(c, k) if getattr(t, k) is None else getattr(t, k)
-                 for k in TYPE_RATES}}
-    return params.replace(**{k: np.asarray(v, dtype=np.float64) for k, v in values.items()})
-
-
-def check_type_overrides(scenario, params: Params) -> None:
-    """Refuse ``params`` that change a number a UAV type sets, in a scenario of several types.
-
-    Raises:
-        ParameterError: naming the parameter and the types.
-    """
-    if len(scenario.type_names) == 1:
-        return
-    own = params_from_scenario(scenario)
-    for name in ("speed", "cruise_limit", "hover_limit", "capacity", *TYPE_RATES):
-        if not np.array_equal(np.asarray(getattr(params, name), dtype=np.float64),
-                              np.asarray(getattr(own, name), dtype=np.float64)):
-            raise ParameterError(
-                f"parameter {name!r}: the scenario's UAV types ({', '.join(scenario.type_names)})"
-                " set it each for itself; change it in [[fleet.types]]")
+    return {"speed": t.speed, "cruise_limit": t.cruise_limit, "hover_limit": t.hover_limit,
+            "capacity": max(total_load, 1.0) if t.capacity is None else t.capacity,
+            **{k: getattr(c, k) if getattr(t, k) is None else getattr(t, k)
+               for k in TYPE_RATES}}
 
 
 def route_vehicles(scenario, params: Params, vehicles, count: int) -> list[Vehicle]:
     """The :class:`Vehicle` of each of ``count`` routes from their (centre id, type name)
     pairs (see :func:`evaluate`; the names ``depot`` and ``default`` where the scenario
     names no centre or type)."""
-    check_type_overrides(scenario, params)
     if vehicles is not None and len(vehicles) != count:
         raise RouteError(f"vehicles: {len(vehicles)} (centre, type) pair(s) for {count} routes")
     out = []
@@ -128,10 +119,12 @@ def fleet_uavs(scenario) -> list[tuple[int, int]]:
 
 
 def fleet_rows(scenario, params: Params) -> Vehicles:
-    """The engine's UAVs of a scenario of several centres or types under ``params``: one row
-    per UAV of :func:`fleet_uavs`, then a spare row that may serve no point."""
+    """The engine's UAVs of a scenario of several centres or types, every type's numbers as
+    its table gives them (``params`` for the loads): one row per UAV of :func:`fleet_uavs`,
+    then a spare row that may serve no point."""
     uavs = fleet_uavs(scenario)
-    typed = [type_params(params, scenario, t) for t in range(len(scenario.type_names))]
+    numbers = [_type_numbers(scenario, t, float(np.sum(params.load)))
+               for t in range(len(scenario.type_names))]
     allowed = scenario.point_types or [None] * scenario.n
     barred = np.array([[0.0] + [float(k is not None and scenario.type_names[t] not in k)
                                 for k in allowed] for _, t in uavs]
@@ -139,8 +132,9 @@ def fleet_rows(scenario, params: Params) -> Vehicles:
     rows = uavs + uavs[:1]  # the spare flies as the first UAV, were it ever to fly
     return Vehicles(
         depot=np.array([float(scenario.centre_node(c)) for c, _ in rows]),
-        **{name: np.array([float(typed[t][name]) for _, t in rows]) for name in VEHICLE_FIELDS},
+        uav_type=np.array([float(t) for _, t in rows]),
         barred=barred,
+        **{name: np.array([float(kind[name]) for kind in numbers]) for name in VEHICLE_FIELDS},
         kinds=np.array([float(uavs.index(kind)) for kind in dict.fromkeys(uavs)]))
 
 
@@ -148,3 +142,11 @@ def row_vehicle(scenario, row: int) -> tuple[str, str]:
     """The (centre id, type name) of the engine's row ``row`` (:func:`fleet_rows`)."""
     centre, uav_type = fleet_uavs(scenario)[row]
     return scenario.centre_ids[centre], scenario.type_names[uav_type]
+
+
+def unserved_points(scenario) -> list[int]:
+    """Ids of the points whose allowed types have no UAV at any centre (no plan serves
+    them)."""
+    stationed = {t.name for t in scenario.uav_types if t.size > 0}
+    return [int(i) for i, k in zip(scenario.ids, scenario.point_types or [])
+            if k is not None and not stationed & set(k)]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import chex
 import numpy as np
@@ -25,21 +25,26 @@ SPLITS = ("optimal", "greedy")
 
 @chex.dataclass(frozen=True)
 class Vehicles:
-    """The UAVs of a fleet of several centres or UAV types, one row each, as the engine flies
-    them (:func:`jaxga.fleets.fleet_rows`): shape (R,) per field, R = the fleet's size + 1; the
-    last row is a spare that may serve no point (it lets a move open a route while another
-    empties). Float arrays; ``depot`` holds whole numbers.
+    """The UAVs of a fleet of several centres or UAV types, as the engine flies them
+    (:func:`jaxga.fleets.fleet_rows`): one row per UAV, R = the fleet's size + 1 (the last
+    row a spare that may serve no point: it lets a move open a route while another empties),
+    and one entry per UAV type, T. Float arrays; ``depot``, ``uav_type`` and ``kinds`` hold
+    whole numbers.
 
     Attributes:
-        depot: the matrix row of its centre.
-        speed, cruise_limit, hover_limit, capacity, fixed, flight_per_m, hover_per_s: its
-            type's numbers (see :class:`Params`).
-        barred: (R, n + 1) 1 where its type may not serve the node (0 at the depot, node 0).
+        depot: (R,) the matrix row of its centre.
+        uav_type: (R,) the index of its type.
+        barred: (R, n + 1) 1 where it may not serve the node (its type's points; every point
+            for the spare; 0 at node 0).
+        speed, cruise_limit, hover_limit, capacity, fixed, flight_per_m, hover_per_s: (T,)
+            each type's numbers (see :class:`Params`), which ``NAME@TYPE`` overrides set.
         kinds: (K,) the first row of each kind of UAV (a centre and a type with UAVs there),
             by which the split prices a route.
     """
 
     depot: chex.Array
+    uav_type: chex.Array
+    barred: chex.Array
     speed: chex.Array
     cruise_limit: chex.Array
     hover_limit: chex.Array
@@ -47,13 +52,12 @@ class Vehicles:
     fixed: chex.Array
     flight_per_m: chex.Array
     hover_per_s: chex.Array
-    barred: chex.Array
     kinds: chex.Array
 
 
 VEHICLE_FIELDS = ("speed", "cruise_limit", "hover_limit", "capacity", "fixed", "flight_per_m",
                   "hover_per_s")
-"""The fields of :class:`Params` that a UAV type sets for itself."""
+"""The fields of :class:`Params` that a UAV type sets for itself (:class:`Vehicles`)."""
 
 
 @chex.dataclass(frozen=True)
@@ -109,8 +113,8 @@ class Params:
 def params_from_scenario(scenario) -> Params:
     """The scenario's own parameters as float64 NumPy arrays. Without a capacity, the fleet's
     ``capacity`` is the total load (at least 1), which no route exceeds. With UAV types, the
-    fleet's numbers are those of the first type (:func:`jaxga.evaluate.type_params` gives
-    the others')."""
+    fleet's numbers are those of the first type; with several centres or types,
+    ``vehicles`` holds every UAV's (:func:`jaxga.fleets.fleet_rows`)."""
     f, c = scenario.fleet, scenario.costs
     load = scenario.loads
     first = scenario.uav_types[0] if scenario.uav_types else None
@@ -118,7 +122,7 @@ def params_from_scenario(scenario) -> Params:
         own = None if first is None else getattr(first, name)
         return getattr(c, name) if own is None else own
     scalar = lambda x: np.asarray(x, dtype=np.float64)  # noqa: E731
-    return Params(
+    params = Params(
         speed=scalar(f.speed),
         fleet=scalar(f.size),
         fixed=scalar(rate("fixed")),
@@ -136,6 +140,11 @@ def params_from_scenario(scenario) -> Params:
         capacity=scalar(max(load.sum(), 1.0) if f.capacity is None else f.capacity),
         load=scalar(load),
     )
+    if not scenario.mixed:
+        return params
+    from .fleets import fleet_rows  # (it builds on this module)
+
+    return params.replace(vehicles=fleet_rows(scenario, params))
 
 
 # name -> (fields it sets, whether the value multiplies them, smallest allowed value, strict)
@@ -157,14 +166,18 @@ _OVERRIDES: dict[str, tuple[tuple[str, ...], bool, float, bool]] = {
 OVERRIDE_NAMES = tuple(_OVERRIDES)
 
 
-def with_overrides(params: Params, overrides: Mapping[str, float]) -> Params:
+def with_overrides(params: Params, overrides: Mapping[str, float],
+                   types: Sequence[str] = ()) -> Params:
     """Parameters with named overrides applied (the names of docs/cli.md).
 
     ``energy_scale`` multiplies C_d and C_h, ``penalty_scale`` theta1 and theta2 (0.5 is
     -50 %); ``service`` sets every point's inspection time; the other names set their field.
+    With several UAV types (``params.vehicles``; ``types`` their names), ``NAME@TYPE`` sets
+    NAME for that type alone (:data:`TYPE_OVERRIDES`), and NAME alone is refused for them.
 
     Raises:
-        ParameterError: an unknown name, or a value that is not a finite number in range.
+        ParameterError: an unknown name or type, a name the types set each for itself, or
+            a value that is not a finite number in range.
 
     Examples:
         >>> from jaxga import load_scenario
@@ -174,19 +187,63 @@ def with_overrides(params: Params, overrides: Mapping[str, float]) -> Params:
         (1.5, 33.4)
     """
     changes: dict[str, np.ndarray] = {}
+    per_type: dict[str, np.ndarray] = {}
     for name, value in overrides.items():
-        if name not in _OVERRIDES:
+        base, at, kind = name.partition("@")
+        if base not in _OVERRIDES:
             raise ParameterError(
-                f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)})"
-            )
-        fields, scales, minimum, strict = _OVERRIDES[name]
+                f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)}; with several "
+                f"UAV types, {', '.join(TYPE_OVERRIDES)} as NAME@TYPE)")
+        fields, scales, minimum, strict = _OVERRIDES[base]
         value = check_value(name, value, minimum, strict)
+        if at or (params.vehicles is not None and base in ("fleet", *TYPE_OVERRIDES)):
+            row = _type_index(params, name, base, kind, types)
+            for field in fields:
+                current = per_type.get(field, np.asarray(getattr(params.vehicles, field),
+                                                         dtype=np.float64))
+                per_type[field] = current.copy()
+                per_type[field][row] = current[row] * value if scales else value
+                if row == 0:  # the scalars hold the first type's numbers
+                    changes[field] = np.asarray(per_type[field][0])
+            continue
         if name == "fleet" and value != int(value):
             raise ParameterError(f"parameter 'fleet': expected a whole number of UAVs (got {value!r})")
         for field in fields:
             current = changes.get(field, np.asarray(getattr(params, field), dtype=np.float64))
             changes[field] = current * value if scales else np.full_like(current, value)
+    if per_type:
+        changes["vehicles"] = params.vehicles.replace(**per_type)
     return params.replace(**changes)
+
+
+TYPE_OVERRIDES = ("speed", "cruise_limit", "hover_limit", "capacity", "fixed", "flight_per_m",
+                  "hover_per_s", "energy_scale")
+"""The override names a UAV type sets for itself, as ``NAME@TYPE``."""
+
+
+def _type_index(params: Params, name: str, base: str, kind: str, types: Sequence[str]) -> int:
+    """The index of the UAV type an override ``name`` (``base@kind``) names.
+
+    Raises:
+        ParameterError: no types, a name they do not set, the fleet, or an unknown type.
+    """
+    if params.vehicles is None:
+        raise ParameterError(f"parameter {name!r}: NAME@TYPE names a UAV type, and the "
+                             "scenario has one type (give the name alone)")
+    if base == "fleet":
+        raise ParameterError(f"parameter {name!r}: the UAV types' counts at the centres set "
+                             "the fleet; change them in [[fleet.types]]")
+    if base not in TYPE_OVERRIDES:
+        raise ParameterError(f"parameter {name!r}: {base} is the same for every UAV type "
+                             "(give the name alone)")
+    if not kind:
+        raise ParameterError(f"parameter {name!r}: the scenario's UAV types "
+                             f"({', '.join(types)}) set it each for itself; name one, "
+                             f"as {base}@{types[0] if types else 'TYPE'}")
+    if kind not in types:
+        raise ParameterError(f"parameter {name!r}: no UAV type {kind!r} (types: "
+                             f"{', '.join(types)})")
+    return list(types).index(kind)
 
 
 # Largest parameter value accepted: the GA computes in float32 (about 3.4e38 at most), and a

@@ -20,7 +20,8 @@ def feasible_cost_bound(xp, distances, params):
 
     With K <= T UAVs, at most n + T legs of at most ``max(d)`` metres each, every inspection
     billed, and every start inside its tolerance window (so each penalty is at most
-    ``max(theta1 (s - S), theta2 (E - e))``).
+    ``max(theta1 (s - S), theta2 (E - e))``); with several UAV types, each at the dearest
+    type's rates.
     """
     n = params.service.shape[-1]
     legs = (n + params.fleet) * distances.max()
@@ -28,8 +29,17 @@ def feasible_cost_bound(xp, distances, params):
         params.early_per_s * (params.window_start - params.tolerance_start),
         params.late_per_s * (params.tolerance_end - params.window_end),
     ).sum()
-    return (params.fixed * params.fleet + params.flight_per_m * legs
-            + params.hover_per_s * params.service.sum() + worst_window)
+    fixed, flight, hover = (_dearest(xp, params, k) for k in ("fixed", "flight_per_m",
+                                                              "hover_per_s"))
+    return fixed * params.fleet + flight * legs + hover * params.service.sum() + worst_window
+
+
+def _dearest(xp, params, name):
+    """A cost rate of ``params``: with several UAV types (``params.vehicles``), the largest
+    of theirs."""
+    if params.vehicles is None:
+        return getattr(params, name)
+    return xp.max(getattr(params.vehicles, name), axis=-1)
 
 
 def violation_weight(xp, distances, params):

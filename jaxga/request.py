@@ -17,7 +17,6 @@ import numpy as np
 
 from . import __version__
 from .checkpoint import fingerprint
-from .fleets import check_type_overrides, fleet_rows
 from .errors import JaxgaError, ParameterError
 from .params import (Config, GAParams, Params, params_from_scenario, variant_ga_params,
                      with_overrides)
@@ -169,39 +168,20 @@ def check(scenario: Scenario, *, variant: str = "memetic", seeds: int | Sequence
     seed_values = seed_list(seeds, seed_start)
     shape, settings = settings_list(overrides)
     base = params_from_scenario(scenario)
-    run_params = [with_overrides(base, s) for s in settings]
+    run_params = [with_overrides(base, s, scenario.type_names) for s in settings]
     variant_ga_params(variant)
     population, generations, search = engine_options(variant, population, generations, search)
     # More routes than points never help: the fleet's static bound stops at n.
     max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
-    if scenario.mixed:
-        run_params, max_routes = _fleet_runs(scenario, variant, run_params)
+    if scenario.mixed:  # the memetic engine's rows are the fleet's UAVs, every one of them
+        if variant != "memetic":
+            scenario.require_single_fleet(f"the {variant} variant (the paper's GA)")
+        max_routes = int(float(base.fleet))
     config = Config(population=population, generations=generations,
                     generation_gap=generation_gap, tournament=tournament, split=split,
                     policy=policy or scenario.policy, max_routes=max_routes, nnc_share=nnc_share,
                     search=search)
     return Checked(seed_values, shape, settings, run_params, config)
-
-
-def _fleet_runs(scenario: Scenario, variant: str, run_params: list[Params]
-               ) -> tuple[list[Params], int]:
-    """The runs' parameters with their UAVs (:func:`jaxga.fleets.fleet_rows`) and the
-    static fleet bound, every UAV of the fleet, for a scenario of several centres or UAV
-    types (the memetic engine's, whose rows are its UAVs).
-
-    Raises:
-        ScenarioError: another variant (the paper's GA splits tours for one UAV type).
-        ParameterError: a setting changes a number the types set, or the fleet's size.
-    """
-    if variant != "memetic":
-        scenario.require_single_fleet(f"the {variant} variant (the paper's GA)")
-    size = float(params_from_scenario(scenario).fleet)
-    for p in run_params:
-        check_type_overrides(scenario, p)
-        if float(p.fleet) != size:
-            raise ParameterError(f"parameter 'fleet': the scenario's UAV types station "
-                                 f"{size:g} UAVs at its centres; change their count")
-    return [p.replace(vehicles=fleet_rows(scenario, p)) for p in run_params], int(size)
 
 
 def scenario_source(scenario: Scenario) -> str:

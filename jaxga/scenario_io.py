@@ -105,6 +105,9 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
 
     fleet, uav_types = _read_fleet(check, top["fleet"], tuple(c.id for c in centres) or
                                    ("depot",))
+    if len(centres) > 1 and not uav_types:
+        raise ScenarioError(f"{source}: fleet: with several [[depots]], give [[fleet.types]], "
+                            "whose count says how many UAVs stand at each centre")
     costs = check.costs(top["costs"])
     t = check.table(top.get("timing", {}), "timing", optional=("policy",))
     policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
@@ -180,7 +183,7 @@ def _read_centres(check: DocumentChecks, top: dict[str, Any], metric: str) -> tu
     centres: list[Centre] = []
     for k, d in enumerate(raw):
         d = check.table(d, f"depots[{k}]", required=("id", "position"))
-        cid = check.string(d["id"], f"depots[{k}].id")
+        cid = check.name(d["id"], f"depots[{k}].id")
         if cid in [c.id for c in centres]:
             raise check.fail(f"depots[{k}].id", "duplicate centre id", cid)
         length = 3 if metric == "grid" else len(centres[0].position) if centres else (2, 3)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .params import OVERRIDE_NAMES, params_from_scenario, with_overrides
+from .params import OVERRIDE_NAMES, TYPE_OVERRIDES, params_from_scenario, with_overrides
 from .scenario_io import load_scenario
 from .result import Result
 from .solve import solve
@@ -31,8 +31,11 @@ def swept_values(values: Mapping[str, Sequence[float]]) -> dict[str, list[float]
         raise ParameterError("sweep: no parameter to vary")
     clean: dict[str, list[float]] = {}
     for name, vals in values.items():
-        if name not in OVERRIDE_NAMES:
-            raise ParameterError(f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)})")
+        base, at, _ = name.partition("@")
+        if base not in (TYPE_OVERRIDES if at else OVERRIDE_NAMES):
+            raise ParameterError(f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)}"
+                                 f"; with several UAV types, {', '.join(TYPE_OVERRIDES)} as "
+                                 "NAME@TYPE)")
         vals = [float(v) for v in np.atleast_1d(np.asarray(vals, dtype=float))]
         if not vals:
             raise ParameterError(f"parameter {name!r}: no value to try")
@@ -162,7 +165,7 @@ def sweep(scenario, values: Mapping[str, Sequence[float]], *, seeds: int | Seque
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
     # Every base value is checked, also those that a setting's own value replaces.
-    with_overrides(params_from_scenario(scenario), base or {})
+    with_overrides(params_from_scenario(scenario), base or {}, scenario.type_names)
     settings = sweep_settings(values, mode, base)
     varied = [{k: v for k, v in s.items() if k in values} for s in settings]
     result = solve(scenario, seeds=seeds, overrides=settings, **solve_options)

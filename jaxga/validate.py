@@ -73,6 +73,15 @@ class DocumentChecks:
             raise self.fail(field, "expected a non-empty string", value)
         return value
 
+    def name(self, value: Any, field: str) -> str:
+        """A centre's id or a UAV type's name: a non-empty string without the characters of
+        the ``CENTRE/TYPE:`` form of routes (``/``, ``:``, ``;``)."""
+        name = self.string(value, field)
+        if any(c in name for c in "/:;"):
+            raise self.fail(field, "may not hold '/', ':' or ';' (routes name a UAV as "
+                            "CENTRE/TYPE: ...)", name)
+        return name
+
     def choice(self, value: Any, field: str, options: tuple[Any, ...]) -> Any:
         if isinstance(value, bool) or value not in options:
             shown = ", ".join(repr(o) for o in options)
@@ -202,7 +211,7 @@ class DocumentChecks:
             t = self.table(t, field, required=("name", "speed", "cruise_limit", "hover_limit",
                                                "count"),
                            optional=("capacity", *TYPE_RATES))
-            name = self.string(t["name"], f"{field}.name")
+            name = self.name(t["name"], f"{field}.name")
             if name in [u.name for u in types]:
                 raise self.fail(f"{field}.name", "duplicate UAV type name", name)
             field = f"fleet.types[{k}] ({name})"

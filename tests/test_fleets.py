@@ -116,15 +116,35 @@ def test_routes_must_name_their_centre_and_type_where_there_are_several():
     assert plan.routes[0].distance == 180.0  # 0 -> 10 -> 90 -> 0
 
 
-def test_type_numbers_are_not_overridden_in_a_mixed_fleet():
+def test_each_type_has_its_own_parameters():
+    """NAME@TYPE sets a type's number (the first type's also the scalars the engine shares);
+    the name alone, the fleet, a type's name elsewhere and unknown types are refused."""
     scenario = line_scenario()
-    params = with_overrides(params_from_scenario(scenario), {"speed": 3.0})
-    with pytest.raises(ParameterError, match="parameter 'speed': the scenario's UAV types "
-                                             "\\(slow, fast\\) set it each for itself"):
-        evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")], params=params)
-    params = with_overrides(params_from_scenario(scenario), {"penalty_scale": 2.0})
+    base = params_from_scenario(scenario)
+    types = scenario.type_names
+    quick = with_overrides(base, {"speed@fast": 4.0, "energy_scale@fast": 2.0}, types)
+    plan = evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")],
+                    params=quick)
+    assert [r.flight_s for r in plan.routes] == [20.0, 5.0]  # fast: 20 m at 4 m/s
+    assert plan.costs["flight"] == pytest.approx(0.002 * 20 + 0.02 * 20)
+    assert float(quick.speed) == 1.0  # slow's, the first type's
+    slow = with_overrides(base, {"speed@slow": 0.5}, types)
+    assert float(slow.speed) == 0.5 and list(slow.vehicles.speed) == [0.5, 2.0]
+    for overrides, message in [
+        ({"speed": 3.0}, "parameter 'speed': the scenario's UAV types \\(slow, fast\\) set it "
+                         "each for itself; name one, as speed@slow"),
+        ({"fleet": 3}, "parameter 'fleet': the UAV types' counts at the centres set the fleet"),
+        ({"penalty_scale@fast": 2.0}, "penalty_scale is the same for every UAV type"),
+        ({"speed@quick": 2.0}, "no UAV type 'quick' \\(types: slow, fast\\)"),
+        ({"speed@fast": -1.0}, "parameter 'speed@fast': must be above 0"),
+    ]:
+        with pytest.raises(ParameterError, match=message):
+            with_overrides(base, overrides, types)
+    with pytest.raises(ParameterError, match="the scenario has one type"):
+        with_overrides(params_from_scenario(jaxga.load_scenario("factory20-open")),
+                       {"speed@quad": 1.0})
     assert evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")],
-                    params=params).feasible
+                    params=with_overrides(base, {"penalty_scale": 2.0}, types)).feasible
 
 
 def test_one_named_centre_and_type_is_the_single_fleet_of_today():
@@ -213,12 +233,20 @@ def test_the_paper_variants_and_checks_refuse_several_centres_in_one_line(capsys
     assert "centre     east: [95.0, 62.0, 0.0]" in out and "type       quad-l: 2 UAVs" in out
 
 
-def test_solve_settings_may_not_change_what_the_types_set():
-    with pytest.raises(ParameterError, match="parameter 'fleet': the scenario's UAV types "
-                                             "station 6 UAVs"):
+def test_a_sweep_over_a_types_speed(tmp_path):
+    """speed@quad-l as a swept parameter: each setting's plan flies its own speed, and the
+    setting's parameters reach the oracle's plan (the plan document reads back the same)."""
+    s = jaxga.sweep(TWO_CENTRES, {"speed@quad-l": [1.2, 2.4]}, seeds=1, generations=2,
+                    population=8)
+    assert [row["params"] for row in s.settings()] == [{"speed@quad-l": 1.2},
+                                                       {"speed@quad-l": 2.4}]
+    for k, want in enumerate([1.2, 2.4]):
+        plan = s.result.plan(k)
+        for route in plan.routes:
+            speed = route.distance / route.flight_s
+            assert speed == pytest.approx(want if route.uav_type == "quad-l" else 0.8)
+    with pytest.raises(ParameterError, match="parameter 'fleet'"):
         jaxga.solve(TWO_CENTRES, overrides={"fleet": 3})
-    with pytest.raises(ParameterError, match="parameter 'flight_per_m'"):
-        jaxga.solve(TWO_CENTRES, overrides={"energy_scale": 2.0})
 
 
 def test_routes_get_the_uavs_of_least_cost():
@@ -363,3 +391,32 @@ def test_generated_factories_with_centres_and_types(tmp_path, capsys):
     assert main(["evaluate", str(out), "--routes", line.split(": ", 1)[1]]) == 0
     assert main(["generate", "--points", "4", "--types", "9", "--out", str(out)]) == 2
     assert "types: expected an integer from 1 to 8 (got 9)" in capsys.readouterr().err
+
+
+def test_the_weight_covers_the_dearest_type_and_names_stay_parseable():
+    """A type dearer than the first: every feasible plan still ranks above every infeasible
+    one (the weight bounds the dearest type's costs). Names that would break the CENTRE/TYPE:
+    form of routes are refused, as is a plain [fleet] for several centres."""
+    document = line_document()
+    document["fleet"]["types"][1]["fixed"] = 1000.0
+    document["points"][1]["types"] = ["fast"]
+    scenario = scenario_from_document(document)
+    fm = jaxga.flight_map(scenario)
+    p = params_from_scenario(scenario)
+    good = evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")])
+    bad = evaluate(scenario, [[1, 2]], vehicles=[("a", "slow")])
+    assert good.feasible and not bad.feasible
+    assert penalised_cost(good, fm.distances, p) < penalised_cost(bad, fm.distances, p)
+    assert make_instance(fm.distances, p).weight > 1000.0
+    for change, message in [
+        (lambda d: d["depots"][0].update(id="a/b"), "depots\\[0\\].id: may not hold '/'"),
+        (lambda d: d["fleet"]["types"][0].update(name="s;1"),
+         "fleet.types\\[0\\].name: may not hold"),
+        (lambda d: d.update(fleet={"size": 2, "speed": 1.0, "cruise_limit": 10.0,
+                                   "hover_limit": 10.0}),
+         "fleet: with several \\[\\[depots\\]\\], give \\[\\[fleet.types\\]\\]"),
+    ]:
+        document = line_document()
+        change(document)
+        with pytest.raises(ScenarioError, match=message):
+            scenario_from_document(document)

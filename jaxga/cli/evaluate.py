@@ -37,14 +37,16 @@ def add(sub) -> None:
     parser.add_argument("--policy", choices=POLICIES,
                         help="timing policy (default: the scenario's)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=str,
-                        help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)}")
+                        help=f"override a parameter; names: {', '.join(OVERRIDE_NAMES)} "
+                             "(with several UAV types, a type's own as NAME@TYPE)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
     """Evaluate the routes and print the plan (exit 3 when it may not be flown)."""
     scenario = read_scenario(args)
-    params = with_overrides(params_from_scenario(scenario), parse_sets(args.set))
+    params = with_overrides(params_from_scenario(scenario), parse_sets(args.set),
+                            scenario.type_names)
     routes, vehicles = (parse_sorties(args.routes) if args.routes is not None
                         else _plan_routes(args.plan))
     plan = evaluate(scenario, routes, params=params, policy=args.policy,

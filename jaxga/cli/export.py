@@ -68,9 +68,9 @@ def run(args) -> int:
     params = params_from_scenario(scenario)
     setting = request.get("params")
     if args.set:
-        params = with_overrides(params, parse_sets(args.set))
+        params = with_overrides(params, parse_sets(args.set), scenario.type_names)
     elif isinstance(setting, Mapping):  # the one setting the solve ran
-        params = with_overrides(params, setting)
+        params = with_overrides(params, setting, scenario.type_names)
     elif isinstance(setting, list):
         raise ParameterError(f"{args.plan}: its solve ran {len(setting)} parameter settings; "
                              "name the plan's with --set NAME=VALUE")

@@ -15,6 +15,7 @@ from typing import Any, NamedTuple
 
 from ..distances import flight_map
 from ..diagnose import check_scenario
+from ..fleets import unserved_points
 from ..errors import ParameterError
 from ..params import (OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_scenario,
                       with_overrides)
@@ -66,7 +67,8 @@ GA_OPTIONS = (
             help="route splitting of a giant tour (default optimal)"),
     _option("--policy", choices=POLICIES, help="timing policy (default: the scenario's)"),
     _option("--set", action="append", default=[], metavar="NAME=VALUE",
-            help=f"override a parameter for every run; names: {', '.join(OVERRIDE_NAMES)}"),
+            help=f"override a parameter for every run; names: {', '.join(OVERRIDE_NAMES)} "
+                 "(with several UAV types, a type's own as NAME@TYPE, e.g. speed@quad-l)"),
     _option("--time-limit", type=float, metavar="SECONDS",
             help="stop after the chunk of generations in which this much GA time passed"),
     _option("--patience", type=int, metavar="G",
@@ -228,7 +230,7 @@ def seeds(args) -> int:
 def check_ga(args, scenario, params, base=None) -> None:
     """Check the GA options and parameters before anything is printed or run."""
     if base is not None:
-        with_overrides(params_from_scenario(scenario), base)
+        with_overrides(params_from_scenario(scenario), base, scenario.type_names)
     check(scenario, variant=getattr(args, "variant", "memetic"), seeds=seeds(args),
           seed_start=args.seed_start, overrides=params, population=args.population,
           generations=args.generations, split=args.split, policy=args.policy,
@@ -243,8 +245,12 @@ def scenario_map(args, scenario):
 
 def warn_findings(scenario, overrides: dict, fm, prefix: str = "") -> None:
     """Print, before a GA run, what no plan can satisfy (the run goes on; it ends infeasible);
-    nothing for several centres or UAV types, which the checks do not model."""
+    for several centres or UAV types, which the checks do not model, the points that no UAV
+    of the types they allow can serve."""
     if scenario.mixed:
+        for point in unserved_points(scenario):
+            print(f"warning: {prefix}point {point}: no UAV of the types it allows stands at "
+                  "any centre", file=sys.stderr)
         return
     for finding in check_scenario(scenario, overrides, flight_map=fm):
         print(f"warning: {prefix}{finding}", file=sys.stderr)

@@ -30,7 +30,8 @@ def add(sub) -> None:
     parser.add_argument("--param", action="append", default=[], metavar="NAME=V1,V2,...",
                         required=True,
                         help="a parameter and its values (repeat for several); energy_scale "
-                             "and penalty_scale are factors (0.5 is -50 %%)")
+                             "and penalty_scale are factors (0.5 is -50 %%); with several UAV "
+                             "types, a type's own as NAME@TYPE, e.g. speed@quad-l=1.2,2.4")
     parser.add_argument("--mode", choices=MODES, default="one-at-a-time",
                         help="vary each parameter alone (default) or run the full product")
     parser.set_defaults(run=run, default_seeds=10)

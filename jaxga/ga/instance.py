@@ -17,8 +17,8 @@ class Instance(NamedTuple):
     Per-node arrays have shape (n + 1,) with a dummy depot entry at 0.
     """
 
-    distances: jax.Array      # (n+1, n+1) metres
-    travel: jax.Array         # (n+1, n+1) seconds of flight
+    distances: jax.Array      # (N, N) metres, N = n + 1 (more with several centres)
+    travel: jax.Array | None  # (N, N) seconds of flight (None: see at_row)
     window_start: jax.Array   # (n+1,) s_i
     window_end: jax.Array     # (n+1,) e_i
     tolerance_start: jax.Array  # (n+1,) S_i
@@ -58,6 +58,7 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
     if vehicles is not None:
         vehicles = vehicles.replace(depot=jnp.asarray(vehicles.depot).astype(jnp.int32),
                                     kinds=jnp.asarray(vehicles.kinds).astype(jnp.int32),
+                                    uav_type=jnp.asarray(vehicles.uav_type).astype(jnp.int32),
                                     barred=jnp.asarray(vehicles.barred) > 0,
                                     **{k: jnp.asarray(getattr(vehicles, k), jnp.float32)
                                        for k in VEHICLE_FIELDS})
@@ -72,7 +73,7 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
         service=by_node(params.service),
         load=by_node(params.load),
         params=params,
-        weight=violation_weight(jnp, distances, params),
+        weight=violation_weight(jnp, distances, params.replace(vehicles=vehicles)),
         horizon=horizon(jnp, params),
         vehicles=vehicles,
     )
@@ -86,7 +87,8 @@ def at_row(inst: Instance, row: jax.Array) -> Instance:
     v = inst.vehicles
     if v is None:
         return inst
-    params = inst.params.replace(**{k: getattr(v, k)[row] for k in VEHICLE_FIELDS})
+    kind = v.uav_type[row]
+    params = inst.params.replace(**{k: getattr(v, k)[kind] for k in VEHICLE_FIELDS})
     return inst._replace(params=params, travel=None, depot=v.depot[row], barred=v.barred[row],
                          vehicles=None)
 

@@ -10,8 +10,8 @@ under ``no_wait`` each end is the earliest the tolerance windows allow (a start 
 its agreed window there), so the estimate is optimistic where starting early can pay. The local search
 prices exactly only the moves of largest estimated gain (:mod:`jaxga.search.local_search`),
 so an estimate's error costs search quality, never exactness. With several centres or UAV
-types the schedule is each route's own UAV's, and the estimates read the first UAV's
-numbers (its centre for the depot's edges, its rates and speed).
+types the schedule is each route's own UAV's, and the estimates read the first centre (the
+depot's edges) and the first type's numbers (its rates and speed).
 """
 
 from __future__ import annotations
