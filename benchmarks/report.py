@@ -511,6 +511,42 @@ def large_section(doc: dict) -> list[str]:
     return lines
 
 
+def _fleet_plan(plan: dict | None) -> str:
+    """Cost (UAVs by type) of a scored plan of benchmarks/fleets.py; INFEASIBLE marked."""
+    if not plan or plan.get("cost") is None:
+        return "no plan"
+    return (f"{plan['cost']:.2f} ({plan['by_type']})"
+            + ("" if plan["feasible"] else f", INFEASIBLE ({plan['violations']})"))
+
+
+def fleets_section(doc: dict) -> list[str]:
+    """Several centres and UAV types: memetic against OR-Tools at equal time."""
+    versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
+    lines = [f"## Several centres and UAV types, a budget of {doc['budget_s']:g} s each", "",
+             f"`benchmarks/fleets.py` on {_machine(doc['machine'])}; {versions}. jaxga: "
+             f"memetic, {doc['seeds']} seeds in one call, a time limit of {doc['budget_s']:g} s "
+             "of GA run time (compilation apart), no stall stop; OR-Tools: a vehicle per UAV "
+             "(its centre, its type's speed, battery and rates, the points' allowed types), "
+             "the fuzzy-window model under `flexible`, hard lower bounds under `wait`, the "
+             "budget of wall time. Every plan scored by jaxga's evaluator with the UAVs its "
+             "planner gave the routes: cost in yuan (UAVs by type).", "",
+             "A run's time limit is checked after each generation, generation 0 (the education "
+             "of the first population) included, so a run whose generation 0 outlasts the "
+             "budget runs longer: its GA seconds are shown.", "",
+             "| scenario | points | UAVs (kinds) | policy | known plan | jaxga best | jaxga worst "
+             "| OR-Tools | jaxga generations | jaxga GA s | jaxga compile s |",
+             "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in doc["instances"]:
+        runs = sorted(r["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
+        lines.append(
+            f"| {r['scenario']} | {r['points']} | {r['uavs']} ({r['kinds']}) | {r['policy']} | "
+            f"{_fleet_plan(r.get('known')) if 'known' in r else '-'} | "
+            f"{_fleet_plan(runs[0])} | {_fleet_plan(runs[-1])} | {_fleet_plan(r['ortools'])} | "
+            f"{r['jaxga']['generations']} | {r['jaxga']['run_s']:.0f} | "
+            f"{r['jaxga']['compile_s']:.0f} |")
+    return lines
+
+
 def time_to_target_section(doc: dict) -> list[str]:
     """The paper study until every seed holds the best known plan (report_time_to_target)."""
     return report_time_to_target.section(doc, _machine(doc["machine"]))
@@ -520,7 +556,7 @@ SECTIONS = {"time_to_target": time_to_target_section, "variants": variants_secti
             "peers": peers_section, "solvers": solvers_section,
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
             "scaling": scaling_section, "profile_step": profile_step_section,
-            "large": large_section,
+            "large": large_section, "fleets": fleets_section,
             **{f"solomon{n}": (lambda doc: report_solomon.section(doc, _machine(doc["machine"])))
                for n in (25, 50, 100)}}
 

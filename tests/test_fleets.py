@@ -191,31 +191,32 @@ def test_the_shipped_two_centre_scenario_reads_and_round_trips():
     assert fm.distances[s.n + 1, 1] < fm.distances[0, 1]
 
 
-# A plan of the two-centre factory: three of the paper's quadcopters from the west centre,
-# the long-endurance UAV from the east for the far point 1.
-KNOWN_PLAN = ("west/quad-s: 0-2-19-11-7-9-20-10-13-0; west/quad-s: 0-14-5-12-6-3-4-0; "
-              "west/quad-s: 0-15-16-18-8-17-0; east/quad-l: 0-1-0")
+# The best plan known of the two-centre factory under wait (jaxga, 10 seeds of 60 s; see
+# docs/algorithm.md): a paper quadcopter from the west centre, the long-endurance UAV from
+# the east.
+KNOWN_PLAN = ("west/quad-s: 0-14-2-15-16-7-18-6-10-20-13-17-0; "
+              "east/quad-l: 0-5-12-11-19-8-9-3-4-1-0")
 
 
 def test_the_known_plan_of_the_two_centre_scenario(tmp_path, capsys):
     assert main(["evaluate", TWO_CENTRES, "--routes", KNOWN_PLAN, "--json"]) == 0
     document = json.loads(capsys.readouterr().out)
-    assert document["feasible"] and document["uavs"] == 4
-    assert document["costs"]["fixed"] == 450.0  # 3 x 100 + 150
-    assert document["cost"] == pytest.approx(452.2643, abs=1e-4)
+    assert document["feasible"] and document["uavs"] == 2
+    assert document["costs"]["fixed"] == 250.0  # 100 + 150
+    assert document["cost"] == pytest.approx(252.6657, abs=1e-4)
     assert [(r["centre"], r["type"]) for r in document["routes"]] == [
-        ("west", "quad-s")] * 3 + [("east", "quad-l")]
+        ("west", "quad-s"), ("east", "quad-l")]
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(document))
-    assert vehicles_from_plan(document)[3] == ("east", "quad-l")
+    assert vehicles_from_plan(document)[1] == ("east", "quad-l")
     assert main(["evaluate", TWO_CENTRES, "--plan", str(path)]) == 0
     table = capsys.readouterr().out
-    assert "centre  type" in table and "east    quad-l  0-1-0" in table
+    assert "centre  type" in table and "east    quad-l  0-5-12-11-19-8-9-3-4-1-0" in table
 
     assert main(["export", str(path), "--scenario", TWO_CENTRES, "--format", "csv",
                  "--out", str(tmp_path)]) == 0
     rows = list(csv.DictReader((tmp_path / "waypoints.csv").open()))
-    east = [r for r in rows if r["uav"] == "4"]
+    east = [r for r in rows if r["uav"] == "2"]
     assert {(r["type"], r["depot"]) for r in east} == {("quad-l", "east")}
     assert [float(east[k][c]) for k in (0, -1) for c in "xy"] == [95.5, 62.5, 95.5, 62.5]
 
