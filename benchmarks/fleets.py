@@ -64,11 +64,10 @@ def ortools_run(scenario, fm, policy: str, budget: float) -> dict:
     """OR-Tools' plan with a vehicle per UAV of the fleet, scored by the oracle."""
     params = params_from_scenario(scenario)
     allowed = scenario.point_types or [None] * scenario.n
-    vehicles = []
-    for row, (centre, uav_type) in enumerate(fleet_uavs(scenario)):
-        name = scenario.type_names[uav_type]
-        vehicles.append((scenario.centre_node(centre), type_params(params, scenario, uav_type),
-                         np.array([k is None or name in k for k in allowed])))
+    typed = [type_params(params, scenario, t) for t in range(len(scenario.type_names))]
+    vehicles = [(scenario.centre_node(centre), typed[t],
+                 np.array([k is None or scenario.type_names[t] in k for k in allowed]))
+                for centre, t in fleet_uavs(scenario)]
     routes, wall, objective = ortools_plan(fm.distances, params, budget,
                                            fuzzy=policy != "wait", vehicles=vehicles)
     if routes is None:

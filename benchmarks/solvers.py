@@ -90,8 +90,9 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
         fuzzy: soft lower bound s_i at theta1 (else a hard lower bound s_i).
         trace: if given, receives (seconds since the solve began, routes) for every solution
             the search finds.
-        vehicles: with several centres or UAV types, one ``(depot row, Params of its type,
-            (n,) bool points it may serve)`` per UAV: each flies from its centre and back
+        vehicles: with several centres or UAV types, one ``(depot row, Params of its type
+            (one object per type: callbacks are shared by object), (n,) bool points it may
+            serve)`` per UAV: each flies from its centre and back
             with its type's speed, battery, fixed cost, flight and inspection rates (the
             inspection cost C_h A of a point then depends on who serves it, so it joins the
             arcs into the point); None: ``p.fleet`` UAVs of ``p`` from node 0.
@@ -137,9 +138,10 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
         routing.AddDimension(callback(transit), horizon, horizon, False, "time")
         routing.AddDimension(callback(flight), 0, horizon, True, "flight")
     else:
-        per_type = {}  # one set of callbacks per distinct type
+        per_type = {}  # one set of callbacks per distinct Params of a type
         for _, q, _ in vehicles:
-            per_type.setdefault(id(q), [callback(m) for m in matrices(q)])
+            if id(q) not in per_type:
+                per_type[id(q)] = [callback(m) for m in matrices(q)]
         own = [per_type[id(q)] for _, q, _ in vehicles]
         for v, (_, q, _) in enumerate(vehicles):
             routing.SetArcCostEvaluatorOfVehicle(own[v][2], v)
@@ -151,6 +153,8 @@ def ortools_plan(distances: np.ndarray, p, time_limit: float, *, fuzzy: bool,
             barred = [v for v, (_, _, serves) in enumerate(vehicles) if not serves[i]]
             if barred:
                 routing.VehicleVar(manager.NodeToIndex(i + 1)).RemoveValues(barred)
+        for centre in set(range(n + 1, distances.shape[0])) - set(starts):  # no UAV there:
+            routing.AddDisjunction([manager.NodeToIndex(centre)], 0)      # never a visit
     clock, flown = routing.GetDimensionOrDie("time"), routing.GetDimensionOrDie("flight")
     per_unit = ORTOOLS_COST_UNITS / TIME_UNITS
     for i in range(n):

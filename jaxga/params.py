@@ -189,15 +189,14 @@ def with_overrides(params: Params, overrides: Mapping[str, float],
     changes: dict[str, np.ndarray] = {}
     per_type: dict[str, np.ndarray] = {}
     for name, value in overrides.items():
-        base, at, kind = name.partition("@")
-        if base not in _OVERRIDES:
-            raise ParameterError(
-                f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)}; with several "
-                f"UAV types, {', '.join(TYPE_OVERRIDES)} as NAME@TYPE)")
+        base, at, kind = override_name(name)
         fields, scales, minimum, strict = _OVERRIDES[base]
         value = check_value(name, value, minimum, strict)
         if at or (params.vehicles is not None and base in ("fleet", *TYPE_OVERRIDES)):
-            row = _type_index(params, name, base, kind, types)
+            one_type = params.vehicles is not None and params.vehicles.speed.shape[-1] == 1
+            # (one type at several centres: the name alone is that type's)
+            row = 0 if one_type and not at and base != "fleet" else _type_index(
+                params, name, base, kind, types)
             for field in fields:
                 current = per_type.get(field, np.asarray(getattr(params.vehicles, field),
                                                          dtype=np.float64))
@@ -221,6 +220,20 @@ TYPE_OVERRIDES = ("speed", "cruise_limit", "hover_limit", "capacity", "fixed", "
 """The override names a UAV type sets for itself, as ``NAME@TYPE``."""
 
 
+def override_name(name: str) -> tuple[str, str, str]:
+    """``(NAME, "@", TYPE)`` of an override name (``("speed", "", "")`` for ``speed``).
+
+    Raises:
+        ParameterError: NAME is not an override name.
+    """
+    base, at, kind = name.partition("@")
+    if base not in _OVERRIDES:
+        raise ParameterError(
+            f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)}; with several "
+            f"UAV types, {', '.join(TYPE_OVERRIDES)} as NAME@TYPE)")
+    return base, at, kind
+
+
 def _type_index(params: Params, name: str, base: str, kind: str, types: Sequence[str]) -> int:
     """The index of the UAV type an override ``name`` (``base@kind``) names.
 
@@ -240,6 +253,9 @@ def _type_index(params: Params, name: str, base: str, kind: str, types: Sequence
         raise ParameterError(f"parameter {name!r}: the scenario's UAV types "
                              f"({', '.join(types)}) set it each for itself; name one, "
                              f"as {base}@{types[0] if types else 'TYPE'}")
+    if not types:
+        raise ParameterError(f"parameter {name!r}: give the scenario's UAV type names "
+                             "(with_overrides(params, overrides, scenario.type_names))")
     if kind not in types:
         raise ParameterError(f"parameter {name!r}: no UAV type {kind!r} (types: "
                              f"{', '.join(types)})")

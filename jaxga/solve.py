@@ -73,7 +73,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
             (its Table 5).
         seeds: a number of seeds (``seed_start .. seed_start + seeds - 1``) or a list.
         seed_start: first seed when ``seeds`` is a number.
-        overrides: parameter overrides (names: :data:`jaxga.params.OVERRIDE_NAMES`): a
+        overrides: parameter overrides (names: :data:`jaxga.params.OVERRIDE_NAMES`; with
+            several UAV types, ``NAME@TYPE`` for :data:`jaxga.params.TYPE_OVERRIDES`): a
             mapping of numbers or arrays that broadcast together, or a list of override
             mappings, one per setting (see :func:`jaxga.request.settings_list`).
         population: individuals per run (default: 300, the paper's NIND; ``memetic``: its

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .params import OVERRIDE_NAMES, TYPE_OVERRIDES, params_from_scenario, with_overrides
+from .params import override_name, params_from_scenario, with_overrides
 from .scenario_io import load_scenario
 from .result import Result
 from .solve import solve
@@ -31,11 +31,7 @@ def swept_values(values: Mapping[str, Sequence[float]]) -> dict[str, list[float]
         raise ParameterError("sweep: no parameter to vary")
     clean: dict[str, list[float]] = {}
     for name, vals in values.items():
-        base, at, _ = name.partition("@")
-        if base not in (TYPE_OVERRIDES if at else OVERRIDE_NAMES):
-            raise ParameterError(f"unknown parameter {name!r} (known: {', '.join(OVERRIDE_NAMES)}"
-                                 f"; with several UAV types, {', '.join(TYPE_OVERRIDES)} as "
-                                 "NAME@TYPE)")
+        override_name(name)  # (a type's name is checked with the scenario's types)
         vals = [float(v) for v in np.atleast_1d(np.asarray(vals, dtype=float))]
         if not vals:
             raise ParameterError(f"parameter {name!r}: no value to try")

@@ -75,11 +75,12 @@ class DocumentChecks:
 
     def name(self, value: Any, field: str) -> str:
         """A centre's id or a UAV type's name: a non-empty string without the characters of
-        the ``CENTRE/TYPE:`` form of routes (``/``, ``:``, ``;``)."""
+        the ``CENTRE/TYPE:`` form of routes and of ``NAME@TYPE=VALUE`` overrides."""
         name = self.string(value, field)
-        if any(c in name for c in "/:;"):
-            raise self.fail(field, "may not hold '/', ':' or ';' (routes name a UAV as "
-                            "CENTRE/TYPE: ...)", name)
+        if any(c in name for c in "/:;=") or name != name.strip():
+            raise self.fail(field, "may not hold '/', ':', ';' or '=', nor start or end with a "
+                            "space (routes name a UAV as CENTRE/TYPE: ..., overrides a type "
+                            "as NAME@TYPE=VALUE)", name)
         return name
 
     def choice(self, value: Any, field: str, options: tuple[Any, ...]) -> Any:

@@ -17,7 +17,7 @@ from jaxga.cli import main
 from jaxga.errors import ParameterError, RouteError, ScenarioError
 from jaxga.evaluate import (assign_uavs, evaluate, evaluate_indices, evaluate_routes,
                             penalised_cost)
-from jaxga.fleets import fleet_rows, fleet_uavs, route_vehicles, row_vehicle, station_violations
+from jaxga.fleets import fleet_uavs, route_vehicles, row_vehicle, station_violations
 from jaxga.ga.instance import make_instance
 from jaxga.params import params_from_scenario, with_overrides
 from jaxga.search.timing import route_costs
@@ -26,6 +26,7 @@ from jaxga.scenario_io import scenario_from_document
 from jaxga.toml_text import to_toml
 
 TWO_CENTRES = "factory20-two-centres"
+SOLVE_OPTIONS = dict(generations=6, population=20)  # small runs of the memetic solver
 
 
 def line_document(**changes):
@@ -143,6 +144,17 @@ def test_each_type_has_its_own_parameters():
     with pytest.raises(ParameterError, match="the scenario has one type"):
         with_overrides(params_from_scenario(jaxga.load_scenario("factory20-open")),
                        {"speed@quad": 1.0})
+    with pytest.raises(ParameterError, match="give the scenario's UAV type names"):
+        with_overrides(base, {"speed@fast": 1.0})
+    # one type at two centres: the plain name is that type's, in the scalars and the rows
+    document = line_document()
+    document["fleet"]["types"] = document["fleet"]["types"][:1]
+    document["fleet"]["types"][0]["count"] = {"a": 1, "b": 1}
+    one = scenario_from_document(document)
+    faster = with_overrides(params_from_scenario(one), {"speed": 2.0}, one.type_names)
+    assert float(faster.speed) == 2.0 and list(faster.vehicles.speed) == [2.0]
+    plan = evaluate(one, [[1], [2]], vehicles=[("a", None), ("b", None)], params=faster)
+    assert [r.flight_s for r in plan.routes] == [10.0, 10.0]
     assert evaluate(scenario, [[1], [2]], vehicles=[("a", "slow"), ("b", "fast")],
                     params=with_overrides(base, {"penalty_scale": 2.0}, types)).feasible
 
@@ -237,8 +249,8 @@ def test_the_paper_variants_and_checks_refuse_several_centres_in_one_line(capsys
 def test_a_sweep_over_a_types_speed(tmp_path):
     """speed@quad-l as a swept parameter: each setting's plan flies its own speed, and the
     setting's parameters reach the oracle's plan (the plan document reads back the same)."""
-    s = jaxga.sweep(TWO_CENTRES, {"speed@quad-l": [1.2, 2.4]}, seeds=1, generations=2,
-                    population=8)
+    s = jaxga.sweep(TWO_CENTRES, {"speed@quad-l": [1.2, 2.4]}, seeds=1,
+                    **SOLVE_OPTIONS)  # the program of the solver's test: compiled once
     assert [row["params"] for row in s.settings()] == [{"speed@quad-l": 1.2},
                                                        {"speed@quad-l": 2.4}]
     for k, want in enumerate([1.2, 2.4]):
@@ -269,9 +281,11 @@ def test_the_engine_flies_each_row_as_the_oracle_flies_its_uav(policy):
     """Random routes in random rows: the JAX cost of each route, flown by its row's UAV
     (centre, type, barred points), equals the oracle's penalised cost of that route."""
     scenario = jaxga.load_scenario(TWO_CENTRES)
-    base = params_from_scenario(scenario)
+    base = with_overrides(params_from_scenario(scenario),  # a type's own numbers, swept
+                          {"speed@quad-l": 1.5, "energy_scale@quad-l": 2.0,
+                           "cruise_limit@quad-s": 2000.0}, scenario.type_names)
     fm = jaxga.flight_map(scenario)
-    inst = make_instance(fm.distances, base.replace(vehicles=fleet_rows(scenario, base)))
+    inst = make_instance(fm.distances, base)
     uavs = len(fleet_uavs(scenario))
     costs = jax.jit(route_costs, static_argnums=2)
     rng = np.random.default_rng(7)
@@ -299,14 +313,13 @@ def test_the_memetic_solver_plans_several_centres_and_types(tmp_path, capsys):
     """One batched solve of the two-centre factory: every run's plan is feasible and names
     its routes' centres and types; the plan document reads back to the same cost; a run
     alone gives the batch's result, bit for bit."""
-    options = dict(generations=6, population=20, patience=None)
-    both = jaxga.solve(TWO_CENTRES, seeds=2, **options)
+    both = jaxga.solve(TWO_CENTRES, seeds=2, **SOLVE_OPTIONS)
     assert all(p.feasible for p in both.plans)
     plan = both.plan()
     kinds = {(r.centre, r.uav_type) for r in plan.routes}
     assert kinds <= {("west", "quad-s"), ("east", "quad-s"), ("east", "quad-l")}
     assert plan.cost <= 302.0  # at least as good as three paper quadcopters from west
-    alone = jaxga.solve(TWO_CENTRES, seeds=[1], **options)
+    alone = jaxga.solve(TWO_CENTRES, seeds=[1], **SOLVE_OPTIONS)
     np.testing.assert_array_equal(alone.best_history[0], both.best_history[1])
     assert alone.plans[0].cost == both.plans[1].cost
 
