@@ -500,15 +500,25 @@ def large_section(doc: dict) -> list[str]:
              "| jaxga generations | jaxga GA s | jaxga compile s |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in doc["instances"]:
-        runs = sorted(r["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
+        best, worst = _best_and_worst(r)
         lines.append(
             f"| factory{r['points']}-s{r['seed']} | {_scored(r['known'])} | "
-            f"{_scored(runs[0])} | {_scored(runs[-1])} | "
+            f"{_scored(best)} | {_scored(worst)} | "
             f"{_scored(r['ortools_fuzzy'] if 'cost' in r['ortools_fuzzy'] else None)} | "
-            f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | "
-            f"{r['jaxga']['generations']} | {r['jaxga']['run_s']:.0f} | "
-            f"{r['jaxga']['compile_s']:.0f} |")
+            f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | {_jaxga_timing(r)}")
     return lines
+
+
+def _best_and_worst(record: dict) -> tuple[dict, dict]:
+    """The best and the worst of jaxga's seeds in an instance record (feasible first)."""
+    runs = sorted(record["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
+    return runs[0], runs[-1]
+
+
+def _jaxga_timing(record: dict) -> str:
+    """The last cells of a row: jaxga's generations, GA seconds and compile seconds."""
+    j = record["jaxga"]
+    return f"{j['generations']} | {j['run_s']:.0f} | {j['compile_s']:.0f} |"
 
 
 def _fleet_plan(plan: dict | None) -> str:
@@ -537,13 +547,12 @@ def fleets_section(doc: dict) -> list[str]:
              "| OR-Tools | jaxga generations | jaxga GA s | jaxga compile s |",
              "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in doc["instances"]:
-        runs = sorted(r["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
+        best, worst = _best_and_worst(r)
         lines.append(
             f"| {r['scenario']} | {r['points']} | {r['uavs']} ({r['kinds']}) | {r['policy']} | "
             f"{_fleet_plan(r.get('known')) if 'known' in r else '-'} | "
-            f"{_fleet_plan(runs[0])} | {_fleet_plan(runs[-1])} | {_fleet_plan(r['ortools'])} | "
-            f"{r['jaxga']['generations']} | {r['jaxga']['run_s']:.0f} | "
-            f"{r['jaxga']['compile_s']:.0f} |")
+            f"{_fleet_plan(best)} | {_fleet_plan(worst)} | {_fleet_plan(r['ortools'])} | "
+            f"{_jaxga_timing(r)}")
     return lines
 
 
