@@ -31,7 +31,8 @@ import jax
 import numpy as np
 from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.paper import PAPER_SWEEPS
-from jaxga.params import Config, params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import Config, params_from_scenario
 from jaxga.sweep import sweep_settings
 
 import deap_ga

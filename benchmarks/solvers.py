@@ -47,7 +47,8 @@ import jaxga  # first: it sets up the host devices before JAX starts
 import numpy as np
 import pyvrp
 from jaxga.paper import PAPER_SWEEPS
-from jaxga.params import params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import params_from_scenario
 from jaxga.sweep import sweep_settings
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 from pyvrp.stop import MaxRuntime

@@ -35,7 +35,8 @@ import numpy as np
 from jaxga import stop
 from jaxga.evaluate import evaluate_indices
 from jaxga.paper import PAPER_SWEEPS
-from jaxga.params import params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import params_from_scenario
 from jaxga.sweep import sweep_settings
 
 from common import RESULTS, write_result

@@ -33,7 +33,7 @@ from .params import Config as Config
 from .params import GAParams as GAParams
 from .params import Params as Params
 from .params import params_from_scenario as params_from_scenario
-from .params import with_overrides as with_overrides
+from .overrides import with_overrides as with_overrides
 from .plan import Plan as Plan
 from .plan import Route as Route
 from .plan import Violation as Violation

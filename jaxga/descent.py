@@ -21,7 +21,8 @@ import numpy as np
 from . import checkpoint as checkpoint_io
 from .batch import Batch, Stage
 from .diagnose import fleet_lower_bound
-from .params import Params, with_overrides
+from .overrides import with_overrides
+from .params import Params
 from .plan import Plan
 from .stop import Criterion, Status
 from .penalty import violation_weight

@@ -222,7 +222,8 @@ def check_scenario(scenario, overrides=None, flight_map=None) -> list[Finding]:
         point 1: its tolerance window closes at 888 s, before the earliest arrival at 10523.8 s (105.2 m from the depot)
     """
     from .distances import flight_map as scenario_flight_map
-    from .params import params_from_scenario, with_overrides
+    from .overrides import with_overrides
+    from .params import params_from_scenario
 
     scenario.require_single_fleet("the feasibility checks")
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)

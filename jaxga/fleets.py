@@ -59,8 +59,8 @@ def _type_numbers(scenario, uav_type: int, total_load: float) -> dict[str, float
 
 def route_vehicles(scenario, params: Params, vehicles, count: int) -> list[Vehicle]:
     """The :class:`Vehicle` of each of ``count`` routes from their (centre id, type name)
-    pairs (see :func:`evaluate`; the names ``depot`` and ``default`` where the scenario
-    names no centre or type)."""
+    pairs (see :func:`jaxga.evaluate.evaluate`; the names ``depot`` and ``default`` where the
+    scenario names no centre or type)."""
     if vehicles is not None and len(vehicles) != count:
         raise RouteError(f"vehicles: {len(vehicles)} (centre, type) pair(s) for {count} routes")
     out = []

@@ -18,8 +18,8 @@ import numpy as np
 from . import __version__
 from .checkpoint import fingerprint
 from .errors import JaxgaError, ParameterError
-from .params import (Config, GAParams, Params, params_from_scenario, variant_ga_params,
-                     with_overrides)
+from .overrides import with_overrides
+from .params import Config, GAParams, Params, params_from_scenario, variant_ga_params
 from .search.config import SearchConfig
 from .scenario import Scenario
 from .scenario_io import load_scenario, shipped_scenarios

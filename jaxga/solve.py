@@ -27,7 +27,8 @@ from .diagnose import route_points_bound
 from .errors import JaxgaError, ParameterError
 from .evaluate import evaluate_routes
 from .ga.decode import routes_of, tile_size
-from .params import WEIGHT_LIMIT, Config, GAParams, Params, variant_ga_params
+from .overrides import WEIGHT_LIMIT
+from .params import Config, GAParams, Params, variant_ga_params
 from .penalty import violation_weight
 from .plan import Plan
 from .progress import Progress
@@ -73,8 +74,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
             (its Table 5).
         seeds: a number of seeds (``seed_start .. seed_start + seeds - 1``) or a list.
         seed_start: first seed when ``seeds`` is a number.
-        overrides: parameter overrides (names: :data:`jaxga.params.OVERRIDE_NAMES`; with
-            several UAV types, ``NAME@TYPE`` for :data:`jaxga.params.TYPE_OVERRIDES`): a
+        overrides: parameter overrides (names: :data:`jaxga.overrides.OVERRIDE_NAMES`; with
+            several UAV types, ``NAME@TYPE`` for :data:`jaxga.overrides.TYPE_OVERRIDES`): a
             mapping of numbers or arrays that broadcast together, or a list of override
             mappings, one per setting (see :func:`jaxga.request.settings_list`).
         population: individuals per run (default: 300, the paper's NIND; ``memetic``: its

@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .params import override_name, params_from_scenario, with_overrides
+from .overrides import override_name, with_overrides
+from .params import params_from_scenario
 from .scenario_io import load_scenario
 from .result import Result
 from .solve import solve

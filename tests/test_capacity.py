@@ -17,7 +17,8 @@ from jaxga.errors import ScenarioError
 from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.ga.decode import decode, routes_of
 from jaxga.ga.instance import make_instance
-from jaxga.params import POLICIES, SPLITS, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import POLICIES, SPLITS
 from jaxga.scenario_io import load_scenario, scenario_from_document
 from jaxga.toml_text import to_toml
 from jaxga.search.timing import solution_cost

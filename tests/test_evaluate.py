@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 import jaxga
 from jaxga.errors import RouteError
 from jaxga.evaluate import _no_wait_departure, evaluate, tolerance_excess, window_penalty
-from jaxga.params import params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import params_from_scenario
 from jaxga.scenario_io import scenario_from_document
 
 DIAG = 4 * np.sqrt(2) + 6  # octile distance from point 2's cell (5, 11) to the depot's (1, 1)

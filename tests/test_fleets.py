@@ -19,7 +19,8 @@ from jaxga.evaluate import (assign_uavs, evaluate, evaluate_indices, evaluate_ro
                             penalised_cost)
 from jaxga.fleets import fleet_uavs, route_vehicles, row_vehicle, station_violations
 from jaxga.ga.instance import make_instance
-from jaxga.params import params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import params_from_scenario
 from jaxga.search.timing import route_costs
 from jaxga.plan import vehicles_from_plan
 from jaxga.scenario_io import scenario_from_document

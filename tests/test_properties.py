@@ -25,7 +25,8 @@ from jaxga.distances import compute_flight_map
 from jaxga.cli import main
 from jaxga.errors import JaxgaError, ScenarioError
 from jaxga.grid import Box, Cylinder, Grid, occupancy, reachable
-from jaxga.params import OVERRIDE_NAMES, params_from_scenario
+from jaxga.overrides import OVERRIDE_NAMES
+from jaxga.params import params_from_scenario
 from jaxga.scenario_io import load_scenario, scenario_from_document
 from jaxga.solve import solve
 from tests.conftest import TINY

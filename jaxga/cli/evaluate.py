@@ -7,7 +7,8 @@ import sys
 
 from ..errors import RouteError
 from ..evaluate import evaluate
-from ..params import OVERRIDE_NAMES, POLICIES, params_from_scenario, with_overrides
+from ..overrides import OVERRIDE_NAMES, with_overrides
+from ..params import POLICIES, params_from_scenario
 from ..plan import Plan, parse_sorties, read_document, routes_from_plan, vehicles_from_plan
 from ..report import plan_report
 from .options import EXIT_INFEASIBLE, parse_sets, read_scenario, scenario_map, scenario_parent

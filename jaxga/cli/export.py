@@ -9,7 +9,8 @@ from ..distances import flight_map
 from ..errors import ParameterError, RouteError
 from ..evaluate import evaluate
 from ..export import FORMATS, Origin, export
-from ..params import params_from_scenario, with_overrides
+from ..overrides import with_overrides
+from ..params import params_from_scenario
 from ..plan import read_document, routes_from_plan, vehicles_from_plan
 from ..request import read_source
 from ..scenario_io import load_scenario

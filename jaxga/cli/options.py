@@ -17,8 +17,8 @@ from ..distances import flight_map
 from ..diagnose import check_scenario
 from ..fleets import unserved_points
 from ..errors import ParameterError
-from ..params import (OVERRIDE_NAMES, POLICIES, SPLITS, VARIANTS, params_from_scenario,
-                      with_overrides)
+from ..overrides import OVERRIDE_NAMES, with_overrides
+from ..params import POLICIES, SPLITS, VARIANTS, params_from_scenario
 from ..progress import Progress, ProgressDisplay, Task, wanted
 from ..scenario import Scenario
 from ..scenario_io import load_scenario, shipped_scenarios

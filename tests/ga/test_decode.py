@@ -13,7 +13,8 @@ import pytest
 from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.ga.decode import decode, routes_of
 from jaxga.ga.instance import make_instance
-from jaxga.params import POLICIES, SPLITS, params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import POLICIES, SPLITS, params_from_scenario
 from tests.conftest import random_problem
 
 COMBINATIONS = [(split, policy) for split in SPLITS for policy in POLICIES]

@@ -7,7 +7,8 @@ import pytest
 
 from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.penalty import violation_weight
-from jaxga.params import params_from_scenario, with_overrides
+from jaxga.overrides import with_overrides
+from jaxga.params import params_from_scenario
 
 OVERRIDES = [{}, {"speed": 1.5, "penalty_scale": 2.0}, {"service": 20.0, "fleet": 2.0},
              {"speed": 0.5, "energy_scale": 3.0}, {"fixed": 10.0, "speed": 3.0}]
