@@ -386,6 +386,7 @@ def test_generated_factories_with_centres_and_types(tmp_path, capsys):
         plain.document["points"][0]["window"]
     scenario = scenario_from_document(mixed.document)
     assert scenario.centre_ids == ("c1", "c2", "c3") and scenario.type_names == ("t1", "t2")
+    assert scenario.name == plain.document["name"] + "-c3t2"
     np.testing.assert_array_equal(scenario.depot, plain.document["depot"]["position"])
     blocked = occupancy(scenario.grid)
     cells = {cell_of(scenario.grid, c.position) for c in scenario.centres}

@@ -1,6 +1,7 @@
 """Several security centres and UAV types for a generated factory (``--depots``, ``--types``).
 
-The known plan stays the one of a single centre and type: every route flies the paper's
+The scenario is named ``factory{points}-s{seed}-c{D}t{T}`` (unless ``name`` is given). The
+known plan stays the one of a single centre and type: every route flies the paper's
 quadcopter (type ``t1``) from the first centre (``c1``), where as many of it stand as the
 one-type fleet had, so the plan stays feasible. The other centres stand on free ground cells
 spread over the map, each with one ``t1``; each other type ``tk`` is faster, has a larger
@@ -70,6 +71,8 @@ def with_fleet(document: dict[str, Any], opts: Options, rng: np.random.Generator
             if rng.random() < T1_ONLY_SHARE:
                 p["types"] = ["t1"]
     out = {k: v for k, v in document.items() if k not in ("depot", "fleet", "points")}
+    if opts.name is None:  # not the one-type factory's name
+        out["name"] = f"{document['name']}-c{len(cells)}t{types}"
     return {**out, "depots": [{"id": c, "position": cell_centre(cell, opts.resolution)}
                               for c, cell in zip(ids, cells)],
             "fleet": {"types": tables}, "points": points}
