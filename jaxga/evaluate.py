@@ -265,8 +265,6 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
     Raises:
         RouteError: a route names an unknown id, centre or type, passes the depot in its
             middle, or names no centre or type where the scenario has several.
-        ParameterError: ``params`` change a UAV type's number (speed, battery, capacity, a
-            rate of it) in a scenario of several types, which set them per type.
 
     Examples:
         >>> from jaxga import load_scenario
@@ -287,22 +285,19 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
                 )
         indices.append([index_of[pid] for pid in nodes])
     fm = flight_map if flight_map is not None else scenario_flight_map(scenario)
-    params = params if params is not None else params_from_scenario(scenario)
-    fleet = route_vehicles(scenario, params, vehicles, len(routes))
-    plan = evaluate_indices(fm.distances, params, indices, policy=policy or scenario.policy,
-                            ids=scenario.node_ids, flight_map=fm if with_paths else None,
-                            vehicles=fleet if scenario.named else None)
-    if not scenario.mixed:
-        return plan
-    flown = [v for nodes, v in zip(indices, fleet) if nodes]
-    return dataclasses.replace(plan, violations=plan.violations
-                               + tuple(station_violations(scenario, flown, plan.routes)))
+    return evaluate_routes(scenario, fm.distances,
+                           params if params is not None else params_from_scenario(scenario),
+                           indices, policy=policy or scenario.policy,
+                           flight_map=fm if with_paths else None,
+                           vehicles=vehicles or [(None, None)] * len(indices))
 
 
 def evaluate_routes(scenario, distances: np.ndarray, params: Params,
-                    routes: Sequence[Sequence[int]], *, policy: str, flight_map=None) -> Plan:
-    """Evaluate an engine's routes (matrix indices 1..n) of ``scenario``; with several
-    centres or UAV types, each route flown by the UAV :func:`assign_uavs` gives it.
+                    routes: Sequence[Sequence[int]], *, policy: str, flight_map=None,
+                    vehicles: Sequence[tuple[str | None, str | None]] | None = None) -> Plan:
+    """Evaluate routes (matrix indices 1..n) of ``scenario``, each flown by the UAV its
+    (centre, type) pair names (see :func:`evaluate`), or where none are given (an engine's
+    routes) and the scenario names centres or types, by the UAV :func:`assign_uavs` gives it.
 
     Args:
         distances: the scenario's (N, N) metres.
@@ -310,19 +305,19 @@ def evaluate_routes(scenario, distances: np.ndarray, params: Params,
         routes: each route's point indices in visiting order.
         policy: timing policy.
         flight_map: when given, each route carries its waypoints.
+        vehicles: one (centre, type) pair per route, empty routes included.
     """
-    if not scenario.named:
-        return evaluate_indices(distances, params, routes, policy=policy,
-                                ids=scenario.node_ids, flight_map=flight_map)
-    routes = [r for r in routes if len(r)]
-    vehicles = route_vehicles(scenario, params, assign_uavs(scenario, distances, params,
-                                                            routes, policy), len(routes))
+    if vehicles is None and scenario.named:
+        routes = [r for r in routes if len(r)]
+        vehicles = assign_uavs(scenario, distances, params, routes, policy)
+    fleet = None if vehicles is None else route_vehicles(scenario, params, vehicles, len(routes))
     plan = evaluate_indices(distances, params, routes, policy=policy, ids=scenario.node_ids,
-                            flight_map=flight_map, vehicles=vehicles)
+                            flight_map=flight_map, vehicles=fleet if scenario.named else None)
     if not scenario.mixed:
         return plan
+    flown = [v for nodes, v in zip(routes, fleet) if len(nodes)]
     return dataclasses.replace(plan, violations=plan.violations
-                               + tuple(station_violations(scenario, vehicles, plan.routes)))
+                               + tuple(station_violations(scenario, flown, plan.routes)))
 
 
 def assign_uavs(scenario, distances: np.ndarray, params: Params,
