@@ -36,7 +36,7 @@ from .distances import flight_map as scenario_flight_map
 from .errors import RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
-from .fleets import Vehicle, fleet_uavs, route_vehicles, station_violations
+from .fleets import Start, Vehicle, fleet_uavs, route_vehicles, row_vehicle, station_violations
 from .plan import Plan, Route, Violation, Visit, strip_depot
 
 # Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
@@ -53,14 +53,15 @@ def tolerance_excess(start, S, E):
     return np.maximum(S - start, 0.0) + np.maximum(start - E, 0.0)
 
 
-def _no_wait_departure(offsets, s, e, S, E, early_per_s, late_per_s) -> float:
+def _no_wait_departure(offsets, s, e, S, E, early_per_s, late_per_s, ready=0.0) -> float:
     """Optimal take-off time under ``no_wait``: starts are ``t + offsets``.
 
     Both criteria are convex and piecewise linear in ``t`` with kinks where a start meets a
-    window bound, so the optimum over ``t >= 0`` lies at 0 or at one of those kinks.
+    window bound, so the optimum over ``t >= ready`` lies at ``ready`` or at one of those
+    kinks.
     """
-    kinks = np.concatenate([S - offsets, s - offsets, e - offsets, E - offsets, [0.0]])
-    candidates = np.unique(np.maximum(kinks, 0.0))
+    kinks = np.concatenate([S - offsets, s - offsets, e - offsets, E - offsets, [ready]])
+    candidates = np.unique(np.maximum(kinks, ready))
     starts = candidates[:, None] + offsets[None, :]
     excess = tolerance_excess(starts, S, E).sum(axis=1)
     penalty = window_penalty(starts, s, e, early_per_s, late_per_s).sum(axis=1)
@@ -69,22 +70,23 @@ def _no_wait_departure(offsets, s, e, S, E, early_per_s, late_per_s) -> float:
     return float(candidates[np.argmax(best)])
 
 
-def _flexible_starts(offsets, s, e, S, E, early_per_s, late_per_s) -> np.ndarray | None:
+def _flexible_starts(offsets, s, e, S, E, early_per_s, late_per_s, ready=0.0
+                     ) -> np.ndarray | None:
     """Earliest penalty-optimal start times under ``flexible``, or None when none fits the
     tolerance windows.
 
     With ``offsets`` the no-wait arrival times after a take-off at 0, write each start as
-    ``b_k = offsets_k + c_k``: the constraints become ``0 <= c_1 <= ... <= c_m`` (a start may
-    wait, never precede its arrival) and the problem is isotonic regression with convex
-    piecewise-linear losses. Its componentwise-earliest optimum takes values among the kinks
-    ``bound - offset_k`` of the losses and 0, so a dynamic program over those candidates, with
-    prefix minima, is exact.
+    ``b_k = offsets_k + c_k``: the constraints become ``ready <= c_1 <= ... <= c_m`` (no
+    take-off before ``ready``; a start may wait, never precede its arrival) and the problem
+    is isotonic regression with convex piecewise-linear losses. Its componentwise-earliest
+    optimum takes values among the kinks ``bound - offset_k`` of the losses and ``ready``,
+    so a dynamic program over those candidates, with prefix minima, is exact.
     """
-    lower = np.maximum.accumulate(np.maximum(S - offsets, 0.0))
+    lower = np.maximum.accumulate(np.maximum(S - offsets, ready))
     if np.any(lower > E - offsets + TIME_EPS):
         return None
-    kinks = np.concatenate([S - offsets, s - offsets, e - offsets, E - offsets, [0.0]])
-    grid = np.unique(kinks[kinks >= 0.0])
+    kinks = np.concatenate([S - offsets, s - offsets, e - offsets, E - offsets, [ready]])
+    grid = np.unique(kinks[kinks >= ready])
     starts = grid[None, :] + offsets[:, None]
     inside = (starts >= S[:, None] - TIME_EPS) & (starts <= E[:, None] + TIME_EPS)
     loss = np.where(inside, window_penalty(starts, s[:, None], e[:, None], early_per_s,
@@ -103,7 +105,8 @@ def _flexible_starts(offsets, s, e, S, E, early_per_s, late_per_s) -> np.ndarray
 
 
 def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, policy: str,
-                   ids: np.ndarray, depot: int = 0) -> tuple[Route, list[Violation]]:
+                   ids: np.ndarray, depot: int = 0, state: Start = Start()
+                   ) -> tuple[Route, list[Violation]]:
     """Schedule one sortie.
 
     Args:
@@ -112,14 +115,18 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
         params: float parameters (:class:`Params`) of the UAV flying it.
         policy: ``"wait"``, ``"no_wait"`` or ``"flexible"``.
         ids: (N,) node ids, for the report.
-        depot: the matrix row of the centre it takes off from and returns to.
+        depot: the matrix row of the centre it returns to (and takes off from).
+        state: where and when it begins (:class:`jaxga.fleets.Start`): from its origin (the
+            depot by default), never before ``ready``; a UAV in flight hovers from ``ready``
+            until it flies on, and that hover counts with the battery it has used.
 
     Returns:
         The route and its violations (``route`` left unset on them).
     """
     p = params.arrays()
     pts = np.asarray(nodes, dtype=int) - 1
-    stops = np.concatenate([[depot], np.asarray(nodes, dtype=int), [depot]])
+    origin = depot if state.origin is None else state.origin
+    stops = np.concatenate([[origin], np.asarray(nodes, dtype=int), [depot]])
     legs = distances[stops[:-1], stops[1:]]
     travel = legs / p["speed"]
     s, e = p["window_start"][pts], p["window_end"][pts]
@@ -128,14 +135,18 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
 
     offsets = np.cumsum(travel[:-1]) + np.concatenate([[0.0], np.cumsum(service[:-1])])
     planned = None
-    if policy == "flexible":
-        planned = _flexible_starts(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"])
-    if planned is not None:
+    if policy == "flexible" and len(pts):
+        planned = _flexible_starts(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"],
+                                   state.ready)
+    if not len(pts):  # a UAV in flight with nothing left to inspect: it flies home
+        depart = state.ready
+    elif planned is not None:
         depart = float(planned[0] - travel[0])
     elif policy in ("wait", "flexible"):
-        depart = max(0.0, float(s[0] - travel[0]))
+        depart = max(state.ready, float(s[0] - travel[0]))
     elif policy == "no_wait":
-        depart = _no_wait_departure(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"])
+        depart = _no_wait_departure(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"],
+                                    state.ready)
     else:
         raise RouteError(f"policy: must be one of 'wait', 'no_wait', 'flexible' (got {policy!r})")
 
@@ -165,8 +176,10 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
     returned = clock + travel[-1]
     distance = float(legs.sum())
     flight_s = distance / float(p["speed"])
-    hover_s = float(service.sum() + sum(v.wait for v in visits))
-    battery = flight_s / float(p["cruise_limit"]) + hover_s / float(p["hover_limit"])
+    hovered = depart - state.ready if state.airborne else 0.0  # before it flies on
+    hover_s = float(service.sum() + sum(v.wait for v in visits) + hovered)
+    battery = (state.used + flight_s / float(p["cruise_limit"])
+               + hover_s / float(p["hover_limit"]))
     if battery > 1.0 + TIME_EPS:
         violations.append(Violation("battery", battery - 1.0))
     load = float(p["load"][pts].sum())
@@ -197,12 +210,16 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
     p = params.arrays()
     fleet = vehicles or [Vehicle(0, params)] * len(routes)
     built, violations, flown = [], [], []
-    for nodes, vehicle in ((r, v) for r, v in zip(routes, fleet, strict=True) if len(r)):
+    flying = ((r, v) for r, v in zip(routes, fleet, strict=True) if len(r) or v.start.airborne)
+    for nodes, vehicle in flying:
         route, broken = schedule_route(nodes, distances, vehicle.params, policy, ids,
-                                       vehicle.depot)
-        route = dataclasses.replace(route, centre=vehicle.centre, uav_type=vehicle.uav_type)
+                                       vehicle.depot, vehicle.start)
+        route = dataclasses.replace(route, centre=vehicle.centre, uav_type=vehicle.uav_type,
+                                    uav=vehicle.label)
         if flight_map is not None:
-            route = _with_path(route, nodes, flight_map, vehicle.depot)
+            origin = vehicle.depot if vehicle.start.origin is None else vehicle.start.origin
+            route = dataclasses.replace(route, path=flight_map.route_path(
+                [origin, *nodes, vehicle.depot]))
         violations += [_on_route(v, len(built)) for v in broken]
         built.append(route)
         flown.append((nodes, vehicle))
@@ -222,7 +239,8 @@ def evaluate_indices(distances: np.ndarray, params: Params, routes: Sequence[Seq
         rates = {k: np.asarray(group[0][1].params[k], dtype=np.float64)
                  for k in ("fixed", "flight_per_m", "hover_per_s")}
         served = sum(p["service"][np.asarray(nodes, dtype=int) - 1].sum() for nodes, _, _ in group)
-        fixed += float(rates["fixed"] * len(group))
+        launched = sum(not v.start.airborne for _, v, _ in group)  # in flight: already spent
+        fixed += float(rates["fixed"] * launched)
         flight += float(rates["flight_per_m"] * sum(r.distance for _, _, r in group))
         hover += float(rates["hover_per_s"] * served)
     costs = {
@@ -307,38 +325,56 @@ def evaluate_routes(scenario, distances: np.ndarray, params: Params,
         flight_map: when given, each route carries its waypoints.
         vehicles: one (centre, type) pair per route, empty routes included.
     """
-    if vehicles is None and scenario.named:
+    if not scenario.mixed:
+        fleet = None if vehicles is None else route_vehicles(scenario, params, vehicles,
+                                                             len(routes))
+        return evaluate_indices(distances, params, routes, policy=policy,
+                                ids=scenario.node_ids, flight_map=flight_map,
+                                vehicles=fleet if scenario.named else None)
+    if vehicles is None:
         routes = [r for r in routes if len(r)]
         vehicles = assign_uavs(scenario, distances, params, routes, policy)
-    fleet = None if vehicles is None else route_vehicles(scenario, params, vehicles, len(routes))
+    named = {v[2] for v in vehicles if len(v) > 2}
+    homing = [row for row in map(lambda k: row_vehicle(scenario, k), range(len(fleet_uavs(
+        scenario)))) if len(row) > 2 and row[2] not in named]  # in flight, given no route
+    routes, vehicles = list(routes) + [[]] * len(homing), list(vehicles) + homing
+    fleet = route_vehicles(scenario, params, vehicles, len(routes))
     plan = evaluate_indices(distances, params, routes, policy=policy, ids=scenario.node_ids,
-                            flight_map=flight_map, vehicles=fleet if scenario.named else None)
-    if not scenario.mixed:
-        return plan
-    flown = [v for nodes, v in zip(routes, fleet) if len(nodes)]
-    return dataclasses.replace(plan, violations=plan.violations
+                            flight_map=flight_map, vehicles=fleet)
+    flown = [v for nodes, v in zip(routes, fleet) if len(nodes) or v.start.airborne]
+    plan = dataclasses.replace(plan, violations=plan.violations
                                + tuple(station_violations(scenario, flown, plan.routes)))
+    if scenario.named:
+        return plan
+    return dataclasses.replace(plan, routes=tuple(  # the one centre and type go unnamed
+        dataclasses.replace(r, centre=None, uav_type=None) for r in plan.routes))
 
 
 def assign_uavs(scenario, distances: np.ndarray, params: Params,
                 routes: Sequence[Sequence[int]], policy: str) -> list[tuple[str, str]]:
-    """The (centre id, type name) of each non-empty route: the assignment of routes to the
+    """The (centre id, type name) of each non-empty route (with the label of a UAV in flight,
+    :func:`jaxga.fleets.row_vehicle`): the assignment of routes to the
     fleet's UAVs (:func:`jaxga.fleets.fleet_uavs`) of least total penalised cost, each route
     priced alone as each UAV flies it (``scipy.optimize.linear_sum_assignment``, exact); a
     route beyond the fleet's size gets the first UAV (a ``stationed`` violation)."""
-    uavs = fleet_uavs(scenario)
-    names = [(scenario.centre_ids[c], scenario.type_names[t]) for c, t in uavs]
+    names = [row_vehicle(scenario, k) for k in range(len(fleet_uavs(scenario)))]
     kinds = sorted(set(names), key=names.index)
     priced = {}
+
+    def alone(nodes, vehicle):
+        plan = evaluate_indices(distances, params, [nodes], policy=policy,
+                                ids=scenario.node_ids, vehicles=vehicle)
+        broken = [v for v in plan.violations if v.kind != "unvisited"]
+        broken += station_violations(scenario, vehicle, plan.routes)
+        return penalised_cost(dataclasses.replace(plan, violations=tuple(broken)), distances,
+                              params)
+
     for kind in kinds:  # one pricing per kind of UAV, shared by the UAVs of that kind
         vehicle = route_vehicles(scenario, params, [kind], 1)
+        # a UAV in flight flies home anyway: a route costs it what it adds to that
+        idle = alone([], vehicle) if vehicle[0].start.airborne else 0.0
         for i, nodes in enumerate(routes):
-            alone = evaluate_indices(distances, params, [nodes], policy=policy,
-                                     ids=scenario.node_ids, vehicles=vehicle)
-            broken = [v for v in alone.violations if v.kind != "unvisited"]
-            broken += station_violations(scenario, vehicle, alone.routes)
-            priced[i, kind] = penalised_cost(dataclasses.replace(alone, violations=tuple(broken)),
-                                             distances, params)
+            priced[i, kind] = alone(nodes, vehicle) - idle
     cost = np.array([[priced[i, kind] for kind in names] for i in range(len(routes))])
     chosen = [names[0]] * len(routes)
     for i, u in zip(*linear_sum_assignment(cost)):
@@ -349,6 +385,3 @@ def assign_uavs(scenario, distances: np.ndarray, params: Params,
 def _on_route(violation: Violation, route: int) -> Violation:
     return Violation(violation.kind, violation.amount, point=violation.point, route=route)
 
-
-def _with_path(route: Route, nodes: Sequence[int], flight_map, depot: int) -> Route:
-    return dataclasses.replace(route, path=flight_map.route_path([depot, *nodes, depot]))

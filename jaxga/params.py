@@ -37,8 +37,13 @@ class Vehicles:
             for the spare; 0 at node 0).
         speed, cruise_limit, hover_limit, capacity, fixed, flight_per_m, hover_per_s: (T,)
             each type's numbers (see :class:`Params`), which ``NAME@TYPE`` overrides set.
-        kinds: (K,) the first row of each kind of UAV (a centre and a type with UAVs there),
-            by which the split prices a route.
+        kinds: (K,) the first row of each kind of UAV (a centre and a type with UAVs there,
+            or one UAV in flight), by which the split prices a route.
+        origin: (R,) the matrix row it flies from (its centre, or its position in flight).
+        ready: (R,) seconds, the earliest it may fly on.
+        used: (R,) the share of its battery already used.
+        airborne: (R,) 1 for a UAV in flight: its fixed cost is spent, it hovers while it
+            waits to fly on, and it flies home even with no point left.
     """
 
     depot: chex.Array
@@ -52,6 +57,10 @@ class Vehicles:
     flight_per_m: chex.Array
     hover_per_s: chex.Array
     kinds: chex.Array
+    origin: chex.Array
+    ready: chex.Array
+    used: chex.Array
+    airborne: chex.Array
 
 
 VEHICLE_FIELDS = ("speed", "cruise_limit", "hover_limit", "capacity", "fixed", "flight_per_m",

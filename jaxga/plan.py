@@ -53,7 +53,7 @@ class Violation:
     ``capacity`` (``amount``: fraction of the capacity above it), ``fleet`` (``amount``: UAVs
     above the fleet size), ``stationed`` (``amount``: routes of the route's type from its
     centre beyond the UAVs stationed there; on the first of them), ``type`` (the route's UAV
-    type may not serve the point), ``unvisited`` and ``repeated`` (a point not inspected, or
+    may not serve the point: its type, or it is out of service), ``unvisited`` and ``repeated`` (a point not inspected, or
     inspected more than once)."""
 
     kind: str
@@ -77,7 +77,7 @@ class Violation:
             "fleet": f"{self.amount:g} more UAV(s) than the fleet has",
             "stationed": f"{self.amount:g} more UAV(s) of its type than its centre has, "
                          "from here on",
-            "type": "is not served by the route's UAV type",
+            "type": "may not be served by the route's UAV (its type, or it is out of service)",
             "unvisited": "is not inspected",
             "repeated": f"is inspected {self.amount + 1:g} times",
         }[self.kind]
@@ -101,6 +101,9 @@ class Route:
         load: the points' loads summed, units of the fleet's capacity.
         centre: the id of its security centre, where the scenario names them; else None.
         uav_type: the name of its UAV type, where the scenario names them; else None.
+        uav: the label of a UAV that was in flight when the plan began (it flies from where
+            it was, ``points[0]`` standing for that position); None for a take-off from its
+            centre.
     """
 
     points: tuple[int, ...]
@@ -115,6 +118,7 @@ class Route:
     load: float = 0.0
     centre: str | None = None
     uav_type: str | None = None
+    uav: str | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,6 +174,7 @@ class Plan:
                 {
                     **({} if r.centre is None else {"centre": r.centre}),
                     **({} if r.uav_type is None else {"type": r.uav_type}),
+                    **({} if r.uav is None else {"uav": r.uav}),
                     "points": list(r.points),
                     "distance": r.distance,
                     "flight_s": r.flight_s,
@@ -277,9 +282,10 @@ def routes_from_plan(document: Any, source: str = "the document") -> list[list[i
     return out
 
 
-def vehicles_from_plan(document: Any) -> list[tuple[str | None, str | None]]:
+def vehicles_from_plan(document: Any) -> list[tuple[str | None, ...]]:
     """Each route's ``(centre, type)`` in a plan document (see :func:`routes_from_plan`), None
-    where a route names none (a plan of a scenario without named centres or types).
+    where a route names none (a plan of a scenario without named centres or types), and the
+    label of a UAV in flight third where the route names one (``uav``).
 
     Examples:
         >>> vehicles_from_plan({"routes": [{"centre": "north", "type": "quad-s",
@@ -288,8 +294,9 @@ def vehicles_from_plan(document: Any) -> list[tuple[str | None, str | None]]:
     """
     routes_from_plan(document)  # the same checks of the document
     plan = document.get("best", document)
-    return [tuple(r.get(key) if isinstance(r.get(key), str) else None
-                  for key in ("centre", "type")) for r in plan["routes"]]
+    named = lambda r, key: r.get(key) if isinstance(r.get(key), str) else None  # noqa: E731
+    return [(named(r, "centre"), named(r, "type"))
+            + (() if named(r, "uav") is None else (named(r, "uav"),)) for r in plan["routes"]]
 
 
 def read_document(path: str | Path) -> Any:

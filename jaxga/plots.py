@@ -114,14 +114,18 @@ def _route_styles(plan: Plan, type_names: tuple[str, ...]) -> list[tuple[str, st
 
 def _draw_routes(top, view, plan: Plan, min_arrow: float, type_names: tuple[str, ...]) -> None:
     """Each UAV's waypoints in its colour (:func:`_route_styles`), with an arrow on each leg
-    longer than ``min_arrow`` metres on the top view."""
+    longer than ``min_arrow`` metres on the top view, and a dot where a UAV in flight was
+    when the plan began."""
     for k, (route, (colour, style)) in enumerate(zip(plan.routes,
                                                      _route_styles(plan, type_names))):
         waypoints = route.path if route.path is not None else np.zeros((0, 3))
         vehicle = "" if route.centre is None else f" ({route.uav_type} from {route.centre})"
-        label = (f"UAV {k + 1}{vehicle}: {route.distance:.0f} m, "
+        label = (f"{route.uav or f'UAV {k + 1}'}{vehicle}: {route.distance:.0f} m, "
                  f"{100 * route.battery:.0f} % battery" if plan.uavs <= LEGEND_ROUTES else None)
         top.plot(waypoints[:, 0], waypoints[:, 1], color=colour, lw=2, ls=style, label=label)
+        if route.uav is not None and len(waypoints):  # where it was when the plan began
+            top.scatter(*waypoints[0, :2], marker="o", s=70, c=colour, edgecolors="black",
+                        zorder=7)
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             if np.hypot(*(b - a)[:2]) > min_arrow:
                 mid = (a + b) / 2

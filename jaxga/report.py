@@ -117,19 +117,26 @@ def distance_table(labels: Sequence[object], distances: np.ndarray) -> str:
                         title="A* distances (m), depot = 0")
 
 
+def route_text(route) -> str:
+    """A route as ``0-2-16-0``; one that begins in flight as ``air-2-16-0``."""
+    points = "-".join(map(str, route.points))
+    return points if route.uav is None else "air" + points[1:]
+
+
 def plan_report(plan: Plan) -> str:
     """The plan's routes, per-UAV figures, schedule, cost split and violations as text."""
     out = []
     loaded = any(r.load > 0 for r in plan.routes)
     named = any(r.centre is not None for r in plan.routes)
+    flying = any(r.uav is not None for r in plan.routes)  # routes of UAVs in flight: labels
     route_rows = [
-        [k + 1] + ([r.centre, r.uav_type] if named else [])
-        + ["-".join(map(str, r.points)), r.distance, r.depart, r.return_, r.flight_s,
+        [k + 1] + ([r.uav or "-"] if flying else []) + ([r.centre, r.uav_type] if named else [])
+        + [route_text(r), r.distance, r.depart, r.return_, r.flight_s,
            r.hover_s, f"{100 * r.battery:.1f} %"] + ([r.load] if loaded else [])
         for k, r in enumerate(plan.routes)
     ]
     out.append(format_table(
-        ["uav"] + (["centre", "type"] if named else [])
+        ["uav"] + (["in flight"] if flying else []) + (["centre", "type"] if named else [])
         + ["route", "distance (m)", "depart (s)", "return (s)", "flight (s)", "hover (s)",
            "battery"] + (["load"] if loaded else []), route_rows,
         title=f"{plan.uavs} UAV(s), policy {plan.policy}"))

@@ -68,6 +68,25 @@ class UavType:
         return sum(self.count.values())
 
 
+@dataclasses.dataclass(frozen=True)
+class InFlight:
+    """A UAV already airborne when the plan begins (a re-plan, docs/replan.md): it flies on from
+    ``position`` (metres, (d,)) once ``ready`` (seconds: the end of an inspection in progress,
+    else the plan's start), has used ``battery_used`` of its battery, and lands at its centre.
+    Its fixed cost is already spent; hovering before it flies on counts as hover. ``label``
+    names it in plans (for example ``UAV 2``); ``centre`` and ``uav_type`` name one UAV of
+    that centre's count of that type. ``out_of_service``: it serves no point, only flies
+    home."""
+
+    label: str
+    centre: str
+    uav_type: str
+    position: np.ndarray
+    ready: float
+    battery_used: float
+    out_of_service: bool = False
+
+
 TYPE_RATES = ("fixed", "flight_per_m", "hover_per_s")
 """The cost rates a UAV type may set for itself (else ``[costs]``'s)."""
 
@@ -113,6 +132,10 @@ class Scenario:
             of every type.
         point_types: per point, the names of the types allowed to serve it (None: any), or
             None when no point restricts them.
+        start: seconds, the earliest take-off of any UAV (``[timing] start``; a re-plan's
+            time).
+        in_flight: the UAVs already airborne (:class:`InFlight`; ``[[fleet.in_flight]]``).
+            Matrix rows: their positions follow the other centres.
         source: where the scenario came from (a path or ``"<memory>"``), for messages.
         reader: how to read ``source`` again when it is not a scenario document (for
             example ``{"format": "solomon", ...}``, :func:`jaxga.read_solomon`'s options);
@@ -135,6 +158,8 @@ class Scenario:
     centres: tuple[Centre, ...] = ()
     uav_types: tuple[UavType, ...] = ()
     point_types: tuple[tuple[str, ...] | None, ...] | None = None
+    start: float = 0.0
+    in_flight: tuple[InFlight, ...] = ()
     source: str = "<memory>"
     reader: dict[str, Any] | None = None
 
@@ -150,24 +175,28 @@ class Scenario:
     @property
     def node_ids(self) -> np.ndarray:
         """Ids of the distance matrix's rows: the depot 0, then the points in file order, then
-        the other centres (0 each: a route's ends are id 0 whatever its centre)."""
-        return np.concatenate([[0], self.ids, np.zeros(len(self.centres[1:]))]).astype(int)
+        the other centres and the UAVs in flight (0 each: a route's ends are id 0 whatever its
+        centre)."""
+        extra = len(self.centres[1:]) + len(self.in_flight)
+        return np.concatenate([[0], self.ids, np.zeros(extra)]).astype(int)
 
     @property
     def node_positions(self) -> np.ndarray | None:
-        """Positions of the matrix's rows (the depot, the points, the other centres), metres,
-        shape (n + number of centres, d); None without."""
+        """Positions of the matrix's rows (the depot, the points, the other centres, the UAVs
+        in flight), metres, shape (N, d); None without."""
         if self.depot is None:
             return None
         return np.vstack([self.depot[None, :], self.positions,
-                          *[c.position[None, :] for c in self.centres[1:]]])
+                          *[c.position[None, :] for c in self.centres[1:]],
+                          *[u.position[None, :] for u in self.in_flight]])
 
     @property
     def node_labels(self) -> list[str]:
         """The matrix's rows as messages name them: ``depot`` (``centre north`` for a named
         one), ``point 7``..."""
         centres = [f"centre {c.id}" for c in self.centres] or ["depot"]
-        return centres[:1] + [f"point {int(i)}" for i in self.ids] + centres[1:]
+        return (centres[:1] + [f"point {int(i)}" for i in self.ids] + centres[1:]
+                + [f"{u.label} (in flight)" for u in self.in_flight])
 
     @property
     def centre_ids(self) -> tuple[str, ...]:
@@ -181,8 +210,10 @@ class Scenario:
 
     @property
     def mixed(self) -> bool:
-        """Whether the scenario has several centres or several UAV types."""
-        return len(self.centre_ids) > 1 or len(self.type_names) > 1
+        """Whether the fleet's UAVs differ: several centres or UAV types, UAVs in flight, or
+        a start after 0 (the engine then gives every UAV a row of its own)."""
+        return (len(self.centre_ids) > 1 or len(self.type_names) > 1 or bool(self.in_flight)
+                or self.start > 0)
 
     @property
     def named(self) -> bool:
@@ -194,6 +225,10 @@ class Scenario:
         """The matrix row of the centre of index ``centre`` (0 for the first)."""
         return 0 if centre == 0 else self.n + centre
 
+    def flight_node(self, flight: int) -> int:
+        """The matrix row of the position of the UAV in flight of index ``flight``."""
+        return self.n + len(self.centre_ids) + flight
+
     def require_single_fleet(self, what: str) -> None:
         """Refuse a scenario with several centres or UAV types for ``what`` (a stage that
         models one of each), with a one-line error.
@@ -202,12 +237,14 @@ class Scenario:
             ScenarioError: naming the scenario, its centres and types.
         """
         if self.mixed:
+            flying = (f", {len(self.in_flight)} UAV(s) in flight" if self.in_flight else "")
+            start = f", a start at {self.start:g} s" if self.start > 0 else ""
             raise ScenarioError(
                 f"scenario {self.name!r} has {len(self.centre_ids)} centre(s) "
                 f"({', '.join(self.centre_ids)}) and {len(self.type_names)} UAV type(s) "
-                f"({', '.join(self.type_names)}): not yet supported by {what}, which takes "
-                "one centre and one type (the memetic variant, evaluate and export take "
-                "several: docs/scenarios.md)")
+                f"({', '.join(self.type_names)}){flying}{start}: not yet supported by {what}, "
+                "which takes one centre and one type of UAVs all at it from time 0 (the "
+                "memetic variant, evaluate and export take them: docs/scenarios.md)")
 
     @property
     def loads(self) -> np.ndarray:
@@ -260,11 +297,18 @@ class Scenario:
                                for t in self.uav_types]}
         else:
             fleet = {k: v for k, v in dataclasses.asdict(self.fleet).items() if v is not None}
+        if self.in_flight:
+            fleet["in_flight"] = [{"label": u.label, "centre": u.centre, "type": u.uav_type,
+                                   "position": u.position.tolist(), "ready": u.ready,
+                                   "battery_used": u.battery_used,
+                                   **({"out_of_service": True} if u.out_of_service else {})}
+                                  for u in self.in_flight]
+        timing = {"policy": self.policy, **({"start": self.start} if self.start else {})}
         return {
             **document,
             "fleet": fleet,
             "costs": dataclasses.asdict(self.costs),
-            "timing": {"policy": self.policy},
+            "timing": timing,
             "points": [
                 {
                     "id": int(i),

@@ -103,14 +103,23 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     else:
         centres, depot = (), _read_depot(check, top, metric)
 
-    fleet, uav_types = _read_fleet(check, top["fleet"], tuple(c.id for c in centres) or
-                                   ("depot",))
+    centre_ids = tuple(c.id for c in centres) or ("depot",)
+    fleet_table, flying = top["fleet"], []
+    if isinstance(fleet_table, dict) and "in_flight" in fleet_table:
+        flying = fleet_table["in_flight"]
+        fleet_table = {k: v for k, v in fleet_table.items() if k != "in_flight"}
+    fleet, uav_types = _read_fleet(check, fleet_table, centre_ids)
     if len(centres) > 1 and not uav_types:
         raise ScenarioError(f"{source}: fleet: with several [[depots]], give [[fleet.types]], "
                             "whose count says how many UAVs stand at each centre")
     costs = check.costs(top["costs"])
-    t = check.table(top.get("timing", {}), "timing", optional=("policy",))
+    t = check.table(top.get("timing", {}), "timing", optional=("policy", "start"))
     policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
+    start = check.number(t.get("start", 0.0), "timing.start", minimum=0.0)
+    stationed = ({(c, u.name): u.count.get(c, 0) for u in uav_types for c in centre_ids}
+                 if uav_types else {("depot", "default"): fleet.size})
+    in_flight = check.in_flight(flying, stationed, start,
+                                None if depot is None else len(depot))
 
     ids, positions, windows, tolerances, service, load, allowed = _read_points(
         check, top["points"], depot, tuple(u.name for u in uav_types))
@@ -127,7 +136,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
         load=None if all(q is None for q in load) else np.array([q or 0.0 for q in load]),
         centres=centres, uav_types=uav_types,
         point_types=None if all(k is None for k in allowed) else tuple(allowed),
-        source=source,
+        start=start, in_flight=in_flight, source=source,
     )
     if grid is not None:
         check_placement(grid, scenario.node_positions, scenario.node_labels, source=source)

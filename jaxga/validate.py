@@ -21,7 +21,7 @@ import numpy as np
 from .errors import ScenarioError
 from .grid import (PATHS, Box, Cylinder, Grid, Obstacle, altitude_blocked, cell_of, occupancy,
                    reachable)
-from .scenario import TYPE_RATES, Costs, Fleet, UavType
+from .scenario import TYPE_RATES, Costs, Fleet, InFlight, UavType
 
 OBSTACLE_KINDS = ("building", "no_fly")
 CONNECTIVITIES = (26, 6)
@@ -87,6 +87,11 @@ class DocumentChecks:
         if isinstance(value, bool) or value not in options:
             shown = ", ".join(repr(o) for o in options)
             raise self.fail(field, f"must be one of {shown}", value)
+        return value
+
+    def boolean(self, value: Any, field: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(field, "expected true or false", value)
         return value
 
     def number(self, value: Any, field: str, *, integer: bool = False, minimum: float | None = None,
@@ -237,6 +242,54 @@ class DocumentChecks:
             raise self.fail("fleet.types", "at least one UAV must stand at a centre (every "
                             "count is 0)", [t.count for t in types])
         return tuple(types)
+
+    def in_flight(self, value: Any, stationed: dict[tuple[str, str], int], start: float,
+                  dims: int | None) -> tuple[InFlight, ...]:
+        """The ``[[fleet.in_flight]]`` array: UAVs airborne at the start, each one of the UAVs
+        ``stationed`` (``(centre, type) -> count``) with a position of ``dims`` coordinates
+        (None: the scenario has no positions, so none may fly), a ``ready`` time at or after
+        ``start`` and a battery share used in [0, 1)."""
+        raw = self.array(value, "fleet.in_flight")
+        if raw and dims is None:
+            raise self.fail("fleet.in_flight", "UAVs in flight need positions, which a scenario "
+                            "of given distances has not", value)
+        centres = tuple(dict.fromkeys(c for c, _ in stationed))
+        types = tuple(dict.fromkeys(t for _, t in stationed))
+        out: list[InFlight] = []
+        for k, u in enumerate(raw):
+            field = f"fleet.in_flight[{k}]"
+            u = self.table(u, field, required=("position",),
+                           optional=("label", "centre", "type", "ready", "battery_used",
+                                     "out_of_service"))
+            label = self.name(u.get("label", f"in flight {k + 1}"), f"{field}.label")
+            if label in [f.label for f in out]:
+                raise self.fail(f"{field}.label", "duplicate label", label)
+            centre = self._one_of(u, "centre", centres, field)
+            uav_type = self._one_of(u, "type", types, field)
+            taken = sum((f.centre, f.uav_type) == (centre, uav_type) for f in out)
+            if taken >= stationed[centre, uav_type]:
+                raise self.fail(field, f"more UAVs of type {uav_type!r} in flight home to "
+                                f"{centre!r} than stand there ({stationed[centre, uav_type]})",
+                                label)
+            out.append(InFlight(
+                label=label, centre=centre, uav_type=uav_type,
+                position=np.asarray(self.vector(u["position"], f"{field}.position", dims,
+                                                minimum=-MAX_LENGTH, maximum=MAX_LENGTH)),
+                ready=self.number(u.get("ready", start), f"{field}.ready", minimum=start),
+                battery_used=self.number(u.get("battery_used", 0.0), f"{field}.battery_used",
+                                         minimum=0.0, maximum=1.0),
+                out_of_service=self.boolean(u.get("out_of_service", False),
+                                            f"{field}.out_of_service")))
+        return tuple(out)
+
+    def _one_of(self, table: dict[str, Any], key: str, names: tuple[str, ...], field: str) -> str:
+        """``table[key]``, one of ``names``; may be left out when there is one."""
+        if key not in table:
+            if len(names) == 1:
+                return names[0]
+            raise ScenarioError(f"{self.source}: {field}.{key}: missing; the fleet has "
+                                f"{len(names)} ({', '.join(names)})")
+        return self.choice(table[key], f"{field}.{key}", names)
 
     def costs(self, value: Any) -> Costs:
         """The ``[costs]`` table."""

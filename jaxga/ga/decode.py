@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..params import SPLITS
-from .instance import Instance, at_row
+from .instance import Instance, at_row, ready_of
 from .loops import varying
 from .routes import (
     accumulate, at_candidates, candidates, empty_route, extend, fleet_penalty, is_feasible,
@@ -75,7 +75,7 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
         at = inst if kind is None else at_row(inst, kind)
         stops = stops_along(tour, at)
         offsets = no_wait_offsets(stops)
-        return stops, offsets, candidates(stops, offsets, policy)
+        return stops, offsets, candidates(stops, offsets, policy, ready_of(at))
 
     def opened(cands):
         """Every slot's empty route and scan."""
@@ -93,7 +93,7 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
         stop = _take(stops, j)
         routes = _where(active, jax.vmap(lambda r: extend(r, stop, at))(routes), routes)
         if scans is not None:
-            start = open_scan(cands, stops.takeoff[j] - offsets[j], policy)
+            start = open_scan(cands, stops.takeoff[j] - offsets[j] + ready_of(at), policy)
             scans = _where(fresh, jax.vmap(lambda _: start)(slots), scans)
             point = at_candidates(cands, stop, offsets[j], j, at)
             scans = _where(active, jax.vmap(lambda s: accumulate(s, point, cands))(scans),

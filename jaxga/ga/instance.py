@@ -11,6 +11,15 @@ from ..params import VEHICLE_FIELDS, Params, Vehicles
 from ..penalty import horizon, violation_weight
 
 
+class Launch(NamedTuple):
+    """Where and when a row's UAV begins (set by :func:`at_row`; shape () each)."""
+
+    origin: jax.Array    # int32 matrix row it flies from
+    ready: jax.Array     # seconds, the earliest it flies on
+    used: jax.Array      # share of its battery already used
+    airborne: jax.Array  # bool: in flight (it hovers while it waits, and flies home anyway)
+
+
 class Instance(NamedTuple):
     """Everything the decoder reads, precomputed once per run.
 
@@ -39,10 +48,12 @@ class Instance(NamedTuple):
     # bool); None for one centre and one type. The fields above then describe the first
     # UAV, and :func:`at_row` gives the instance as a row's UAV flies it.
     vehicles: Vehicles | None = None
-    # The matrix row of the centre a route flies from (None: 0), and (n + 1,) bool the nodes
+    # The matrix row of the centre a route returns to (None: 0), and (n + 1,) bool the nodes
     # its UAV may not serve (None: any): set by :func:`at_row`.
     depot: jax.Array | None = None
     barred: jax.Array | None = None
+    # Where and when the row's UAV begins (None: at its centre, from time 0): by at_row.
+    launch: Launch | None = None
 
     @property
     def n(self) -> int:
@@ -57,6 +68,10 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
     params = jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.float32), params.replace(vehicles=None))
     if vehicles is not None:
         vehicles = vehicles.replace(depot=jnp.asarray(vehicles.depot).astype(jnp.int32),
+                                    origin=jnp.asarray(vehicles.origin).astype(jnp.int32),
+                                    ready=jnp.asarray(vehicles.ready, jnp.float32),
+                                    used=jnp.asarray(vehicles.used, jnp.float32),
+                                    airborne=jnp.asarray(vehicles.airborne) > 0,
                                     kinds=jnp.asarray(vehicles.kinds).astype(jnp.int32),
                                     uav_type=jnp.asarray(vehicles.uav_type).astype(jnp.int32),
                                     barred=jnp.asarray(vehicles.barred) > 0,
@@ -89,13 +104,26 @@ def at_row(inst: Instance, row: jax.Array) -> Instance:
         return inst
     kind = v.uav_type[row]
     params = inst.params.replace(**{k: getattr(v, k)[kind] for k in VEHICLE_FIELDS})
+    params = params.replace(fixed=jnp.where(v.airborne[row], 0.0, params.fixed))  # spent
     return inst._replace(params=params, travel=None, depot=v.depot[row], barred=v.barred[row],
-                         vehicles=None)
+                         vehicles=None,
+                         launch=Launch(v.origin[row], v.ready[row], v.used[row],
+                                       v.airborne[row]))
 
 
 def depot_of(inst: Instance) -> jax.Array | int:
     """The matrix row of the instance's centre (0 where it names none)."""
     return 0 if inst.depot is None else inst.depot
+
+
+def origin_of(inst: Instance) -> jax.Array | int:
+    """The matrix row the instance's UAV flies from (its centre where it has no launch)."""
+    return depot_of(inst) if inst.launch is None else inst.launch.origin
+
+
+def ready_of(inst: Instance) -> jax.Array | float:
+    """Seconds, the earliest the instance's UAV flies on (0 where it has no launch)."""
+    return 0.0 if inst.launch is None else inst.launch.ready
 
 
 def flight_time(inst: Instance, a, b) -> jax.Array:

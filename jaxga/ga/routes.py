@@ -31,7 +31,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .instance import Instance, depot_of, flight_time
+from .instance import Instance, depot_of, flight_time, origin_of, ready_of
 
 # float32 slack: seconds for starts against window bounds, a fraction for the battery (and the
 # capacity), and the share of a route's penalty within which schedules count as equally good
@@ -48,8 +48,8 @@ class Stop(NamedTuple):
 
     leg: jax.Array       # seconds of flight from the previous point
     leg_metres: jax.Array      # metres from the previous point
-    takeoff: jax.Array   # seconds of flight from the depot
-    takeoff_metres: jax.Array  # metres from the depot
+    takeoff: jax.Array   # seconds of flight from the UAV's origin (its centre)
+    takeoff_metres: jax.Array  # metres from the UAV's origin
     home: jax.Array      # metres back to the depot
     window_start: jax.Array
     window_end: jax.Array
@@ -70,11 +70,12 @@ def stops_along(tour, inst: Instance) -> Stop:
 
 def stops_from(previous, nodes, inst: Instance) -> Stop:
     """Stops for ``nodes`` reached from ``previous`` nodes (broadcasting); the depot is the
-    instance's centre (:func:`jaxga.ga.instance.at_row`), node 0 where it has none."""
-    depot, d = depot_of(inst), inst.distances
+    instance's centre (:func:`jaxga.ga.instance.at_row`), node 0 where it has none, and a
+    route takes off from its UAV's origin (:func:`jaxga.ga.instance.origin_of`)."""
+    depot, origin, d = depot_of(inst), origin_of(inst), inst.distances
     return Stop(
         leg=flight_time(inst, previous, nodes), leg_metres=d[previous, nodes],
-        takeoff=flight_time(inst, depot, nodes), takeoff_metres=d[depot, nodes],
+        takeoff=flight_time(inst, origin, nodes), takeoff_metres=d[origin, nodes],
         home=d[nodes, depot],
         window_start=inst.window_start[nodes], window_end=inst.window_end[nodes],
         tolerance_start=inst.tolerance_start[nodes], tolerance_end=inst.tolerance_end[nodes],
@@ -104,10 +105,11 @@ class RouteState(NamedTuple):
     penalty: jax.Array  # yuan of window penalties (wait schedule)
     count: jax.Array    # starts outside their tolerance window (wait schedule)
     excess: jax.Array   # seconds outside tolerance of those starts (wait schedule)
-    earliest_shift: jax.Array  # least shift keeping every start >= S (relative to take-off)
+    earliest_shift: jax.Array  # least take-off keeping every start >= S (and take-off >= ready)
     latest_takeoff: jax.Array  # latest take-off keeping every start <= E (no_wait)
     fits_tolerance: jax.Array  # bool: some flexible schedule keeps every start in tolerance
     barred: jax.Array   # points its UAV may not serve (float32; 0 where every UAV may)
+    takeoff: jax.Array  # when it leaves its origin under the wait schedule, seconds
 
 
 def empty_route() -> RouteState:
@@ -115,7 +117,7 @@ def empty_route() -> RouteState:
     zero = jnp.zeros((), jnp.float32)
     return RouteState(jnp.zeros((), jnp.int32), zero, zero, zero, zero, zero, zero, zero, zero,
                       zero, zero, zero, jnp.full((), jnp.inf, jnp.float32), jnp.ones((), bool),
-                      zero)
+                      zero, zero)
 
 
 def window_penalty(start, stop: Stop, inst: Instance):
@@ -138,13 +140,14 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
     first = route.size == 0
     leg = jnp.where(first, stop.takeoff, stop.leg)
     offset = jnp.where(first, leg, route.offset + leg)
-    depart = jnp.maximum(stop.window_start - leg, 0.0)
+    depart = jnp.maximum(stop.window_start - leg, ready_of(inst))
     arrival = jnp.where(first, depart + leg, route.clock + leg)
     start = jnp.maximum(arrival, stop.window_start)
     raw, flag = _outside(start, stop)
     if inst.warp is not None:  # only a counted violation warps, so feasibility agrees
         start = jnp.where(inst.warp & flag, jnp.minimum(start, stop.tolerance_end), start)
-    earliest = jnp.maximum(route.earliest_shift, stop.tolerance_start - offset)
+    earliest = jnp.maximum(jnp.where(first, ready_of(inst), route.earliest_shift),
+                           stop.tolerance_start - offset)
     return RouteState(
         size=route.size + 1, home=stop.home,
         dist=route.dist + jnp.where(first, stop.takeoff_metres, stop.leg_metres),
@@ -157,6 +160,7 @@ def extend(route: RouteState, stop: Stop, inst: Instance) -> RouteState:
         latest_takeoff=jnp.minimum(route.latest_takeoff, stop.tolerance_end - offset),
         fits_tolerance=route.fits_tolerance & (earliest <= stop.tolerance_end - offset + TIME_TOL),
         barred=route.barred if stop.barred is None else route.barred + stop.barred,
+        takeoff=jnp.where(first, depart, route.takeoff),
     )
 
 
@@ -165,7 +169,8 @@ def battery(route: RouteState, wait, inst: Instance):
     seconds besides its inspections."""
     p = inst.params
     flight = (route.dist + route.home) / p.speed
-    return flight / p.cruise_limit + (route.service + wait) / p.hover_limit
+    used = flight / p.cruise_limit + (route.service + wait) / p.hover_limit
+    return used if inst.launch is None else inst.launch.used + used
 
 
 class Candidates(NamedTuple):
@@ -176,16 +181,16 @@ class Candidates(NamedTuple):
     bound: jax.Array    # that bound: the owner's start at this shift, exactly
 
 
-def candidates(stops: Stop, offsets, policy: str) -> Candidates | None:
+def candidates(stops: Stop, offsets, policy: str, ready=0.0) -> Candidates | None:
     """The tour's candidate shifts (None under ``wait``): ``bound - offset_k`` for the four
-    window bounds of each position k, and ``takeoff_k - offset_k``, the shift at which a route
-    starting at position k takes off at 0."""
+    window bounds of each position k, and ``takeoff_k - offset_k + ready``, the shift at
+    which a route starting at position k takes off at ``ready`` (its UAV's earliest)."""
     if policy == "wait":
         return None
     n = offsets.shape[0]
     bounds = jnp.stack([stops.tolerance_start, stops.window_start, stops.window_end,
                         stops.tolerance_end])
-    shift = jnp.concatenate([(bounds - offsets).ravel(), stops.takeoff - offsets])
+    shift = jnp.concatenate([(bounds - offsets).ravel(), stops.takeoff - offsets + ready])
     owner = jnp.concatenate([jnp.tile(jnp.arange(n), 4), jnp.full(n, -1)]).astype(jnp.int32)
     bound = jnp.concatenate([bounds.ravel(), jnp.zeros(n, bounds.dtype)])
     return Candidates(shift, owner, bound)
@@ -219,10 +224,11 @@ def at_candidates(cands: Candidates, stop: Stop, offset, position, inst: Instanc
 class TakeoffScan(NamedTuple):
     """``no_wait``: one route's criteria summed over its points at every candidate shift."""
 
-    excess: jax.Array   # (C,) seconds outside tolerance windows; inf where taking off < 0
+    excess: jax.Array   # (C,) seconds outside tolerance windows; inf where taking off early
     penalty: jax.Array  # (C,) window penalty, yuan
     count: jax.Array    # (C,) starts outside tolerance (beyond TIME_TOL)
     flagged: jax.Array  # (C,) seconds outside tolerance of those starts
+    takeoff: jax.Array  # () the shift at which it takes off at its earliest
 
 
 class StartScan(NamedTuple):
@@ -230,19 +236,22 @@ class StartScan(NamedTuple):
 
     best: jax.Array      # (C,) least penalty of its points so far with the last shift <= d
     earliest: jax.Array  # () least, over its points so far, of each one's earliest best shift
+    takeoff: jax.Array   # () the shift at which it takes off at its earliest
 
 
 def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
-    """The empty scan of a route whose take-off at 0 is the shift ``takeoff_shift``."""
+    """The empty scan of a route that takes off at its earliest (its UAV's ready time, 0 on
+    the ground at the day's start) at the shift ``takeoff_shift``."""
     if cands is None:
         return None
     valid = cands.shift >= takeoff_shift
+    takeoff = jnp.asarray(takeoff_shift, cands.shift.dtype)
     if policy == "flexible":
         return StartScan(best=jnp.where(valid, 0.0, jnp.inf),
-                         earliest=jnp.full((), jnp.inf, cands.shift.dtype))
+                         earliest=jnp.full((), jnp.inf, cands.shift.dtype), takeoff=takeoff)
     zero = jnp.zeros_like(cands.shift)
     return TakeoffScan(excess=jnp.where(valid, 0.0, jnp.inf), penalty=zero, count=zero,
-                       flagged=zero)
+                       flagged=zero, takeoff=takeoff)
 
 
 def _prefix_minima(value, shift):
@@ -267,7 +276,8 @@ def accumulate_start(scan: StartScan, point: PointAtCandidates, cands: Candidate
     needs it earlier)."""
     value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
     best, earliest = _prefix_minima(value, cands.shift)
-    return StartScan(best=best, earliest=jnp.minimum(scan.earliest, earliest)), earliest
+    return StartScan(best=best, earliest=jnp.minimum(scan.earliest, earliest),
+                     takeoff=scan.takeoff), earliest
 
 
 def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
@@ -277,7 +287,8 @@ def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
     if isinstance(scan, StartScan):
         return accumulate_start(scan, point, cands)[0]
     return TakeoffScan(excess=scan.excess + point.excess, penalty=scan.penalty + point.penalty,
-                       count=scan.count + point.count, flagged=scan.flagged + point.flagged)
+                       count=scan.count + point.count, flagged=scan.flagged + point.flagged,
+                       takeoff=scan.takeoff)
 
 
 class WindowTerms(NamedTuple):
@@ -286,7 +297,8 @@ class WindowTerms(NamedTuple):
     penalty: jax.Array     # yuan of window penalties
     violations: jax.Array  # starts outside their tolerance window
     excess: jax.Array      # seconds outside tolerance of those starts
-    waited: jax.Array      # seconds hovered waiting before starts
+    waited: jax.Array      # seconds hovered waiting before starts (and, in flight, before
+    #                        flying on)
 
 
 def last_shift(scan: StartScan, cands: Candidates, inst: Instance):
@@ -305,23 +317,29 @@ def last_shift(scan: StartScan, cands: Candidates, inst: Instance):
 
 def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instance,
                  policy: str) -> WindowTerms:
-    """The window terms of the closed route's chosen schedule under ``policy``."""
+    """The window terms of the closed route's chosen schedule under ``policy``. A UAV in
+    flight also hovers from its ready time until it takes off: the take-off's shift past
+    the scan's ``takeoff`` (or, under ``wait``, its take-off past its ready time)."""
+    airborne = False if inst.launch is None else inst.launch.airborne
+    in_air = lambda seconds: jnp.where(airborne, seconds, 0.0)  # noqa: E731
+    waited_wait = route.wait + in_air(route.takeoff - ready_of(inst))
     if policy == "wait":
-        return WindowTerms(route.penalty, route.count, route.excess, route.wait)
+        return WindowTerms(route.penalty, route.count, route.excess, waited_wait)
     if policy == "no_wait":
         least = scan.excess <= scan.excess.min() + TIME_TOL
         penalty = jnp.where(least, scan.penalty, jnp.inf)
         cheapest = least & (penalty <= penalty.min() * (1 + 1e-6) + 1e-5)
         k = jnp.argmin(jnp.where(cheapest, cands.shift, jnp.inf))
         return WindowTerms(scan.penalty[k], scan.count[k], scan.flagged[k],
-                           jnp.zeros((), jnp.float32))
+                           in_air(cands.shift[k] - scan.takeoff))
     optimum, last = last_shift(scan, cands, inst)
     # The first start at min(earliest, last) (see last_shift); the UAV hovers for the difference.
-    waited = last - jnp.minimum(scan.earliest, last)
+    first = jnp.minimum(scan.earliest, last)
+    waited = last - first + in_air(first - scan.takeoff)
     pick = lambda a, b: jnp.where(route.fits_tolerance, a, b)  # noqa: E731
     zero = jnp.zeros((), jnp.float32)
     return WindowTerms(pick(optimum, route.penalty), pick(zero, route.count),
-                       pick(zero, route.excess), pick(waited, route.wait))
+                       pick(zero, route.excess), pick(waited, waited_wait))
 
 
 def overload(route: RouteState, inst: Instance):
@@ -358,6 +376,19 @@ def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
     size = excess / inst.horizon + jnp.where(over, use - 1.0, 0.0) + overloaded
     # each point the UAV may not serve: a violation of size 1, as the oracle's ``type``
     return cost + inst.weight * (count + over + (overloaded > 0) + size + 2.0 * route.barred)
+
+
+def idle_cost(inst: Instance):
+    """Penalised cost of a row with no point, yuan: 0, or for a UAV in flight its flight home
+    from where it is (and the battery's violation if even that is beyond it)."""
+    if inst.launch is None:
+        return jnp.zeros((), jnp.float32)
+    p, launch = inst.params, inst.launch
+    home = inst.distances[launch.origin, depot_of(inst)]
+    use = launch.used + home / p.speed / p.cruise_limit
+    over = use > 1.0 + BATTERY_TOL
+    cost = p.flight_per_m * home + inst.weight * (over + jnp.where(over, use - 1.0, 0.0))
+    return jnp.where(launch.airborne, cost, 0.0)
 
 
 def fleet_penalty(routes, inst: Instance):

@@ -57,7 +57,8 @@ def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
     q, j = row_index.ravel(), slot_index.ravel()
     if rows * slots > PRICED:
         home = 0 if inst.vehicles is None else inst.vehicles.depot[:, None]  # each row's centre
-        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), home)
+        origin = 0 if inst.vehicles is None else inst.vehicles.origin[:, None]
+        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), origin)
         after = jnp.where(routes > 0, routes, home)
         d = inst.distances
         detour = (d[before, node] + d[node, after] - d[before, after]).ravel()

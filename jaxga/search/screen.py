@@ -21,7 +21,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..ga.instance import Instance, at_row, depot_of, flight_time
+from ..ga.instance import Instance, at_row, flight_time, origin_of, ready_of
 from ..ga.loops import varying
 from ..ga.routes import TIME_TOL
 from .moves import Context
@@ -47,11 +47,11 @@ def schedule(routes: jax.Array, ctx: Context, inst: Instance, policy: str) -> Sc
     following = jnp.concatenate([routes[:, 1:], jnp.zeros_like(routes[:, :1])], axis=1)
 
     def times(route, before, row):
-        at = at_row(inst, row)  # the row's UAV: its centre and speed
+        at = at_row(inst, row)  # the row's UAV: where it starts, its centre and speed
 
         def step(clock, x):
             node, prev, active = x
-            arrival = jnp.where(prev == 0, flight_time(at, depot_of(at), node),
+            arrival = jnp.where(prev == 0, ready_of(at) + flight_time(at, origin_of(at), node),
                                 clock + flight_time(at, prev, node))
             start = jnp.maximum(arrival, inst.window_start[node])
             served = start

@@ -3,7 +3,8 @@
 The route is timed by the point-by-point primitives of :mod:`jaxga.ga.routes`, so its cost is
 the value the splits give (docs/model.md, "Timing of a route"). Under ``no_wait`` and
 ``flexible`` the candidate shifts are the route's own: ``bound - offset_k`` for the four
-window bounds of each of its points and the take-off at 0 (shift 0), which is the oracle's
+window bounds of each of its points and the take-off at its UAV's earliest (shift 0 on the
+ground at the day's start), which is the oracle's
 candidate set for one route, so the schedule is exact with 4 L + 1 candidates instead of the
 tour's 5 n.
 """
@@ -17,7 +18,7 @@ import jax
 import jax.numpy as jnp
 
 from ..ga import routes as timing
-from ..ga.instance import Instance, at_row
+from ..ga.instance import Instance, at_row, ready_of
 from ..ga.loops import varying
 from .routes import lengths
 
@@ -29,11 +30,12 @@ def route_stops(route: jax.Array, inst: Instance) -> timing.Stop:
     return timing.stops_from(previous, route, inst)
 
 
-def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array
+def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array, ready
                      ) -> timing.Candidates:
-    """The route's own candidate shifts, shape (4 L + 1,).
+    """The route's own candidate shifts, shape (4 L + 1,): the four window bounds of each
+    point and the take-off at ``ready`` (seconds, its UAV's earliest).
 
-    The candidates of empty slots (position >= ``size``) become copies of the take-off-at-0
+    The candidates of empty slots (position >= ``size``) become copies of the take-off
     candidate: a duplicate of a candidate changes neither schedule (ties go to the earliest
     copy), so no mask is needed further on.
     """
@@ -42,8 +44,8 @@ def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array
                         stops.tolerance_end])
     owner = jnp.tile(jnp.arange(slots, dtype=jnp.int32), 4)
     real = owner < size
-    shift = jnp.concatenate([jnp.where(real, (bounds - offsets).ravel(), 0.0),
-                             jnp.zeros(1, offsets.dtype)])
+    takeoff = jnp.full((1,), ready, offsets.dtype)
+    shift = jnp.concatenate([jnp.where(real, (bounds - offsets).ravel(), takeoff), takeoff])
     bound = jnp.concatenate([jnp.where(real, bounds.ravel(), 0.0), jnp.zeros(1, offsets.dtype)])
     owner = jnp.concatenate([jnp.where(real, owner, -1), jnp.full(1, -1, jnp.int32)])
     return timing.Candidates(shift, owner, bound)
@@ -70,8 +72,8 @@ def _timed(route: jax.Array, inst: Instance, policy: str) -> _Timed:
         offsets = cands = scan = None
     else:
         offsets = timing.no_wait_offsets(stops)
-        cands = route_candidates(stops, offsets, size)
-        scan = timing.open_scan(cands, jnp.zeros((), jnp.float32), policy)
+        cands = route_candidates(stops, offsets, size, ready_of(inst))
+        scan = timing.open_scan(cands, jnp.asarray(ready_of(inst), jnp.float32), policy)
 
     def step(carry, x):
         state, scan = carry
@@ -96,7 +98,8 @@ def _timed(route: jax.Array, inst: Instance, policy: str) -> _Timed:
 
 
 def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
-    """Penalised cost of one padded route, yuan (0 for an empty route).
+    """Penalised cost of one padded route, yuan (for an empty route 0, or a UAV in flight's
+    flight home, :func:`jaxga.ga.routes.idle_cost`).
 
     Args:
         route: (L,) int32 node indices 1..n, left-aligned, 0 in empty slots.
@@ -109,7 +112,7 @@ def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
     """
     t = _timed(route, inst, policy)
     cost = timing.route_cost(t.state, t.scan, t.cands, inst, policy)
-    return jnp.where(t.state.size > 0, cost, 0.0)
+    return jnp.where(t.state.size > 0, cost, timing.idle_cost(inst))
 
 
 def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
