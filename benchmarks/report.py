@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+import report_replan
 import report_solomon
 import report_time_to_target
 from common import RESULTS
@@ -566,6 +567,7 @@ SECTIONS = {"time_to_target": time_to_target_section, "variants": variants_secti
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
             "scaling": scaling_section, "profile_step": profile_step_section,
             "large": large_section, "fleets": fleets_section,
+            "replan": lambda doc: report_replan.section(doc, _machine(doc["machine"])),
             **{f"solomon{n}": (lambda doc: report_solomon.section(doc, _machine(doc["machine"])))
                for n in (25, 50, 100)}}
 

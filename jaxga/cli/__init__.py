@@ -16,11 +16,11 @@ from .. import __version__
 from .._devices import enable_compilation_cache
 from ..errors import JaxgaError
 from ..scenario_io import shipped_scenarios
-from . import compare, evaluate, export, generate, info, paper, solve, sweep
+from . import compare, evaluate, export, generate, info, paper, replan, solve, sweep
 from .options import EXIT_ERROR, Parser
 from .outputs import checkpoints
 
-COMMANDS = (info, evaluate, solve, sweep, compare, paper, generate, export)  # --help's order
+COMMANDS = (info, evaluate, solve, sweep, compare, paper, replan, generate, export)  # --help's order
 EXIT_INTERRUPTED = 130
 
 

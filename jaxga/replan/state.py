@@ -1,0 +1,155 @@
+"""Where every UAV of a plan is at a given time, from the plan's own schedule (docs/replan.md,
+"The state at the events").
+
+A route's timeline is its flight from its origin (its centre, or where it was in flight) and
+back, leg by leg, each point's wait and inspection in between. At time ``at``: an inspection
+begun is done (one in progress finishes, and the UAV flies on from that point when it ends);
+a UAV on a leg is where its path puts it at that moment; one waiting at a point is there,
+the point still to inspect; a UAV not yet off the ground is free; a landed one has flown its
+sortie. Its battery is what the timeline has used by then.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..plan import Plan, Route
+
+
+@dataclasses.dataclass(frozen=True)
+class UavAt:
+    """One route's UAV at the time of the events.
+
+    Attributes:
+        route: the route's number in the plan (from 1).
+        label: how plans name it (``UAV 2``, or its label when it began in flight).
+        centre: its centre's id; uav_type: its type's name.
+        status: ``ground`` (not off yet: free), ``flying`` or ``landed`` (its sortie flown).
+        position: where it is, metres (d,), when flying; else None.
+        ready: seconds, when it may fly on (the end of an inspection in progress, else the
+            time of the events).
+        battery_used: the share of its battery used by ``ready``.
+        done: ids of its points inspected, or begun, by then.
+        left: ids of its points still to inspect, in its plan's order.
+        between: the node ids of the leg it flies at that moment (None: at a point).
+    """
+
+    route: int
+    label: str
+    centre: str
+    uav_type: str
+    status: str
+    position: np.ndarray | None
+    ready: float
+    battery_used: float
+    done: tuple[int, ...]
+    left: tuple[int, ...]
+    between: tuple[int, int] | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class _Phase:
+    """A stretch of a route's timeline: flying the leg ``nodes`` (matrix rows), or hovering
+    at ``nodes[1]`` (waiting or inspecting)."""
+
+    begin: float
+    end: float
+    flying: bool
+    nodes: tuple[int, int]
+    visit: int | None = None  # the index of the visit it inspects, when inspecting
+
+
+def fleet_at(plan: Plan, scenario, flight_map, at: float, params) -> list[UavAt]:
+    """Every route's UAV of ``plan`` (a plan of ``scenario``, flown on ``flight_map`` with
+    ``params``, :func:`jaxga.params.params_from_scenario`) at ``at`` seconds."""
+    from ..fleets import route_vehicles  # (it builds on the evaluator)
+
+    index_of = {int(pid): k + 1 for k, pid in enumerate(scenario.ids)}
+    vehicles = [(r.centre, r.uav_type) + (() if r.uav is None else (r.uav,))
+                for r in plan.routes]
+    flown = route_vehicles(scenario, params, vehicles, len(plan.routes))
+    labels = _labels([v.label for v in flown])
+    out = []
+    for k, (route, vehicle) in enumerate(zip(plan.routes, flown)):
+        origin = vehicle.depot if vehicle.start.origin is None else vehicle.start.origin
+        nodes = [origin] + [index_of[v.point] for v in route.schedule] + [vehicle.depot]
+        out.append(_uav_at(k + 1, labels[k], route, vehicle, nodes, flight_map, at,
+                           scenario.node_ids))
+    return out
+
+
+def _labels(given: list[str | None]) -> list[str]:
+    """Each route's UAV label: its own when it began in flight, else ``UAV k`` for its
+    route number k, or the next number no other route's label holds."""
+    taken, out = {g for g in given if g is not None}, []
+    for k, label in enumerate(given):
+        number = k + 1
+        while label is None and f"UAV {number}" in taken:
+            number += 1
+        out.append(label or f"UAV {number}")
+        taken.add(out[-1])
+    return out
+
+
+def _timeline(route: Route, nodes: list[int], ready: float) -> list[_Phase]:
+    """The phases of a route flown from ``nodes[0]`` (hovering from ``ready`` to its
+    departure when it was in flight) through its visits to ``nodes[-1]``."""
+    phases = [_Phase(ready, route.depart, False, (nodes[0], nodes[0]))]
+    clock = route.depart
+    for k, visit in enumerate(route.schedule):
+        a, b = nodes[k], nodes[k + 1]
+        phases += [_Phase(clock, visit.arrival, True, (a, b)),
+                   _Phase(visit.arrival, visit.start, False, (b, b)),
+                   _Phase(visit.start, visit.end, False, (b, b), visit=k)]
+        clock = visit.end
+    phases.append(_Phase(clock, route.return_, True, (nodes[-2], nodes[-1])))
+    return phases
+
+
+def _uav_at(number: int, label: str, route: Route, vehicle, nodes: list[int], flight_map,
+            at: float, node_ids) -> UavAt:
+    p = vehicle.params.arrays()
+    airborne = vehicle.start.airborne
+    ready = vehicle.start.ready if airborne else route.depart
+    ids = [v.point for v in route.schedule]
+    common = dict(route=number, label=label, centre=vehicle.centre, uav_type=vehicle.uav_type)
+    if at <= route.depart and not airborne:
+        return UavAt(**common, status="ground", position=None, ready=at, battery_used=0.0,
+                     done=(), left=tuple(ids))
+    if at >= route.return_:
+        return UavAt(**common, status="landed", position=None, ready=route.return_,
+                     battery_used=route.battery, done=tuple(ids), left=())
+    used, moment = vehicle.start.used, max(at, ready)
+    for phase in _timeline(route, nodes, ready):
+        begun = phase.visit is not None and phase.begin <= at  # an inspection finishes
+        until = phase.end if begun else min(moment, phase.end)
+        used += max(until - phase.begin, 0.0) / float(
+            p["cruise_limit" if phase.flying else "hover_limit"])
+        if phase.end > moment:  # the phase it is in at that moment
+            break
+    done = tuple(v.point for v in route.schedule if v.start <= at)
+    left = tuple(ids[len(done):])
+    if phase.flying:
+        share = (at - phase.begin) / (phase.end - phase.begin)
+        position = _along(flight_map.path(*phase.nodes), share)
+        between = tuple(int(node_ids[n]) for n in phase.nodes)
+        return UavAt(**common, status="flying", position=position, ready=at,
+                     battery_used=used, done=done, left=left, between=between)
+    position = flight_map.path(phase.nodes[1], phase.nodes[1])[0]
+    return UavAt(**common, status="flying", position=position,
+                 ready=phase.end if phase.visit is not None else moment,
+                 battery_used=used, done=done, left=left)
+
+
+def _along(waypoints: np.ndarray, share: float) -> np.ndarray:
+    """The point ``share`` (0..1) of the way along the polyline ``waypoints`` (k, d)."""
+    steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    if len(steps) == 0 or steps.sum() == 0:
+        return waypoints[0].copy()
+    target = share * steps.sum()
+    reached = np.concatenate([[0.0], np.cumsum(steps)])
+    k = min(int(np.searchsorted(reached, target, side="right")) - 1, len(steps) - 1)
+    part = (target - reached[k]) / steps[k] if steps[k] > 0 else 0.0
+    return waypoints[k] + part * (waypoints[k + 1] - waypoints[k])
