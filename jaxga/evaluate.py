@@ -4,13 +4,15 @@ Given distances, parameters and a route set, it computes in float64 the full sch
 cost split of formula (4) and every violated constraint. It is written for clarity, one route
 and one point at a time.
 
-Timing policies:
-    ``wait``: the UAV takes off at ``max(0, s_i1 - t_0,i1)``, so that it reaches its first
+Timing policies (``r`` is the UAV's ready time: 0, the scenario's start, or a UAV in
+flight's; docs/model.md):
+    ``wait``: the UAV takes off at ``max(r, s_i1 - t_0,i1)``, so that it reaches its first
         point as that point's agreed window opens; it starts each inspection at
         ``max(arrival, s_i)`` and hovers while it waits.
-    ``no_wait``: every inspection starts on arrival; the take-off time ``t >= 0`` is chosen to
+    ``no_wait``: every inspection starts on arrival; the take-off time ``t >= r`` is chosen to
         minimise first the seconds outside tolerance windows, then the window penalty, then
-        the take-off time itself (the earliest optimal schedule).
+        the take-off time itself (the earliest optimal schedule); a UAV in flight flies on
+        at ``r``.
     ``flexible``: the start times are chosen freely, ``b_i >= arrival`` and inside the
         tolerance windows, to minimise the route's total window penalty: starting a point early
         (at theta1 per second) to be on time further on can pay. The earliest optimal schedule
@@ -144,9 +146,9 @@ def schedule_route(nodes: Sequence[int], distances: np.ndarray, params: Params, 
         depart = float(planned[0] - travel[0])
     elif policy in ("wait", "flexible"):
         depart = max(state.ready, float(s[0] - travel[0]))
-    elif policy == "no_wait":
-        depart = _no_wait_departure(offsets, s, e, S, E, p["early_per_s"], p["late_per_s"],
-                                    state.ready)
+    elif policy == "no_wait":  # a UAV in flight flies on at once
+        depart = state.ready if state.airborne else _no_wait_departure(
+            offsets, s, e, S, E, p["early_per_s"], p["late_per_s"], state.ready)
     else:
         raise RouteError(f"policy: must be one of 'wait', 'no_wait', 'flexible' (got {policy!r})")
 
@@ -276,9 +278,11 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
         flight_map: a precomputed :class:`jaxga.distances.FlightMap` (default: computed or cached).
         with_paths: attach the waypoints to each route.
         vehicles: per route, the id of its centre and the name of its UAV type (a plan
-            document's ``centre`` and ``type``; :func:`jaxga.plan.vehicles_from_plan`); None,
-            or None in a pair, for the scenario's only centre or type. With several centres
-            or types, each route must name its own.
+            document's ``centre`` and ``type``; :func:`jaxga.plan.vehicles_from_plan`), and
+            third the label of a UAV in flight that flies it; None, or None in a pair, for
+            the scenario's only centre or type. With several centres or types, each route
+            must name its own. None with UAVs in flight: the routes get the UAVs of least
+            total cost (:func:`assign_uavs`).
 
     Raises:
         RouteError: a route names an unknown id, centre or type, passes the depot in its
@@ -307,7 +311,8 @@ def evaluate(scenario, routes: Sequence[Sequence[int]], *, params: Params | None
                            params if params is not None else params_from_scenario(scenario),
                            indices, policy=policy or scenario.policy,
                            flight_map=fm if with_paths else None,
-                           vehicles=vehicles or [(None, None)] * len(indices))
+                           vehicles=vehicles or (None if scenario.in_flight  # assigned
+                                                 else [(None, None)] * len(indices)))
 
 
 def evaluate_routes(scenario, distances: np.ndarray, params: Params,
@@ -356,7 +361,8 @@ def assign_uavs(scenario, distances: np.ndarray, params: Params,
     :func:`jaxga.fleets.row_vehicle`): the assignment of routes to the
     fleet's UAVs (:func:`jaxga.fleets.fleet_uavs`) of least total penalised cost, each route
     priced alone as each UAV flies it (``scipy.optimize.linear_sum_assignment``, exact); a
-    route beyond the fleet's size gets the first UAV (a ``stationed`` violation)."""
+    route beyond the fleet's size gets the first UAV on the ground (a ``stationed``
+    violation)."""
     names = [row_vehicle(scenario, k) for k in range(len(fleet_uavs(scenario)))]
     kinds = sorted(set(names), key=names.index)
     priced = {}
@@ -376,7 +382,7 @@ def assign_uavs(scenario, distances: np.ndarray, params: Params,
         for i, nodes in enumerate(routes):
             priced[i, kind] = alone(nodes, vehicle) - idle
     cost = np.array([[priced[i, kind] for kind in names] for i in range(len(routes))])
-    chosen = [names[0]] * len(routes)
+    chosen = [next((v for v in names if len(v) == 2), names[0])] * len(routes)  # on the ground
     for i, u in zip(*linear_sum_assignment(cost)):
         chosen[i] = names[u]
     return chosen

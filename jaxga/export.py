@@ -108,11 +108,13 @@ def legs(plan: Plan, route: int, scenario: Scenario, fm: FlightMap) -> list[Leg]
     take-off, or the end of the inspection before) to its arrival (the next arrival, or the
     landing), at constant speed along its waypoints."""
     r = plan.routes[route]
-    index = {0: centre_row(scenario, r), **{int(pid): k + 1 for k, pid in enumerate(scenario.ids)}}
+    index = {int(pid): k + 1 for k, pid in enumerate(scenario.ids)}
+    rows = ([origin_row(scenario, r)] + [index[p] for p in r.points[1:-1]]
+            + [centre_row(scenario, r)])
     visits = visits_of(r)
     out = []
-    for a, b in zip(r.points[:-1], r.points[1:]):
-        waypoints = fm.path(index[a], index[b])
+    for (a, b), (i, j) in zip(zip(r.points[:-1], r.points[1:]), zip(rows[:-1], rows[1:])):
+        waypoints = fm.path(i, j)
         if len(waypoints) == 0:
             raise JaxgaError(f"scenario {scenario.name}: its nodes have no positions, so a "
                              "plan of it cannot be exported")
@@ -135,6 +137,14 @@ def centre_row(scenario: Scenario, route: Route) -> int:
     return scenario.centre_node(scenario.centre_ids.index(route.centre))
 
 
+def origin_row(scenario: Scenario, route: Route) -> int:
+    """The matrix row ``route`` begins at: where its UAV was, for a UAV in flight when the
+    plan began (``route.uav``), else its centre's."""
+    if route.uav is None:
+        return centre_row(scenario, route)
+    return scenario.flight_node([u.label for u in scenario.in_flight].index(route.uav))
+
+
 def _vehicle(route: Route, scenario: Scenario) -> dict:
     """A route's ``type`` and ``depot`` as the formats write them: the names the scenario
     gives (``[[fleet.types]]``, ``[[depots]]``), else ``default`` and 0."""
@@ -144,9 +154,9 @@ def _vehicle(route: Route, scenario: Scenario) -> dict:
 
 def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
     """One row per waypoint of each UAV's path, in order: ``uav`` (1-based), ``type``,
-    ``depot``, ``x``, ``y``, ``z`` (metres), ``t`` (seconds), ``event`` (takeoff, pass,
-    arrive, inspect_start, inspect_end, land) and ``point`` (the point id of an arrival or
-    inspection, else empty)."""
+    ``depot``, ``x``, ``y``, ``z`` (metres), ``t`` (seconds), ``event`` (takeoff, or resume
+    for a UAV in flight when the plan began; pass, arrive, inspect_start, inspect_end, land)
+    and ``point`` (the point id of an arrival or inspection, else empty)."""
     rows = []
     for u, r in enumerate(plan.routes):
         visits = visits_of(r)
@@ -159,7 +169,8 @@ def flight_rows(plan: Plan, scenario: Scenario, fm: FlightMap) -> list[dict]:
 
         for k, leg in enumerate(legs(plan, u, scenario, fm)):
             if k == 0:
-                rows.append(row(leg.waypoints[0], leg.times[0], "takeoff"))
+                rows.append(row(leg.waypoints[0], leg.times[0],
+                                "takeoff" if r.uav is None else "resume"))
             rows += [row(w, t, "pass") for w, t in zip(leg.waypoints[1:-1], leg.times[1:-1])]
             end = leg.waypoints[-1]
             if leg.to == 0:
@@ -256,8 +267,9 @@ def qgc_plans(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> 
     """One QGroundControl ``.plan`` document per UAV: take-off, the path's waypoints, at each
     point a waypoint that holds for the wait (when there is one) and a loiter for the
     inspection's length, the path home and a return to launch; the no-fly zones that span
-    every flyable height as geofence exclusion polygons (cylinders as circles). Home is the
-    ground under the depot, and altitudes are metres above it
+    every flyable height as geofence exclusion polygons (cylinders as circles); a UAV in
+    flight when the plan began starts with a waypoint where it is instead of the take-off.
+    Home is the ground under the depot, and altitudes are metres above it
     (``MAV_FRAME_GLOBAL_RELATIVE_ALT``), those of the path: the take-off climbs to the depot
     cell's centre, where the path starts."""
     fence = {"version": 2, "polygons": [], "circles": []}
@@ -275,7 +287,7 @@ def qgc_plans(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> 
     plans = []
     for u, r in enumerate(plan.routes):
         route_legs = legs(plan, u, scenario, fm)
-        home = route_legs[0].waypoints[0]
+        home = route_legs[-1].waypoints[-1]  # its centre (where a UAV in flight lands)
         speed = r.distance / r.flight_s if r.flight_s > 0 else float(scenario.fleet.speed)
         items = []
 
@@ -285,7 +297,9 @@ def qgc_plans(plan: Plan, scenario: Scenario, fm: FlightMap, origin: Origin) -> 
                                          round(float(lon), 9), round(float(xyz[2]), 4)],
                                frame, len(items) + 1))
 
-        add(MAV_CMD_NAV_TAKEOFF, home)
+        # a UAV in flight when the plan began flies on from where it is: no take-off
+        add(MAV_CMD_NAV_TAKEOFF if r.uav is None else MAV_CMD_NAV_WAYPOINT,
+            route_legs[0].waypoints[0])
         for leg in route_legs:
             for w in leg.waypoints[1:-1]:
                 add(MAV_CMD_NAV_WAYPOINT, w)

@@ -248,7 +248,7 @@ class DocumentChecks:
         """The ``[[fleet.in_flight]]`` array: UAVs airborne at the start, each one of the UAVs
         ``stationed`` (``(centre, type) -> count``) with a position of ``dims`` coordinates
         (None: the scenario has no positions, so none may fly), a ``ready`` time at or after
-        ``start`` and a battery share used in [0, 1)."""
+        ``start`` and a battery share used in [0, 1]."""
         raw = self.array(value, "fleet.in_flight")
         if raw and dims is None:
             raise self.fail("fleet.in_flight", "UAVs in flight need positions, which a scenario "

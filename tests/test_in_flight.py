@@ -12,6 +12,7 @@ import jaxga
 from jaxga.errors import ScenarioError
 from jaxga.evaluate import evaluate_indices, penalised_cost
 from jaxga.fleets import fleet_uavs, route_vehicles, row_vehicle, station_violations
+from jaxga.ga.decode import routes_of, split_optimal
 from jaxga.ga.instance import make_instance
 from jaxga.params import params_from_scenario
 from jaxga.scenario_io import scenario_from_document
@@ -125,3 +126,39 @@ def test_the_engine_flies_each_row_from_where_its_uav_is(policy):
             want = penalised_cost(dataclasses.replace(alone, violations=broken), fm.distances,
                                   base)
             assert got[row] == pytest.approx(want, rel=2e-6, abs=1e-4), (row, part)
+
+
+@pytest.mark.parametrize("policy", ["wait", "no_wait", "flexible"])
+def test_the_split_prices_each_route_as_the_uav_of_its_kind_flies_it(policy):
+    """Prins' split of random tours, as one UAV in flight or one on the ground flies every
+    route: its cost is the oracle's for the routes it returns. Compiled at XLA's default
+    optimisation (the tests' is lower): there a scan opened at the take-off shift computed
+    again, not at its candidate, lost the take-off at the ready time by an ulp (up to 4 % of
+    the cost here)."""
+    document = flying_document([{**u, "ready": 0.0, "battery_used": 0.6} for u in FLYING],
+                               start=0.0, policy=policy)
+    for p in document["points"]:  # wide tolerances: the schedules' choices matter, not faults
+        p["tolerance"] = [0.0, 20000.0]
+    scenario = scenario_from_document(document)
+    base = params_from_scenario(scenario)
+    fm = jaxga.flight_map(scenario)
+    inst = make_instance(fm.distances, base)
+    def one_kind(row):
+        return inst._replace(vehicles=inst.vehicles.replace(kinds=jnp.array([row])))
+
+    rng = np.random.default_rng(0)
+    tours = [jnp.asarray(rng.permutation(scenario.n), jnp.int32) for _ in range(4)]
+    split = jax.jit(lambda tour, one: split_optimal(tour, one, policy, 3)).lower(
+        tours[0], one_kind(0)).compile(compiler_options={"xla_backend_optimization_level": 3})
+    for tour in tours:
+        for row in (0, 2):  # UAV 2 in flight, a UAV on the ground
+            decoded = split(tour, one_kind(row))
+            vehicle = route_vehicles(scenario, base, [row_vehicle(scenario, row)], 1)
+            want = 0.0
+            for part in routes_of(tour, decoded.starts):
+                alone = evaluate_indices(fm.distances, base, [part], policy=policy,
+                                         ids=scenario.node_ids, vehicles=vehicle)
+                broken = tuple(v for v in alone.violations if v.kind != "unvisited")
+                want += penalised_cost(dataclasses.replace(alone, violations=broken),
+                                       fm.distances, base)
+            assert float(decoded.cost) == pytest.approx(want, rel=2e-6), (row, tour)

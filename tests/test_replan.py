@@ -1,6 +1,7 @@
 """Re-planning in flight: the state of the fleet at the events, the rest of the day, and the
 ``replan`` command (docs/replan.md)."""
 
+import csv
 import json
 
 import numpy as np
@@ -60,6 +61,44 @@ def test_with_no_events_the_plan_stands(morning):
     assert after.battery == pytest.approx(before.battery, abs=1e-3)
 
 
+@pytest.mark.parametrize("policy", ["no_wait", "flexible"])
+def test_with_no_events_a_uav_at_a_point_keeps_its_times_under_every_policy(policy):
+    """Under the other policies too, a UAV inspecting (or waiting at) a point when nothing
+    happens keeps the plan's starts, landing and battery."""
+    plan = jaxga.evaluate(jaxga.load_scenario(SCENARIO), ROUTES, policy=policy)
+    inspecting = plan.routes[0].schedule[3]
+    at = (inspecting.start + inspecting.end) / 2
+    done = replan(plan, {"at": at}, scenario=SCENARIO)
+    at_point = [u for u in done.fleet if u.status == "flying" and u.between is None]
+    assert any(u.label == "UAV 1" for u in at_point)
+    by_label = {r.uav: r for r in done.plan.routes}
+    for u in at_point:
+        before, after = plan.routes[u.route - 1], by_label[u.label]
+        starts = [v.start for v in before.schedule][len(u.done):]
+        np.testing.assert_allclose([v.start for v in after.schedule], starts, rtol=1e-12)
+        assert after.battery == pytest.approx(before.battery, rel=1e-9)
+        assert after.return_ == pytest.approx(before.return_, rel=1e-12)
+
+
+def test_a_replan_of_a_replan_keeps_the_uavs_states(noon):
+    """Re-planning the noon plan: a UAV out of service stays so, and a UAV not yet ready at
+    the new time stays where and as it was."""
+    flying = {u.label: u for u in noon.scenario.in_flight}
+    assert flying["UAV 2"].out_of_service
+    waiting = max(flying.values(), key=lambda u: u.ready)
+    at = (noon.at + waiting.ready) / 2
+    again = replan(noon.plan, {"at": at}, scenario=noon.scenario)
+    states = {u.label: u for u in again.fleet}
+    assert states["UAV 2"].out_of_service
+    assert {u.label: u.out_of_service for u in again.scenario.in_flight}["UAV 2"]
+    assert next(r for r in again.plan.routes if r.uav == "UAV 2").points == (0, 0)
+    state = states[waiting.label]
+    np.testing.assert_array_equal(state.position, waiting.position)
+    assert (state.ready, state.battery_used) == (waiting.ready, waiting.battery_used)
+    with pytest.raises(ScenarioError, match="at: the plan begins at 600 s"):
+        replan(noon.plan, {"at": 500.0}, scenario=noon.scenario)
+
+
 def test_before_take_off_the_whole_plan_stands(morning):
     done = replan(morning, {"at": 0.0}, scenario=SCENARIO)
     assert all(u.status == "ground" for u in done.fleet)
@@ -110,6 +149,15 @@ def test_the_command_writes_the_rest_of_the_day_and_replans_it_again(morning, tm
     for name in ("plan.json", "replan.json", "scenario.toml", "route-map.png",
                  "route-map-before.png"):
         assert (out / name).stat().st_size > 0
+    assert main(["export", str(out / "plan.json"), "--format", "csv"]) == 0
+    capsys.readouterr()
+    with open(out / "waypoints.csv") as f:
+        rows = list(csv.DictReader(f))
+    flown = json.loads((out / "plan.json").read_text())["routes"]
+    firsts = [next(r for r in rows if r["uav"] == str(k + 1)) for k in range(len(flown))]
+    for route, first in zip(flown, firsts):  # a UAV in the air resumes where it is
+        assert first["event"] == ("resume" if "uav" in route else "takeoff")
+        np.testing.assert_allclose([float(first[a]) for a in "xyz"], route["path"][0])
     later = tmp_path / "later.toml"
     later.write_text("at = 700.0\n")
     assert main(["replan", str(out / "plan.json"), str(later), "--json"]) == 0
@@ -137,6 +185,8 @@ def test_bad_events_name_the_field(events, message):
     ({"at": 600.0, "points": [{"id": 5, "position": [1.0, 1.0, 1.0], "window": [0.0, 1.0],
                                "service": 1.0}]}, r"points\[0\].id: id 5 is taken"),
     ({"at": 600.0, "speed": {"heavy": 1.0}}, "speed.heavy: the fleet has no such UAV type"),
+    ({"at": 600.0, "changes": [{"id": 1, "window": [600.0, 900.0]}]},
+     r"changes\[0\] \(id 1\).tolerance: start 667 is after the window's start 600"),
     ({"at": 2000.0}, "nothing to re-plan: every point is inspected, begun or removed"),
 ])
 def test_events_that_do_not_fit_the_plan_name_what_is_wrong(morning, events, message):

@@ -9,6 +9,7 @@ from .. import plots
 from ..output import write_json, write_text
 from ..progress import Task
 from ..replan import Replanned, replan
+from ..replan.state import route_labels
 from ..request import engine_options
 from ..report import format_table, plan_report
 from ..toml_text import to_toml
@@ -90,7 +91,7 @@ def _report(done: Replanned) -> str:
                        f"{done.result.run_s:.2f} s): " + (
                          "nothing better, the former plan is kept" if done.kept_former
                          else f"{done.plan.cost:.2f} yuan"))
-    labels = [r.uav or f"UAV {k + 1}" for k, r in enumerate(done.plan.routes)]
+    labels = route_labels([r.uav for r in done.plan.routes])
     parts.append("routes: " + ", ".join(f"{label} {change}" for label, change
                                         in zip(labels, done.changes)))
     parts.append(plan_report(done.plan))
@@ -103,7 +104,9 @@ def _write(done: Replanned, out) -> list:
         f"The rest of the day after the events at {done.at:g} s (jaxga replan).",)))]
     request = {"scenario": {"source": str(scenario_file.resolve()),
                             "fingerprint": done.scenario.fingerprint()}}
-    written += [write_json(out / "plan.json", {**done.plan.to_dict(), "request": request}),
+    summary = {"at": done.at, "notes": list(done.notes), "changes": list(done.changes)}
+    written += [write_json(out / "plan.json", {**done.plan.to_dict(), "replan": summary,
+                                               "request": request}),
                 write_json(out / "replan.json", done.to_json())]
     if done.scenario.node_positions is not None:
         written += [plots.route_map(done.plan, done.scenario, out / "route-map.png"),

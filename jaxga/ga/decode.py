@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..params import SPLITS
-from .instance import Instance, at_row, ready_of
+from .instance import Instance, airborne_of, at_row, ready_of
 from .loops import varying
 from .routes import (
     accumulate, at_candidates, candidates, empty_route, extend, fleet_penalty, is_feasible,
@@ -93,7 +93,8 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
         stop = _take(stops, j)
         routes = _where(active, jax.vmap(lambda r: extend(r, stop, at))(routes), routes)
         if scans is not None:
-            start = open_scan(cands, stops.takeoff[j] - offsets[j] + ready_of(at), policy)
+            # the take-off candidate itself: recomputed, the shift may round apart from it
+            start = open_scan(cands, cands.shift[4 * n + j], policy, airborne_of(at))
             scans = _where(fresh, jax.vmap(lambda _: start)(slots), scans)
             point = at_candidates(cands, stop, offsets[j], j, at)
             scans = _where(active, jax.vmap(lambda s: accumulate(s, point, cands))(scans),

@@ -126,6 +126,11 @@ def ready_of(inst: Instance) -> jax.Array | float:
     return 0.0 if inst.launch is None else inst.launch.ready
 
 
+def airborne_of(inst: Instance) -> jax.Array | bool:
+    """Whether the instance's UAV is in flight (False where it has no launch)."""
+    return False if inst.launch is None else inst.launch.airborne
+
+
 def flight_time(inst: Instance, a, b) -> jax.Array:
     """Seconds of flight from node ``a`` to node ``b`` (broadcasting) at the instance's
     speed: ``travel``, or where a row's own speed has none, the same division of

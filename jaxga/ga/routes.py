@@ -31,7 +31,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .instance import Instance, depot_of, flight_time, origin_of, ready_of
+from .instance import Instance, airborne_of, depot_of, flight_time, origin_of, ready_of
 
 # float32 slack: seconds for starts against window bounds, a fraction for the battery (and the
 # capacity), and the share of a route's penalty within which schedules count as equally good
@@ -184,7 +184,8 @@ class Candidates(NamedTuple):
 def candidates(stops: Stop, offsets, policy: str, ready=0.0) -> Candidates | None:
     """The tour's candidate shifts (None under ``wait``): ``bound - offset_k`` for the four
     window bounds of each position k, and ``takeoff_k - offset_k + ready``, the shift at
-    which a route starting at position k takes off at ``ready`` (its UAV's earliest)."""
+    which a route starting at position k takes off at ``ready`` (its UAV's earliest), at
+    index ``4 n + k``."""
     if policy == "wait":
         return None
     n = offsets.shape[0]
@@ -239,12 +240,15 @@ class StartScan(NamedTuple):
     takeoff: jax.Array   # () the shift at which it takes off at its earliest
 
 
-def open_scan(cands: Candidates | None, takeoff_shift, policy: str):
+def open_scan(cands: Candidates | None, takeoff_shift, policy: str, airborne=False):
     """The empty scan of a route that takes off at its earliest (its UAV's ready time, 0 on
-    the ground at the day's start) at the shift ``takeoff_shift``."""
+    the ground at the day's start) at the shift ``takeoff_shift``. Under ``no_wait`` a UAV
+    in flight (``airborne``, may be traced) flies on at once: that shift alone."""
     if cands is None:
         return None
     valid = cands.shift >= takeoff_shift
+    if policy == "no_wait" and airborne is not False:
+        valid = jnp.where(airborne, cands.shift == takeoff_shift, valid)
     takeoff = jnp.asarray(takeoff_shift, cands.shift.dtype)
     if policy == "flexible":
         return StartScan(best=jnp.where(valid, 0.0, jnp.inf),
@@ -320,8 +324,7 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instan
     """The window terms of the closed route's chosen schedule under ``policy``. A UAV in
     flight also hovers from its ready time until it takes off: the take-off's shift past
     the scan's ``takeoff`` (or, under ``wait``, its take-off past its ready time)."""
-    airborne = False if inst.launch is None else inst.launch.airborne
-    in_air = lambda seconds: jnp.where(airborne, seconds, 0.0)  # noqa: E731
+    in_air = lambda seconds: jnp.where(airborne_of(inst), seconds, 0.0)  # noqa: E731
     waited_wait = route.wait + in_air(route.takeoff - ready_of(inst))
     if policy == "wait":
         return WindowTerms(route.penalty, route.count, route.excess, waited_wait)

@@ -11,6 +11,7 @@ from the current plan continued, and the better of the two plans is kept.
 from __future__ import annotations
 
 import dataclasses
+from collections import Counter
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ from ..progress import Progress
 from ..request import read_recorded
 from ..result import Result
 from ..scenario import Scenario
+from ..scenario_io import load_scenario
 from ..solve import solve
 from .events import Events, events_from_document, read_events
 from .residual import Residual, residual
@@ -131,18 +133,18 @@ def replan(plan: Plan | Mapping[str, Any] | str | Path, events: Events | Mapping
 
 
 def _scenario_of(document, scenario) -> Scenario:
+    """The plan's scenario: ``scenario`` (a Scenario, a path or a shipped name), else the
+    one its document's request records. A plan made with overrides is refused."""
+    request = document.get("request") if isinstance(document, Mapping) else None
+    if request is not None and request.get("params"):
+        raise JaxgaError(f"plan: made with parameter overrides {request['params']}; a re-plan "
+                         "takes the scenario's own numbers (write them into the scenario)")
     if isinstance(scenario, Scenario):
         return scenario
     if scenario is not None:
-        from ..scenario_io import load_scenario
-
         return load_scenario(scenario)
-    request = document.get("request") if isinstance(document, Mapping) else None
     if request is None:
         raise JaxgaError("plan: give its scenario (the plan document records none)")
-    if request.get("params"):
-        raise JaxgaError(f"plan: made with parameter overrides {request['params']}; a re-plan "
-                         "takes the scenario's own numbers (write them into the scenario)")
     return read_recorded(request)
 
 
@@ -170,22 +172,25 @@ def _rank(plan: Plan, fm, params) -> tuple[bool, float]:
 
 
 def _changes(plan: Plan, left: Residual) -> tuple[str, ...]:
-    """For each route of ``plan``: ``kept`` (a route of the former plan's rest, by the same
-    UAV), ``new`` (a UAV on the ground that flies none of the former plan's points) or
+    """For each route of ``plan``: ``kept`` (a route of the former plan's rest, flown by the
+    same UAV, or a UAV in the air flying home as it would have), ``new`` (a UAV on the
+    ground beyond those of its centre and type with a route in the former plan's rest) or
     ``changed``."""
-    former = set(left.continuation)
-    served = {p for v, r in left.continuation if len(v) == 2 for p in r}
-    out = []
-    for route in plan.routes:
-        vehicle = (route.centre or left.scenario.centre_ids[0],
-                   route.uav_type or left.scenario.type_names[0]) + (
-            () if route.uav is None else (route.uav,))
-        points = tuple(p for p in route.points if p)
-        if (vehicle, points) in former or (route.uav is not None and not points
-                                           and vehicle not in {v for v, _ in former}):
-            out.append("kept")
-        elif route.uav is None and not served & set(points):
-            out.append("new")
-        else:
-            out.append("changed")
+    former = Counter(left.continuation)
+    before = Counter(v for v, _ in left.continuation if len(v) == 2)  # routes on the ground
+    flying = {v for v, _ in left.continuation if len(v) > 2}
+    routes = [((r.centre or left.scenario.centre_ids[0], r.uav_type or
+                left.scenario.type_names[0]) + (() if r.uav is None else (r.uav,)),
+               tuple(p for p in r.points if p)) for r in plan.routes]
+    out: list[str | None] = [None] * len(routes)
+    for k, (vehicle, points) in enumerate(routes):  # first the routes kept as they were
+        if former[vehicle, points] > 0 or (len(vehicle) > 2 and not points
+                                           and vehicle not in flying):
+            former[vehicle, points] -= 1
+            before[vehicle] -= len(vehicle) == 2
+            out[k] = "kept"
+    for k, (vehicle, _) in enumerate(routes):
+        if out[k] is None:
+            out[k] = "changed" if len(vehicle) > 2 or before[vehicle] > 0 else "new"
+            before[vehicle] -= len(vehicle) == 2
     return tuple(out)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import re
+from collections import Counter
 from typing import Any
 
 import numpy as np
@@ -28,6 +29,7 @@ from ..grid import cell_of, obstacle_table, occupancy
 from ..params import params_from_scenario
 from ..scenario import Scenario
 from ..scenario_io import scenario_from_document
+from ..validate import DocumentChecks, check_windows
 from .events import Events
 from .state import UavAt
 
@@ -100,7 +102,7 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
     _set_speeds(document, scenario, events)
     flying, gone = [], []
     for u in fleet:
-        out = u.route in events.out_of_service
+        out = _out(u, events)
         if u.status == "landed" or (out and u.status == "ground"):
             gone.append(u)
             notes.append(f"{u.label} is {'landed' if u.status == 'landed' else 'out of service'}"
@@ -113,7 +115,7 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
             if out:
                 notes.append(f"{u.label} is out of service: it flies home from "
                              f"{_where(entry['position'])}")
-    _remove_uavs(document, scenario, gone)
+    _remove_uavs(document, gone, source)
     document["fleet"]["in_flight"] = flying
     try:
         left = scenario_from_document(document, source=source)
@@ -121,7 +123,7 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
         raise ScenarioError(f"{exc} (in the scenario left after the events)") from None
     continuation = [((u.centre, u.uav_type) + ((u.label,) if u.status == "flying" else ()),
                      tuple(p for p in u.left if p in kept))
-                    for u in fleet if u not in gone and u.route not in events.out_of_service]
+                    for u in fleet if u not in gone and not _out(u, events)]
     new_points = [p["id"] for p in points if p["id"] not in {q for _, r in continuation
                                                               for q in r}]
     fm = flight_map(left, use_cache=use_cache)
@@ -129,8 +131,17 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
                     tuple(notes), fm)
 
 
+def _out(u: UavAt, events: Events) -> bool:
+    """Whether ``u`` serves no point after the events (it was, or now goes, out of service)."""
+    return u.out_of_service or u.route in events.out_of_service
+
+
 def _check_names(scenario: Scenario, fleet: list[UavAt], events: Events, source: str) -> None:
-    """The routes, points and types the events name exist."""
+    """The events fit the plan: after its start; the routes, points and types they name
+    exist; each change keeps its point's window inside its tolerance."""
+    if events.at < scenario.start:
+        raise ScenarioError(f"{source}: at: the plan begins at {scenario.start:g} s "
+                            f"(got {events.at:g})")
     routes = len(fleet)
     for k, r in enumerate(events.out_of_service):
         if r > routes:
@@ -149,10 +160,31 @@ def _check_names(scenario: Scenario, fleet: list[UavAt], events: Events, source:
             if pid in done:
                 raise ScenarioError(f"{source}: {field}[{k}]: point {pid} is inspected (or "
                                     f"begun) by {events.at:g} s")
+    _check_changes(scenario, events, source)
     for name in events.speeds:
         if name not in scenario.type_names:
             raise ScenarioError(f"{source}: speed.{name}: the fleet has no such UAV type "
                                 f"({', '.join(scenario.type_names)})")
+
+
+def _check_changes(scenario: Scenario, events: Events, source: str) -> None:
+    """Each ``[[changes]]`` entry's values, and its point's window inside its tolerance."""
+    check = DocumentChecks(source)
+    current = {int(i): (w.tolist(), t.tolist()) for i, w, t in
+               zip(scenario.ids, scenario.windows, scenario.tolerances)}
+    for p in events.points:
+        window = p["window"]
+        current[int(p["id"])] = (window, p.get("tolerance", window))
+    for k, (pid, change) in enumerate(events.changes.items()):
+        field = f"changes[{k}] (id {pid})"
+        window, tolerance = current[pid]
+        if "window" in change:
+            window = check.vector(change["window"], f"{field}.window", 2, minimum=0.0)
+        if "tolerance" in change:
+            tolerance = check.vector(change["tolerance"], f"{field}.tolerance", 2, minimum=0.0)
+        if "service" in change:
+            check.number(change["service"], f"{field}.service", minimum=0.0)
+        check_windows(source, field, window, tolerance)
 
 
 def _set_speeds(document: dict[str, Any], scenario: Scenario, events: Events) -> None:
@@ -173,19 +205,20 @@ def _flight_numbers(document: dict[str, Any], u: UavAt) -> tuple[float, float]:
     return t["speed"], t["cruise_limit"]
 
 
-def _remove_uavs(document: dict[str, Any], scenario: Scenario, gone: list[UavAt]) -> None:
+def _remove_uavs(document: dict[str, Any], gone: list[UavAt], source: str) -> None:
     """The residual fleet without the UAVs that fly no more."""
     fleet = document["fleet"]
     if "types" not in fleet:
         fleet["size"] = fleet["size"] - len(gone)
-        if fleet["size"] < 1:
-            raise ScenarioError("events: no UAV is left to fly")
-        return
-    for u in gone:
-        t = next(t for t in fleet["types"] if t["name"] == u.uav_type)
-        t["count"][u.centre] -= 1
-    if sum(n for t in fleet["types"] for n in t["count"].values()) < 1:
-        raise ScenarioError("events: no UAV is left to fly")
+        left = fleet["size"]
+    else:
+        for u in gone:
+            t = next(t for t in fleet["types"] if t["name"] == u.uav_type)
+            t["count"][u.centre] -= 1
+        left = sum(n for t in fleet["types"] for n in t["count"].values())
+    if left < 1:
+        raise ScenarioError(f"{source}: no UAV is left to fly (landed, or out of service on "
+                            "the ground)")
 
 
 def _in_flight(u: UavAt, out: bool, grid, blocked, speed: float, cruise_limit: float,
@@ -223,15 +256,17 @@ def _where(position) -> str:
 
 def _inserted(scenario: Scenario, fm: FlightMap, continuation, new_points: list[int]):
     """The continuation with each new point inserted, in turn, where the plan's penalised
-    cost grows least (the evaluator prices every position of every route, and a route of
-    one free UAV on the ground)."""
+    cost grows least (the evaluator prices every position of every route, and a route of a
+    free UAV on the ground of each centre and type)."""
     if not new_points:
         return tuple(continuation)
     params = params_from_scenario(scenario)
-    used = {v for v, _ in continuation}
-    free = [v for v in dict.fromkeys(row_vehicle(scenario, k)
-                                     for k in range(len(fleet_uavs(scenario)))) if v not in used]
-    routes = [(v, list(r)) for v, r in continuation] + [(v, []) for v in free[:1]]
+    # one more route for each kind of UAV on the ground of which one is free
+    ground = Counter(v for v in map(lambda k: row_vehicle(scenario, k),
+                                    range(len(fleet_uavs(scenario)))) if len(v) == 2)
+    ground.subtract(v for v, _ in continuation if len(v) == 2)
+    routes = ([(v, list(r)) for v, r in continuation]
+              + [(v, []) for v, free in ground.items() if free > 0])
 
     def cost(option):
         flown = [(v, r) for v, r in option if r]

@@ -33,7 +33,9 @@ class UavAt:
         battery_used: the share of its battery used by ``ready``.
         done: ids of its points inspected, or begun, by then.
         left: ids of its points still to inspect, in its plan's order.
-        between: the node ids of the leg it flies at that moment (None: at a point).
+        between: the node ids of the leg it flies at that moment (None: at a point; 0 is a
+            centre, or the position of a UAV that was in flight when the plan began).
+        out_of_service: it serves no point any more (it was so when the plan began).
     """
 
     route: int
@@ -47,6 +49,7 @@ class UavAt:
     done: tuple[int, ...]
     left: tuple[int, ...]
     between: tuple[int, int] | None = None
+    out_of_service: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,17 +73,19 @@ def fleet_at(plan: Plan, scenario, flight_map, at: float, params) -> list[UavAt]
     vehicles = [(r.centre, r.uav_type) + (() if r.uav is None else (r.uav,))
                 for r in plan.routes]
     flown = route_vehicles(scenario, params, vehicles, len(plan.routes))
-    labels = _labels([v.label for v in flown])
+    labels = route_labels([v.label for v in flown])
+    idle = {u.label for u in scenario.in_flight if u.out_of_service}
     out = []
     for k, (route, vehicle) in enumerate(zip(plan.routes, flown)):
         origin = vehicle.depot if vehicle.start.origin is None else vehicle.start.origin
         nodes = [origin] + [index_of[v.point] for v in route.schedule] + [vehicle.depot]
-        out.append(_uav_at(k + 1, labels[k], route, vehicle, nodes, flight_map, at,
-                           scenario.node_ids))
+        common = dict(route=k + 1, label=labels[k], centre=vehicle.centre,
+                      uav_type=vehicle.uav_type, out_of_service=vehicle.label in idle)
+        out.append(_uav_at(common, route, vehicle, nodes, flight_map, at, scenario))
     return out
 
 
-def _labels(given: list[str | None]) -> list[str]:
+def route_labels(given: list[str | None]) -> list[str]:
     """Each route's UAV label: its own when it began in flight, else ``UAV k`` for its
     route number k, or the next number no other route's label holds."""
     taken, out = {g for g in given if g is not None}, []
@@ -108,38 +113,42 @@ def _timeline(route: Route, nodes: list[int], ready: float) -> list[_Phase]:
     return phases
 
 
-def _uav_at(number: int, label: str, route: Route, vehicle, nodes: list[int], flight_map,
-            at: float, node_ids) -> UavAt:
+def _uav_at(common: dict, route: Route, vehicle, nodes: list[int], flight_map, at: float,
+            scenario) -> UavAt:
+    """The UAV of ``route`` (its :class:`UavAt` fields ``common``) at ``at``; ``nodes`` its
+    route's matrix rows, from its origin to its centre."""
     p = vehicle.params.arrays()
     airborne = vehicle.start.airborne
     ready = vehicle.start.ready if airborne else route.depart
     ids = [v.point for v in route.schedule]
-    common = dict(route=number, label=label, centre=vehicle.centre, uav_type=vehicle.uav_type)
+    positions = scenario.node_positions
+    if airborne and at <= ready:  # still as the plan began: where it was, not yet free
+        return UavAt(**common, status="flying", position=positions[nodes[0]].copy(),
+                     ready=ready, battery_used=vehicle.start.used, done=(), left=tuple(ids))
     if at <= route.depart and not airborne:
         return UavAt(**common, status="ground", position=None, ready=at, battery_used=0.0,
                      done=(), left=tuple(ids))
     if at >= route.return_:
         return UavAt(**common, status="landed", position=None, ready=route.return_,
                      battery_used=route.battery, done=tuple(ids), left=())
-    used, moment = vehicle.start.used, max(at, ready)
+    used = vehicle.start.used
     for phase in _timeline(route, nodes, ready):
         begun = phase.visit is not None and phase.begin <= at  # an inspection finishes
-        until = phase.end if begun else min(moment, phase.end)
+        until = phase.end if begun else min(at, phase.end)
         used += max(until - phase.begin, 0.0) / float(
             p["cruise_limit" if phase.flying else "hover_limit"])
-        if phase.end > moment:  # the phase it is in at that moment
+        if phase.end > at:  # the phase it is in at that moment
             break
     done = tuple(v.point for v in route.schedule if v.start <= at)
     left = tuple(ids[len(done):])
     if phase.flying:
         share = (at - phase.begin) / (phase.end - phase.begin)
         position = _along(flight_map.path(*phase.nodes), share)
-        between = tuple(int(node_ids[n]) for n in phase.nodes)
+        between = tuple(int(scenario.node_ids[n]) for n in phase.nodes)
         return UavAt(**common, status="flying", position=position, ready=at,
                      battery_used=used, done=done, left=left, between=between)
-    position = flight_map.path(phase.nodes[1], phase.nodes[1])[0]
-    return UavAt(**common, status="flying", position=position,
-                 ready=phase.end if phase.visit is not None else moment,
+    return UavAt(**common, status="flying", position=positions[phase.nodes[1]].copy(),
+                 ready=phase.end if phase.visit is not None else at,
                  battery_used=used, done=done, left=left)
 
 

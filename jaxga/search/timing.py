@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 
 from ..ga import routes as timing
-from ..ga.instance import Instance, at_row, ready_of
+from ..ga.instance import Instance, airborne_of, at_row, ready_of
 from ..ga.loops import varying
 from .routes import lengths
 
@@ -73,7 +73,8 @@ def _timed(route: jax.Array, inst: Instance, policy: str) -> _Timed:
     else:
         offsets = timing.no_wait_offsets(stops)
         cands = route_candidates(stops, offsets, size, ready_of(inst))
-        scan = timing.open_scan(cands, jnp.asarray(ready_of(inst), jnp.float32), policy)
+        scan = timing.open_scan(cands, jnp.asarray(ready_of(inst), jnp.float32), policy,
+                                airborne_of(inst))
 
     def step(carry, x):
         state, scan = carry
