@@ -82,14 +82,20 @@ def scenario_summary(scenario) -> str:
                + "".join(f"; {getattr(t, r):g} {unit}" for r, unit in _RATE_UNITS
                          if getattr(t, r) is not None)
                for t in scenario.uav_types])
+    flying = [f"in flight  {u.label} ({u.uav_type} home to {u.centre}): at "
+              f"{', '.join(f'{x:g}' for x in u.position)}, ready {u.ready:g} s, "
+              f"{100 * u.battery_used:.1f} % of its battery used"
+              + ("; out of service" if u.out_of_service else "") for u in scenario.in_flight]
     lines = [
         f"scenario   {scenario.name}  ({scenario.source})",
         where,
         *centres,
         *fleets,
+        *flying,
         f"costs      {c.fixed:g} yuan/UAV, {c.flight_per_m:g} yuan/m, {c.hover_per_s:g} yuan/s "
         f"inspecting; early {c.early_per_s:g} yuan/s, late {c.late_per_s:g} yuan/s",
-        f"timing     policy {scenario.policy}",
+        f"timing     policy {scenario.policy}"
+        + (f"; no take-off before {scenario.start:g} s" if scenario.start else ""),
         "",
     ]
     loaded = scenario.load is not None
