@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import os
 
 import numpy as np
@@ -136,3 +137,28 @@ def assert_chart(path, *, min_colours: int = 3) -> None:
     # colours covering at least 0.05 % of the image: lines and markers, not anti-aliasing
     visible = (counts >= 5e-4 * len(rgb)).sum() - 1
     assert visible >= min_colours, f"{path}: {visible} colours"
+
+
+def random_rows(rng, n: int, uavs: int, used: int):
+    """A random solution of ``n`` points in ``used`` of ``uavs`` rows (and a spare row), shape
+    (uavs + 1, n) int32: the points shuffled and cut into ``used`` routes, in random rows."""
+    parts = np.split(rng.permutation(n) + 1,
+                     np.sort(rng.choice(np.arange(1, n), used - 1, replace=False)))
+    routes = np.zeros((uavs + 1, n), np.int32)
+    for row, part in zip(rng.permutation(uavs), parts):
+        routes[row, :len(part)] = part
+    return routes
+
+
+def row_oracle(scenario, params, fm, policy: str, row: int, nodes) -> float:
+    """The oracle's penalised cost of one route (matrix indices ``nodes``) flown alone by the
+    UAV of the engine's row ``row``, its station violations included."""
+    from jaxga.evaluate import evaluate_indices, penalised_cost
+    from jaxga.fleets import route_vehicles, row_vehicle, station_violations
+
+    vehicle = route_vehicles(scenario, params, [row_vehicle(scenario, row)], 1)
+    alone = evaluate_indices(fm.distances, params, [list(nodes)], policy=policy,
+                             ids=scenario.node_ids, vehicles=vehicle)
+    broken = tuple(v for v in alone.violations if v.kind != "unvisited")
+    broken += tuple(station_violations(scenario, vehicle, alone.routes))
+    return penalised_cost(dataclasses.replace(alone, violations=broken), fm.distances, params)

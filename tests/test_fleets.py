@@ -3,7 +3,6 @@ rows, the memetic solver, and the commands that take such plans (docs/scenarios.
 centres and UAV types")."""
 
 import csv
-import dataclasses
 import json
 import tomllib
 
@@ -15,9 +14,9 @@ import pytest
 import jaxga
 from jaxga.cli import main
 from jaxga.errors import ParameterError, RouteError, ScenarioError
-from jaxga.evaluate import (assign_uavs, evaluate, evaluate_indices, evaluate_routes,
+from jaxga.evaluate import (assign_uavs, evaluate, evaluate_routes,
                             penalised_cost)
-from jaxga.fleets import fleet_uavs, route_vehicles, row_vehicle, station_violations
+from jaxga.fleets import fleet_uavs
 from jaxga.ga.instance import make_instance
 from jaxga.overrides import with_overrides
 from jaxga.params import params_from_scenario
@@ -25,6 +24,7 @@ from jaxga.search.timing import route_costs
 from jaxga.plan import vehicles_from_plan
 from jaxga.scenario_io import scenario_from_document
 from jaxga.toml_text import to_toml
+from tests.conftest import random_rows, row_oracle
 
 TWO_CENTRES = "factory20-two-centres"
 SOLVE_OPTIONS = dict(generations=6, population=20)  # small runs of the memetic solver
@@ -291,21 +291,10 @@ def test_the_engine_flies_each_row_as_the_oracle_flies_its_uav(policy):
     costs = jax.jit(route_costs, static_argnums=2)
     rng = np.random.default_rng(7)
     for _ in range(6):
-        parts = np.split(rng.permutation(scenario.n) + 1,
-                         np.sort(rng.choice(np.arange(1, scenario.n), uavs - 1, replace=False)))
-        routes = np.zeros((uavs + 1, scenario.n), np.int32)
-        rows = rng.permutation(uavs)
-        for row, part in zip(rows, parts):
-            routes[row, :len(part)] = part
+        routes = random_rows(rng, scenario.n, uavs, uavs)
         got = np.asarray(costs(jnp.asarray(routes), inst, policy))
-        for row, part in zip(rows, parts):
-            vehicle = route_vehicles(scenario, base, [row_vehicle(scenario, row)], 1)
-            alone = evaluate_indices(fm.distances, base, [part.tolist()], policy=policy,
-                                     ids=scenario.node_ids, vehicles=vehicle)
-            broken = tuple(v for v in alone.violations if v.kind != "unvisited")
-            broken += tuple(station_violations(scenario, vehicle, alone.routes))
-            want = penalised_cost(dataclasses.replace(alone, violations=broken), fm.distances,
-                                  base)
+        for row in range(uavs):
+            want = row_oracle(scenario, base, fm, policy, row, routes[row][routes[row] > 0])
             assert got[row] == pytest.approx(want, rel=2e-6)
         assert got[uavs] == 0.0  # the spare row is empty
 

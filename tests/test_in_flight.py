@@ -1,8 +1,6 @@
 """UAVs in flight and a plan's start time: the scenario document, the oracle's schedule from
 where a UAV is, and the engine's rows (docs/replan.md)."""
 
-import dataclasses
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -10,13 +8,13 @@ import pytest
 
 import jaxga
 from jaxga.errors import ScenarioError
-from jaxga.evaluate import evaluate_indices, penalised_cost
-from jaxga.fleets import fleet_uavs, route_vehicles, row_vehicle, station_violations
+from jaxga.fleets import fleet_uavs
 from jaxga.ga.decode import routes_of, split_optimal
 from jaxga.ga.instance import make_instance
 from jaxga.params import params_from_scenario
 from jaxga.scenario_io import scenario_from_document
 from jaxga.search.timing import route_costs
+from tests.conftest import random_rows, row_oracle
 
 FLYING = [{"label": "UAV 2", "position": [30.0, 20.0, 5.0], "ready": 340.0,
            "battery_used": 0.3},
@@ -108,23 +106,11 @@ def test_the_engine_flies_each_row_from_where_its_uav_is(policy):
     costs = jax.jit(route_costs, static_argnums=2)
     rng = np.random.default_rng(3)
     for _ in range(6):
-        used = rng.integers(2, uavs + 1)
-        parts = np.split(rng.permutation(scenario.n) + 1,
-                         np.sort(rng.choice(np.arange(1, scenario.n), used - 1, replace=False)))
-        routes = np.zeros((uavs + 1, scenario.n), np.int32)
-        rows = rng.permutation(uavs)
-        for row, part in zip(rows, parts):
-            routes[row, :len(part)] = part
+        routes = random_rows(rng, scenario.n, uavs, rng.integers(2, uavs + 1))
         got = np.asarray(costs(jnp.asarray(routes), inst, policy))
         for row in range(uavs):
-            part = routes[row][routes[row] > 0].tolist()
-            vehicle = route_vehicles(scenario, base, [row_vehicle(scenario, row)], 1)
-            alone = evaluate_indices(fm.distances, base, [part], policy=policy,
-                                     ids=scenario.node_ids, vehicles=vehicle)
-            broken = tuple(v for v in alone.violations if v.kind != "unvisited")
-            broken += tuple(station_violations(scenario, vehicle, alone.routes))
-            want = penalised_cost(dataclasses.replace(alone, violations=broken), fm.distances,
-                                  base)
+            part = routes[row][routes[row] > 0]
+            want = row_oracle(scenario, base, fm, policy, row, part)
             assert got[row] == pytest.approx(want, rel=2e-6, abs=1e-4), (row, part)
 
 
@@ -153,12 +139,6 @@ def test_the_split_prices_each_route_as_the_uav_of_its_kind_flies_it(policy):
     for tour in tours:
         for row in (0, 2):  # UAV 2 in flight, a UAV on the ground
             decoded = split(tour, one_kind(row))
-            vehicle = route_vehicles(scenario, base, [row_vehicle(scenario, row)], 1)
-            want = 0.0
-            for part in routes_of(tour, decoded.starts):
-                alone = evaluate_indices(fm.distances, base, [part], policy=policy,
-                                         ids=scenario.node_ids, vehicles=vehicle)
-                broken = tuple(v for v in alone.violations if v.kind != "unvisited")
-                want += penalised_cost(dataclasses.replace(alone, violations=broken),
-                                       fm.distances, base)
+            want = sum(row_oracle(scenario, base, fm, policy, row, part)
+                       for part in routes_of(tour, decoded.starts))
             assert float(decoded.cost) == pytest.approx(want, rel=2e-6), (row, tour)
