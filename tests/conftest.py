@@ -139,6 +139,34 @@ def assert_chart(path, *, min_colours: int = 3) -> None:
     assert visible >= min_colours, f"{path}: {visible} colours"
 
 
+def assert_rows_priced_as_oracle(scenario, params, policy: str, seed: int, *,
+                                 every_row: bool = True) -> None:
+    """Random solutions in random rows of the engine's UAVs (all used, or with
+    ``every_row`` False some rows left empty): the JAX cost of each row equals
+    :func:`row_oracle`'s."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxga.fleets import fleet_uavs
+    from jaxga.ga.instance import make_instance
+    from jaxga.search.timing import route_costs
+
+    fm = jaxga.flight_map(scenario)
+    inst = make_instance(fm.distances, params)
+    uavs = len(fleet_uavs(scenario))
+    costs = jax.jit(route_costs, static_argnums=2)
+    rng = np.random.default_rng(seed)
+    for _ in range(6):
+        used = uavs if every_row else rng.integers(2, uavs + 1)
+        routes = random_rows(rng, scenario.n, uavs, used)
+        got = np.asarray(costs(jnp.asarray(routes), inst, policy))
+        for row in range(uavs):
+            part = routes[row][routes[row] > 0]
+            want = row_oracle(scenario, params, fm, policy, row, part)
+            assert got[row] == pytest.approx(want, rel=2e-6, abs=1e-4), (row, part)
+        assert got[uavs] == 0.0  # the spare row is empty
+
+
 def random_rows(rng, n: int, uavs: int, used: int):
     """A random solution of ``n`` points in ``used`` of ``uavs`` rows (and a spare row), shape
     (uavs + 1, n) int32: the points shuffled and cut into ``used`` routes, in random rows."""

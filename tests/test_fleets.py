@@ -6,8 +6,6 @@ import csv
 import json
 import tomllib
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -16,15 +14,13 @@ from jaxga.cli import main
 from jaxga.errors import ParameterError, RouteError, ScenarioError
 from jaxga.evaluate import (assign_uavs, evaluate, evaluate_routes,
                             penalised_cost)
-from jaxga.fleets import fleet_uavs
 from jaxga.ga.instance import make_instance
 from jaxga.overrides import with_overrides
 from jaxga.params import params_from_scenario
-from jaxga.search.timing import route_costs
 from jaxga.plan import vehicles_from_plan
 from jaxga.scenario_io import scenario_from_document
 from jaxga.toml_text import to_toml
-from tests.conftest import random_rows, row_oracle
+from tests.conftest import assert_rows_priced_as_oracle
 
 TWO_CENTRES = "factory20-two-centres"
 SOLVE_OPTIONS = dict(generations=6, population=20)  # small runs of the memetic solver
@@ -285,18 +281,7 @@ def test_the_engine_flies_each_row_as_the_oracle_flies_its_uav(policy):
     base = with_overrides(params_from_scenario(scenario),  # a type's own numbers, swept
                           {"speed@quad-l": 1.5, "energy_scale@quad-l": 2.0,
                            "cruise_limit@quad-s": 2000.0}, scenario.type_names)
-    fm = jaxga.flight_map(scenario)
-    inst = make_instance(fm.distances, base)
-    uavs = len(fleet_uavs(scenario))
-    costs = jax.jit(route_costs, static_argnums=2)
-    rng = np.random.default_rng(7)
-    for _ in range(6):
-        routes = random_rows(rng, scenario.n, uavs, uavs)
-        got = np.asarray(costs(jnp.asarray(routes), inst, policy))
-        for row in range(uavs):
-            want = row_oracle(scenario, base, fm, policy, row, routes[row][routes[row] > 0])
-            assert got[row] == pytest.approx(want, rel=2e-6)
-        assert got[uavs] == 0.0  # the spare row is empty
+    assert_rows_priced_as_oracle(scenario, base, policy, 7)
 
 
 def test_the_memetic_solver_plans_several_centres_and_types(tmp_path, capsys):

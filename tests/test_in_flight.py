@@ -13,8 +13,7 @@ from jaxga.ga.decode import routes_of, split_optimal
 from jaxga.ga.instance import make_instance
 from jaxga.params import params_from_scenario
 from jaxga.scenario_io import scenario_from_document
-from jaxga.search.timing import route_costs
-from tests.conftest import random_rows, row_oracle
+from tests.conftest import assert_rows_priced_as_oracle, row_oracle
 
 FLYING = [{"label": "UAV 2", "position": [30.0, 20.0, 5.0], "ready": 340.0,
            "battery_used": 0.3},
@@ -99,19 +98,8 @@ def test_the_engine_flies_each_row_from_where_its_uav_is(policy):
     oracle's penalised cost of its route flown by that UAV (an empty row of a UAV in flight:
     its flight home; a UAV out of service: a violation per point it serves)."""
     scenario = scenario_from_document(flying_document(policy=policy))
-    base = params_from_scenario(scenario)
-    fm = jaxga.flight_map(scenario)
-    inst = make_instance(fm.distances, base)
-    uavs = len(fleet_uavs(scenario))
-    costs = jax.jit(route_costs, static_argnums=2)
-    rng = np.random.default_rng(3)
-    for _ in range(6):
-        routes = random_rows(rng, scenario.n, uavs, rng.integers(2, uavs + 1))
-        got = np.asarray(costs(jnp.asarray(routes), inst, policy))
-        for row in range(uavs):
-            part = routes[row][routes[row] > 0]
-            want = row_oracle(scenario, base, fm, policy, row, part)
-            assert got[row] == pytest.approx(want, rel=2e-6, abs=1e-4), (row, part)
+    assert_rows_priced_as_oracle(scenario, params_from_scenario(scenario), policy, 3,
+                                 every_row=False)
 
 
 @pytest.mark.parametrize("policy", ["wait", "no_wait", "flexible"])
