@@ -99,7 +99,7 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
     kept = {p["id"] for p in points}
 
     document["timing"]["start"] = events.at
-    _set_speeds(document, scenario, events)
+    _set_speeds(document, events)
     flying, gone = [], []
     for u in fleet:
         out = _out(u, events)
@@ -172,10 +172,9 @@ def _check_changes(scenario: Scenario, events: Events, source: str) -> None:
     check = DocumentChecks(source)
     current = {int(i): (w.tolist(), t.tolist()) for i, w, t in
                zip(scenario.ids, scenario.windows, scenario.tolerances)}
-    for p in events.points:
-        window = p["window"]
-        current[int(p["id"])] = (window, p.get("tolerance", window))
     for k, (pid, change) in enumerate(events.changes.items()):
+        if pid not in current:  # a new point's: checked with the rest of the day's scenario
+            continue
         field = f"changes[{k}] (id {pid})"
         window, tolerance = current[pid]
         if "window" in change:
@@ -187,7 +186,8 @@ def _check_changes(scenario: Scenario, events: Events, source: str) -> None:
         check_windows(source, field, window, tolerance)
 
 
-def _set_speeds(document: dict[str, Any], scenario: Scenario, events: Events) -> None:
+def _set_speeds(document: dict[str, Any], events: Events) -> None:
+    """The residual document's speeds: every UAV's, or each type's, as the events set them."""
     fleet = document["fleet"]
     if "types" not in fleet:
         fleet["speed"] = events.speed or events.speeds.get("default", fleet["speed"])
