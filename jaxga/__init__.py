@@ -46,6 +46,8 @@ from .scenario_io import load_scenario as load_scenario
 from .search.config import SearchConfig as SearchConfig
 from .scenario_io import scenario_from_matrices as scenario_from_matrices
 from .scenario_io import shipped_scenarios as shipped_scenarios
+from .replan import Replanned as Replanned
+from .replan import replan as replan
 from .result import Result as Result
 from .solomon import read_solomon as read_solomon
 from .vrplib_io import read_vrplib as read_vrplib
@@ -69,6 +71,7 @@ __all__ = [
     "Params",
     "Plan",
     "Progress",
+    "Replanned",
     "Result",
     "Route",
     "RouteError",
@@ -90,6 +93,7 @@ __all__ = [
     "read_solomon",
     "read_vrplib",
     "repeat",
+    "replan",
     "scenario_from_matrices",
     "routes_from_plan",
     "shipped_scenarios",

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import jaxga
 from jaxga.plots import route_map
-from jaxga.replan import replan
 
 ZONE = {"at": 600.0,  # a crane is set up over the middle of the plant: no flight there
         "obstacles": [{"kind": "no_fly", "min": [40.0, 55.0, 0.0], "max": [52.0, 70.0, 50.0]}]}
@@ -24,10 +23,11 @@ def main(out: Path) -> None:
     print(f"morning: {morning.uavs} UAVs, {morning.cost:.2f} yuan")
     route_map(morning, jaxga.load_scenario("factory20"), out / "replan-morning.png")
 
-    noon = replan(morning, ZONE, scenario="factory20")
+    noon = jaxga.replan(morning, ZONE, scenario="factory20")
     report(noon, out, "zone")
     # At 700 s the UAV of the noon plan's first route is lost: it flies home from there.
-    evening = replan(noon.plan, {"at": 700.0, "out_of_service": [1]}, scenario=noon.scenario)
+    evening = jaxga.replan(noon.plan, {"at": 700.0, "out_of_service": [1]},
+                           scenario=noon.scenario)
     report(evening, out, "lost")
 
 
