@@ -40,11 +40,13 @@ CENTRE_MARKERS = ["s", "^", "D", "p", "h", "v"]  # one per security centre
 LABELLED_POINTS = 50
 
 
-def route_map(plan: Plan, scenario, path: str | Path) -> Path:
+def route_map(plan: Plan, scenario, path: str | Path, flown=()) -> Path:
     """Top view and 3D view of the factory with each UAV's flight path in its own colour.
 
     A scenario without a grid (docs/scenarios.md) is drawn without obstacles, as straight legs
     between its positions: a top view, and a 3D view when the positions have heights.
+    ``flown``: waypoints (k, d) each UAV flew before the plan began (a re-plan's), drawn
+    grey and dashed beneath.
 
     Raises:
         ScenarioError: the scenario has no positions (a distance matrix alone): nothing to draw.
@@ -67,6 +69,12 @@ def route_map(plan: Plan, scenario, path: str | Path) -> Path:
         x0, y0, x1, y1 = lo[0] - margin, lo[1] - margin, hi[0] + margin, hi[1] + margin
         z0, z1 = min(0.0, lo[-1]), max(hi[-1] + margin, 1.0)
         min_arrow = 0.04 * max(x1 - x0, y1 - y0)
+    for k, waypoints in enumerate(flown):
+        top.plot(waypoints[:, 0], waypoints[:, 1], color="#9a9a9a", lw=1.5, ls="--",
+                 label="flown so far" if k == 0 else None)
+        if view is not None and waypoints.shape[1] == 3:
+            view.plot(waypoints[:, 0], waypoints[:, 1], waypoints[:, 2], color="#9a9a9a",
+                      lw=1.0, ls="--")
     _draw_routes(top, view, plan, min_arrow, scenario.type_names)
     _draw_points(top, view, scenario)
 

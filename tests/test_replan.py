@@ -45,6 +45,9 @@ def test_with_no_events_the_plan_stands(morning):
         (2, 19, 11, 7, 9, 20), (14, 5, 12, 6, 3), (15, 16, 18, 8)]
     assert states["UAV 1"].ready == pytest.approx(611.0)  # its inspection of 20 finishes
     assert states["UAV 2"].between == (3, 4)
+    for u in done.fleet:  # what it has flown: from its centre to where it is
+        np.testing.assert_allclose(u.flown[0], [5.5, 5.5, 0.5])
+        np.testing.assert_allclose(u.flown[-1], u.position, atol=0.5)  # (its cell's centre)
     by_label = {r.uav: r for r in done.plan.routes}
     assert [list(by_label[f"UAV {k}"].points[1:-1]) for k in (1, 2, 3)] == [[10, 13], [4, 1],
                                                                              [17]]

@@ -42,8 +42,8 @@ def report(done, out: Path, name: str) -> None:
           f"{'' if done.former.feasible else ' (infeasible)'}; new plan: "
           f"{done.plan.cost:.2f} yuan, {'feasible' if done.plan.feasible else 'INFEASIBLE'}; "
           f"routes {', '.join(done.changes)}")
-    route_map(done.former, done.scenario, out / f"replan-{name}-before.png")
-    route_map(done.plan, done.scenario, out / f"replan-{name}-after.png")
+    route_map(done.former, done.scenario, out / f"replan-{name}-before.png", done.flown)
+    route_map(done.plan, done.scenario, out / f"replan-{name}-after.png", done.flown)
 
 
 if __name__ == "__main__":

@@ -109,6 +109,8 @@ def _write(done: Replanned, out) -> list:
                                                "request": request}),
                 write_json(out / "replan.json", done.to_json())]
     if done.scenario.node_positions is not None:
-        written += [plots.route_map(done.plan, done.scenario, out / "route-map.png"),
-                    plots.route_map(done.former, done.scenario, out / "route-map-before.png")]
+        written += [plots.route_map(done.plan, done.scenario, out / "route-map.png",
+                                    done.flown),
+                    plots.route_map(done.former, done.scenario, out / "route-map-before.png",
+                                    done.flown)]
     return written

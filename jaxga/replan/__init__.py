@@ -62,6 +62,11 @@ class Replanned:
     result: Result | None
 
     @property
+    def flown(self) -> list:
+        """The waypoints each UAV of the former plan flew by ``at`` (metres, (k, d) each)."""
+        return [u.flown for u in self.fleet if u.flown is not None]
+
+    @property
     def kept_former(self) -> bool:
         """Whether the plan is the former plan's rest (the search found nothing better)."""
         return self.plan is self.former
@@ -70,9 +75,10 @@ class Replanned:
         """The re-plan as a JSON document (docs/replan.md, "Outputs")."""
         return {
             "at": self.at,
-            "fleet": [{**{k: v for k, v in dataclasses.asdict(u).items() if k != "position"},
-                       "position": None if u.position is None else u.position.tolist()}
-                      for u in self.fleet],
+            "fleet": [{**{k: v for k, v in dataclasses.asdict(u).items()
+                          if k not in ("position", "flown")},
+                       **{k: None if getattr(u, k) is None else getattr(u, k).tolist()
+                          for k in ("position", "flown")}} for u in self.fleet],
             "notes": list(self.notes),
             "changes": list(self.changes),
             "kept_former": self.kept_former,

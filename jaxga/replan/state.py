@@ -36,6 +36,8 @@ class UavAt:
         between: the node ids of the leg it flies at that moment (None: at a point; 0 is a
             centre, or the position of a UAV that was in flight when the plan began).
         out_of_service: it serves no point any more (it was so when the plan began).
+        flown: the waypoints it has flown in the plan by then, metres (k, d); None on the
+            ground (or not yet flying on).
     """
 
     route: int
@@ -50,6 +52,7 @@ class UavAt:
     left: tuple[int, ...]
     between: tuple[int, int] | None = None
     out_of_service: bool = False
+    flown: np.ndarray | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,11 +131,13 @@ def _uav_at(common: dict, route: Route, vehicle, nodes: list[int], flight_map, a
     if at <= route.depart and not airborne:
         return UavAt(**common, status="ground", position=None, ready=at, battery_used=0.0,
                      done=(), left=tuple(ids))
+    phases = _timeline(route, nodes, ready)
+    flown = _flown(phases, at, flight_map)
     if at >= route.return_:
         return UavAt(**common, status="landed", position=None, ready=route.return_,
-                     battery_used=route.battery, done=tuple(ids), left=())
+                     battery_used=route.battery, done=tuple(ids), left=(), flown=flown)
     used = vehicle.start.used
-    for phase in _timeline(route, nodes, ready):
+    for phase in phases:
         begun = phase.visit is not None and phase.begin <= at  # an inspection finishes
         until = phase.end if begun else min(at, phase.end)
         used += max(until - phase.begin, 0.0) / float(
@@ -142,23 +147,32 @@ def _uav_at(common: dict, route: Route, vehicle, nodes: list[int], flight_map, a
     done = tuple(v.point for v in route.schedule if v.start <= at)
     left = tuple(ids[len(done):])
     if phase.flying:
-        share = (at - phase.begin) / (phase.end - phase.begin)
-        position = _along(flight_map.path(*phase.nodes), share)
         between = tuple(int(scenario.node_ids[n]) for n in phase.nodes)
-        return UavAt(**common, status="flying", position=position, ready=at,
-                     battery_used=used, done=done, left=left, between=between)
+        return UavAt(**common, status="flying", position=flown[-1].copy(), ready=at,
+                     battery_used=used, done=done, left=left, between=between, flown=flown)
     return UavAt(**common, status="flying", position=positions[phase.nodes[1]].copy(),
                  ready=phase.end if phase.visit is not None else at,
-                 battery_used=used, done=done, left=left)
+                 battery_used=used, done=done, left=left, flown=flown)
 
 
-def _along(waypoints: np.ndarray, share: float) -> np.ndarray:
-    """The point ``share`` (0..1) of the way along the polyline ``waypoints`` (k, d)."""
+def _flown(phases: list[_Phase], at: float, flight_map) -> np.ndarray:
+    """The waypoints of the legs flown by ``at`` (the leg it is on, up to where it is)."""
+    parts = [flight_map.path(phases[0].nodes[0], phases[0].nodes[0])]
+    for phase in phases:
+        if phase.flying and phase.begin < at:
+            share = min((at - phase.begin) / (phase.end - phase.begin), 1.0)
+            parts.append(_prefix(flight_map.path(*phase.nodes), share)[1:])
+    return np.vstack(parts)
+
+
+def _prefix(waypoints: np.ndarray, share: float) -> np.ndarray:
+    """The polyline ``waypoints`` (k, d) up to the point ``share`` (0..1) of its length, that
+    point last."""
     steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
     if len(steps) == 0 or steps.sum() == 0:
-        return waypoints[0].copy()
+        return waypoints[:1].copy()
     target = share * steps.sum()
     reached = np.concatenate([[0.0], np.cumsum(steps)])
     k = min(int(np.searchsorted(reached, target, side="right")) - 1, len(steps) - 1)
     part = (target - reached[k]) / steps[k] if steps[k] > 0 else 0.0
-    return waypoints[k] + part * (waypoints[k + 1] - waypoints[k])
+    return np.vstack([waypoints[:k + 1], waypoints[k] + part * (waypoints[k + 1] - waypoints[k])])
