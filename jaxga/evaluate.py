@@ -38,7 +38,7 @@ from .distances import flight_map as scenario_flight_map
 from .errors import RouteError
 from .params import Params, params_from_scenario
 from .penalty import horizon, violation_weight
-from .fleets import Start, Vehicle, fleet_uavs, route_vehicles, row_vehicle, station_violations
+from .fleets import Start, Vehicle, fleet_names, route_vehicles, station_violations
 from .plan import Plan, Route, Violation, Visit, strip_depot
 
 # Slack for comparing seconds: schedules are sums of a few dozen float64 terms.
@@ -340,8 +340,8 @@ def evaluate_routes(scenario, distances: np.ndarray, params: Params,
         routes = [r for r in routes if len(r)]
         vehicles = assign_uavs(scenario, distances, params, routes, policy)
     named = {v[2] for v in vehicles if len(v) > 2}
-    homing = [row for row in map(lambda k: row_vehicle(scenario, k), range(len(fleet_uavs(
-        scenario)))) if len(row) > 2 and row[2] not in named]  # in flight, given no route
+    homing = [v for v in fleet_names(scenario)
+              if len(v) > 2 and v[2] not in named]  # in flight, given no route
     routes, vehicles = list(routes) + [[]] * len(homing), list(vehicles) + homing
     fleet = route_vehicles(scenario, params, vehicles, len(routes))
     plan = evaluate_indices(distances, params, routes, policy=policy, ids=scenario.node_ids,
@@ -363,7 +363,7 @@ def assign_uavs(scenario, distances: np.ndarray, params: Params,
     priced alone as each UAV flies it (``scipy.optimize.linear_sum_assignment``, exact); a
     route beyond the fleet's size gets the first UAV on the ground (a ``stationed``
     violation)."""
-    names = [row_vehicle(scenario, k) for k in range(len(fleet_uavs(scenario)))]
+    names = fleet_names(scenario)
     kinds = sorted(set(names), key=names.index)
     priced = {}
 

@@ -209,6 +209,11 @@ def _out_of_service(scenario, flight: int | None) -> bool:
     return flight is not None and scenario.in_flight[flight].out_of_service
 
 
+def fleet_names(scenario) -> list[tuple[str, str] | tuple[str, str, str]]:
+    """:func:`row_vehicle` of every UAV of the fleet, in the engine's row order."""
+    return [row_vehicle(scenario, row) for row in range(len(fleet_uavs(scenario)))]
+
+
 def row_vehicle(scenario, row: int) -> tuple[str, str] | tuple[str, str, str]:
     """The (centre id, type name) of the engine's row ``row`` (:func:`fleet_rows`), with
     the label of a UAV in flight."""

@@ -24,7 +24,7 @@ from scipy import ndimage
 from ..distances import FlightMap, flight_map
 from ..errors import ScenarioError
 from ..evaluate import evaluate, penalised_cost
-from ..fleets import fleet_uavs, row_vehicle
+from ..fleets import fleet_names
 from ..grid import cell_of, obstacle_table, occupancy
 from ..params import params_from_scenario
 from ..scenario import Scenario
@@ -262,8 +262,7 @@ def _inserted(scenario: Scenario, fm: FlightMap, continuation, new_points: list[
         return tuple(continuation)
     params = params_from_scenario(scenario)
     # one more route for each kind of UAV on the ground of which one is free
-    ground = Counter(v for v in map(lambda k: row_vehicle(scenario, k),
-                                    range(len(fleet_uavs(scenario)))) if len(v) == 2)
+    ground = Counter(v for v in fleet_names(scenario) if len(v) == 2)
     ground.subtract(v for v, _ in continuation if len(v) == 2)
     routes = ([(v, list(r)) for v, r in continuation]
               + [(v, []) for v, free in ground.items() if free > 0])
