@@ -5,8 +5,9 @@ event happens: a no-fly zone over UAV 1's point, UAV 2 out of service, a new poi
 cruise speed, or a point removed and another's window moved. Each event is re-planned twice
 in one process (``jaxga.replan.replan``, 4 seeds, 5 s of search at most): the first call
 compiles the search for the rest of the day's shape; the second, with the zone or the new
-point moved by a metre, shows the time after compilation, distances included (computed
-afresh, without the on-disk cache, in both calls). Every plan is the
+point moved by a metre, shows the time after compilation, distances included (without the
+on-disk cache in both calls: the morning map computed in full, the rest of the day's from
+it, :mod:`jaxga.remap`). Every plan is the
 evaluator's; the table gives the plan continued (the warm start) beside the new plan.
 Run: ``python benchmarks/replan.py``.
 """

@@ -15,8 +15,9 @@ def section(doc: dict, machine: str) -> list[str]:
         f"`benchmarks/replan.py`, {doc['date']}: {machine}. The morning plan: 3 UAVs, "
         f"{doc['morning_cost']:.2f} yuan (policy `wait`). Each event re-planned twice in one "
         "process (4 seeds, at most 5 s of search): the first call compiles; the second, the "
-        "event moved by a metre, computes the new map's distances again. Costs are those of "
-        "the rest of the day (yuan), by the evaluator.",
+        "event moved by a metre, gives the time after compilation, distances included "
+        "(without the on-disk cache: the morning map in full, the rest of the day's from "
+        "it). Costs are those of the rest of the day (yuan), by the evaluator.",
         "",
         "| event | first call (s) | compile (s) | again: wall (s) | of it search (s) | plan "
         "continued | new plan | UAVs |",

@@ -29,7 +29,7 @@ import itertools
 import json
 import logging
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -319,7 +319,8 @@ def cache_key(grid: Grid, positions: np.ndarray) -> str:
     return hashlib.sha256(json.dumps(record).encode()).hexdigest()[:40]
 
 
-def flight_map(scenario, *, use_cache: bool = True) -> FlightMap:
+def flight_map(scenario, *, use_cache: bool = True,
+               compute: Callable[[], FlightMap | None] | None = None) -> FlightMap:
     """The :class:`FlightMap` of a scenario's depot and points, from the cache when possible.
 
     A scenario without a grid needs no search and no cache: its matrix is the given one, or the
@@ -328,6 +329,8 @@ def flight_map(scenario, *, use_cache: bool = True) -> FlightMap:
     Args:
         scenario: a :class:`jaxga.Scenario`.
         use_cache: read and write the on-disk cache (see :func:`cache_dir`).
+        compute: where the cache has no map, a quicker way to it (None where it has none:
+            the map is computed in full; :func:`jaxga.remap.updated_flight_map`).
     """
     if scenario.grid is None:
         return straight_flight_map(scenario.node_positions, scenario.distances)
@@ -345,7 +348,8 @@ def flight_map(scenario, *, use_cache: bool = True) -> FlightMap:
                 )
         except (OSError, KeyError, ValueError) as exc:
             logger.warning("ignoring unreadable cache file %s: %s", path, exc)
-    result = compute_flight_map(scenario.grid, positions, scenario.node_labels)
+    result = (None if compute is None else compute()) or compute_flight_map(
+        scenario.grid, positions, scenario.node_labels)
     if use_cache:
         _save_atomically(path, result)
     return result

@@ -120,7 +120,7 @@ def replan(plan: Plan | Mapping[str, Any] | str | Path, events: Events | Mapping
     fm = scenario_flight_map(scenario, use_cache=use_cache)
     former = _plan_of(document, scenario, fm)
     fleet = fleet_at(former, scenario, fm, events.at, params_from_scenario(scenario))
-    left = residual(dataclasses.replace(scenario, policy=former.policy), fleet, events,
+    left = residual(dataclasses.replace(scenario, policy=former.policy), fleet, events, fm,
                     use_cache=use_cache)
     left_fm = left.flight_map
     continued = _evaluated(left, left_fm)

@@ -27,6 +27,7 @@ from ..evaluate import evaluate, penalised_cost
 from ..fleets import fleet_names
 from ..grid import cell_of, obstacle_table, occupancy
 from ..params import params_from_scenario
+from ..remap import updated_flight_map
 from ..scenario import Scenario
 from ..scenario_io import scenario_from_document
 from ..validate import DocumentChecks, check_windows
@@ -56,11 +57,13 @@ class Residual:
     flight_map: FlightMap
 
 
-def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
-             use_cache: bool = True) -> Residual:
-    """The residual scenario and continuation of a plan of ``scenario`` whose UAVs are
-    ``fleet`` (:func:`jaxga.replan.state.fleet_at`) when ``events`` happen; its distances
-    from the on-disk cache unless ``use_cache`` is False.
+def residual(scenario: Scenario, fleet: list[UavAt], events: Events, previous: FlightMap,
+             *, use_cache: bool = True) -> Residual:
+    """The residual scenario and continuation of a plan of ``scenario`` (its distances
+    ``previous``) whose UAVs are ``fleet`` (:func:`jaxga.replan.state.fleet_at`) when
+    ``events`` happen; the residual distances from the on-disk cache unless ``use_cache``
+    is False, else from ``previous`` where the new obstacles leave its paths
+    (:func:`jaxga.remap.updated_flight_map`).
 
     Raises:
         ScenarioError: an event names a route, point or type the plan does not have, or the
@@ -126,7 +129,9 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, *,
                     for u in fleet if u not in gone and not _out(u, events)]
     new_points = [p["id"] for p in points if p["id"] not in {q for _, r in continuation
                                                               for q in r}]
-    fm = flight_map(left, use_cache=use_cache)
+    fm = flight_map(left, use_cache=use_cache, compute=lambda: None if left.grid is None else
+                    updated_flight_map(previous, left.grid, left.node_positions,
+                                       left.node_labels))
     return Residual(left, tuple(fleet), _inserted(left, fm, continuation, new_points),
                     tuple(notes), fm)
 
