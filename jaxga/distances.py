@@ -211,23 +211,17 @@ def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | No
     blocked = occupancy(grid)
     cells = check_placement(grid, positions, labels, blocked=blocked)
     blocked |= altitude_blocked(grid, cells)
-    box = search_box(blocked, cells)
-    origin = np.array([axis.start for axis in box])
-    searched = blocked[box]
-    flat = np.ravel_multi_index((cells - origin).T, searched.shape)
-    graph = move_graph(searched, move_offsets(grid.connectivity))
-    cell_type = np.int16 if max(grid.shape) <= np.iinfo(np.int16).max else np.int32
+    cell_type = cell_dtype(grid)
     distances = np.zeros((m, m))
     path_offsets = np.zeros((m, m, 2), dtype=np.int64)
     pieces: list[np.ndarray] = []
     total = 0
-    for i, predecessors in _shortest_path_trees(graph, flat[:-1]):
-        steps, turns, lengths = _tree_paths(predecessors, flat[i], flat[i + 1:], searched.shape)
-        row = (steps[:, 0] + SQRT2 * steps[:, 1] + SQRT3 * steps[:, 2]) * grid.resolution
+    for i, row, turns, lengths in shortest_paths(grid, blocked, cells, range(m - 1),
+                                                 later_only=True):
         distances[i, i + 1:] = distances[i + 1:, i] = row
         starts = total + np.concatenate([[0], np.cumsum(lengths)[:-1]])
         path_offsets[i, i + 1:] = np.stack([starts, lengths], axis=-1)
-        pieces.append((turns + origin).astype(cell_type))
+        pieces.append(turns.astype(cell_type))
         total += len(turns)
     path_cells = np.concatenate(pieces or [np.zeros((0, 3), dtype=cell_type)])
     if grid.paths == "smooth":
@@ -243,6 +237,32 @@ def compute_flight_map(grid: Grid, positions: np.ndarray, labels: list[str] | No
         path_cells=path_cells,
         path_offsets=path_offsets,
     )
+
+
+def cell_dtype(grid: Grid):
+    """The integer type of a grid's path cells: int16 where every axis fits it."""
+    return np.int16 if max(grid.shape) <= np.iinfo(np.int16).max else np.int32
+
+
+def shortest_paths(grid: Grid, blocked: np.ndarray, cells: np.ndarray, sources,
+                   later_only: bool = False
+                   ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """Shortest paths on ``grid`` (its cells ``blocked``, altitude closures included) from
+    each node index of ``sources`` to every node of ``cells`` ((m, 3) int), or with
+    ``later_only`` to the nodes after it: yields ``(i, metres (T,), turning cells (P, 3)
+    of the paths, source to target, one after another, their counts (T,))``."""
+    box = search_box(blocked, cells)
+    origin = np.array([axis.start for axis in box])
+    searched = blocked[box]
+    flat = np.ravel_multi_index((cells - origin).T, searched.shape)
+    graph = move_graph(searched, move_offsets(grid.connectivity))
+    sources = np.asarray(list(sources), dtype=int)
+    for k, predecessors in _shortest_path_trees(graph, flat[sources]):
+        i = int(sources[k])
+        targets = flat[i + 1:] if later_only else flat
+        steps, turns, lengths = _tree_paths(predecessors, flat[i], targets, searched.shape)
+        metres = (steps[:, 0] + SQRT2 * steps[:, 1] + SQRT3 * steps[:, 2]) * grid.resolution
+        yield i, metres, turns + origin, lengths
 
 
 def _shortest_path_trees(graph: csr_matrix, sources: np.ndarray

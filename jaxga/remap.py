@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .distances import (SQRT2, SQRT3, FlightMap, _shortest_path_trees, _tree_paths,
-                        move_graph, move_offsets, search_box)
+from .distances import FlightMap, cell_dtype, shortest_paths
 from .grid import Grid, occupancy
 from .validate import check_placement
 
@@ -43,19 +42,11 @@ def updated_flight_map(previous: FlightMap, grid: Grid, positions: np.ndarray,
     again = sorted(set(np.flatnonzero(old_of < 0).tolist()) | _cover(broken))
 
     m = len(cells)
-    box = search_box(blocked, cells)
-    origin = np.array([axis.start for axis in box])
-    searched = blocked[box]
-    flat = np.ravel_multi_index((cells - origin).T, searched.shape)
-    graph = move_graph(searched, move_offsets(grid.connectivity))
     distances = np.zeros((m, m))
     paths: dict[tuple[int, int], np.ndarray] = {}
-    for s, predecessors in _shortest_path_trees(graph, flat[again]):
-        i = again[s]
-        steps, turns, lengths = _tree_paths(predecessors, flat[i], flat, searched.shape)
-        distances[i] = distances[:, i] = (steps[:, 0] + SQRT2 * steps[:, 1]
-                                          + SQRT3 * steps[:, 2]) * grid.resolution
-        for j, path in enumerate(np.split(turns + origin, np.cumsum(lengths)[:-1])):
+    for i, row, turns, lengths in shortest_paths(grid, blocked, cells, again):
+        distances[i] = distances[:, i] = row
+        for j, path in enumerate(np.split(turns, np.cumsum(lengths)[:-1])):
             # of two searched ends the first's tree, as a fresh computation keeps it
             paths.setdefault((min(i, j), max(i, j)), path if i < j else path[::-1])
     for i in range(m):
@@ -64,7 +55,7 @@ def updated_flight_map(previous: FlightMap, grid: Grid, positions: np.ndarray,
                 a, b = old_of[i], old_of[j]
                 distances[i, j] = distances[j, i] = previous.distances[a, b]
                 paths[i, j] = previous.path(a, b) / previous.resolution - 0.5
-    return _assembled(distances, cells, grid, paths, previous.path_cells.dtype)
+    return _assembled(distances, cells, grid, paths)
 
 
 def _cover(pairs: np.ndarray) -> set[int]:
@@ -78,9 +69,9 @@ def _cover(pairs: np.ndarray) -> set[int]:
     return chosen
 
 
-def _assembled(distances, cells, grid: Grid, paths, cell_type) -> FlightMap:
+def _assembled(distances, cells, grid: Grid, paths) -> FlightMap:
     """A :class:`FlightMap` of the paths ``(i, j) -> turning cells`` for every ``i < j``."""
-    m = len(cells)
+    m, cell_type = len(cells), cell_dtype(grid)
     path_offsets = np.zeros((m, m, 2), dtype=np.int64)
     pieces, total = [], 0
     for i in range(m):
