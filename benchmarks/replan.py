@@ -7,17 +7,29 @@ in one process (``jaxga.replan.replan``, 4 seeds, 5 s of search at most): the fi
 compiles the search for the rest of the day's shape; the second, with the zone or the new
 point moved by a metre, shows the time after compilation, distances included (without the
 on-disk cache in both calls: the morning map computed in full, the rest of the day's from
-it, :mod:`jaxga.remap`). Every plan is the
-evaluator's; the table gives the plan continued (the warm start) beside the new plan.
+it, :mod:`jaxga.remap`). Every plan is the evaluator's; the table gives the plan continued
+(the warm start) beside the new plan.
+
+The rest of the day's distances alone (``jaxga.remap.updated_flight_map``, from the former
+map, against ``jaxga.distances.compute_flight_map`` in full): factory20 and a generated
+100-point factory (seed 11), each with a no-fly zone in the middle, 80 % of the nodes kept
+(less those in the zone) and one new node between two points; the two matrices must agree.
 Run: ``python benchmarks/replan.py``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import jaxga  # first: it sets up the host devices before JAX starts
+import numpy as np
+from jaxga.distances import compute_flight_map
+from jaxga.generate import generate
+from jaxga.grid import Box, cell_of, occupancy
+from jaxga.remap import updated_flight_map
 from jaxga.replan import replan
+from jaxga.scenario_io import scenario_from_document
 
 from common import write_result
 
@@ -53,6 +65,30 @@ def timed(morning, event: dict) -> dict:
             "kept_former": done.kept_former, "notes": list(done.notes)}
 
 
+def distances(scenario) -> dict:
+    """The seconds of the rest of the day's distances from the former map and in full."""
+    ext = scenario.grid.extent
+    zone = Box((0.4 * ext[0], 0.55 * ext[1], 0.0), (0.52 * ext[0], 0.7 * ext[1], ext[2]),
+               "no_fly")
+    grid = dataclasses.replace(scenario.grid, obstacles=scenario.grid.obstacles + (zone,))
+    blocked = occupancy(grid)
+    nodes = scenario.node_positions
+    kept = [p for p in nodes[:int(0.8 * len(nodes))] if not blocked[cell_of(grid, p)]]
+    new = (nodes[1] + nodes[2]) / 2
+    positions = np.vstack(kept + ([new] if not blocked[cell_of(grid, new)] else []))
+    labels = ["depot"] + [f"node {k}" for k in range(1, len(positions))]
+    former = jaxga.flight_map(scenario)
+    started = time.perf_counter()
+    updated = updated_flight_map(former, grid, positions, labels)
+    from_former = time.perf_counter() - started
+    started = time.perf_counter()
+    full = compute_flight_map(grid, positions, labels)
+    in_full = time.perf_counter() - started
+    assert np.allclose(updated.distances, full.distances, rtol=1e-12, atol=0.0)
+    return {"scenario": scenario.name, "nodes": len(positions), "from_former_s": from_former,
+            "in_full_s": in_full}
+
+
 def main() -> None:
     morning = jaxga.evaluate(jaxga.load_scenario(SCENARIO), ROUTES)
     first, second = events(0.0), events(1.0)
@@ -62,8 +98,12 @@ def main() -> None:
                      "again": timed(morning, second[name])})
         print(name, {k: round(v, 2) for k, v in rows[-1]["again"].items()
                      if isinstance(v, float)})
+    large = scenario_from_document(generate(100, 11).document)
+    maps = [distances(jaxga.load_scenario(SCENARIO)), distances(large)]
+    print(maps)
     path = write_result("replan", {"scenario": SCENARIO, "at": AT,
-                                   "morning_cost": morning.cost, "events": rows})
+                                   "morning_cost": morning.cost, "events": rows,
+                                   "distances": maps})
     print(f"wrote {path}")
 
 

@@ -30,4 +30,10 @@ def section(doc: dict, machine: str) -> list[str]:
             f"{again['after_compilation_s']:.2f} | {again['search_s']:.2f} | "
             f"{_plan(again['former'])} | {_plan(again['plan'])}"
             + (" (kept)" if again["kept_former"] else "") + f" | {again['plan']['uavs']} |")
+    lines += ["", "The rest of the day's distances alone, a no-fly zone in the middle, 80 % of "
+              "the nodes kept and one new (the same matrix either way):", "",
+              "| map | nodes | from the former map (s) | in full (s) |",
+              "| --- | ---: | ---: | ---: |"]
+    lines += [f"| {m['scenario']} | {m['nodes']} | {m['from_former_s']:.2f} | "
+              f"{m['in_full_s']:.2f} |" for m in doc.get("distances", [])]
     return lines

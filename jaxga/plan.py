@@ -120,6 +120,12 @@ class Route:
     uav_type: str | None = None
     uav: str | None = None
 
+    @property
+    def vehicle(self) -> tuple[str | None, ...]:
+        """What flies it as :func:`jaxga.evaluate` names it: ``(centre, type)``, with the
+        label of a UAV in flight third."""
+        return (self.centre, self.uav_type) + (() if self.uav is None else (self.uav,))
+
 
 @dataclasses.dataclass(frozen=True)
 class Plan:

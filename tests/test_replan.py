@@ -128,8 +128,7 @@ def test_a_replan_keeps_what_is_done_avoids_new_zones_and_lands_every_uav(mornin
                 cell = cell_of(noon.scenario.grid, a + t * (b - a))
                 assert not blocked[cell], (route.uav, a, b)
     again = jaxga.evaluate(noon.scenario, [[p for p in r.points if p] for r in noon.plan.routes],
-                           vehicles=[(r.centre or "depot", r.uav_type or "default")
-                                     + ((r.uav,) if r.uav else ()) for r in noon.plan.routes])
+                           vehicles=[r.vehicle for r in noon.plan.routes])
     assert again.cost == pytest.approx(noon.plan.cost, rel=1e-12)
     assert noon.plan.cost <= noon.former.cost + 1e-9
 

@@ -158,8 +158,7 @@ def _plan_of(document, scenario: Scenario, fm) -> Plan:
     """The plan as the evaluator schedules it (a document's routes and their UAVs)."""
     if isinstance(document, Plan):
         routes = [[p for p in r.points if p] for r in document.routes]
-        vehicles = [(r.centre, r.uav_type) + (() if r.uav is None else (r.uav,))
-                    for r in document.routes]
+        vehicles = [r.vehicle for r in document.routes]
         policy = document.policy
     else:
         routes, vehicles = routes_from_plan(document, "plan"), vehicles_from_plan(document)
@@ -185,8 +184,8 @@ def _changes(plan: Plan, left: Residual) -> tuple[str, ...]:
     former = Counter(left.continuation)
     before = Counter(v for v, _ in left.continuation if len(v) == 2)  # routes on the ground
     flying = {v for v, _ in left.continuation if len(v) > 2}
-    routes = [((r.centre or left.scenario.centre_ids[0], r.uav_type or
-                left.scenario.type_names[0]) + (() if r.uav is None else (r.uav,)),
+    centre, uav_type = left.scenario.centre_ids[0], left.scenario.type_names[0]
+    routes = [((r.centre or centre, r.uav_type or uav_type) + r.vehicle[2:],
                tuple(p for p in r.points if p)) for r in plan.routes]
     out: list[str | None] = [None] * len(routes)
     for k, (vehicle, points) in enumerate(routes):  # first the routes kept as they were

@@ -73,9 +73,7 @@ def fleet_at(plan: Plan, scenario, flight_map, at: float, params) -> list[UavAt]
     from ..fleets import route_vehicles  # (it builds on the evaluator)
 
     index_of = {int(pid): k + 1 for k, pid in enumerate(scenario.ids)}
-    vehicles = [(r.centre, r.uav_type) + (() if r.uav is None else (r.uav,))
-                for r in plan.routes]
-    flown = route_vehicles(scenario, params, vehicles, len(plan.routes))
+    flown = route_vehicles(scenario, params, [r.vehicle for r in plan.routes], len(plan.routes))
     labels = route_labels([v.label for v in flown])
     idle = {u.label for u in scenario.in_flight if u.out_of_service}
     out = []
