@@ -136,6 +136,8 @@ class Scenario:
             time).
         in_flight: the UAVs already airborne (:class:`InFlight`; ``[[fleet.in_flight]]``).
             Matrix rows: their positions follow the other centres.
+        retired: ids of the points the day's earlier plans inspected or dropped
+            (``[timing] retired``; a re-plan writes them): no new point may take one.
         source: where the scenario came from (a path or ``"<memory>"``), for messages.
         reader: how to read ``source`` again when it is not a scenario document (for
             example ``{"format": "solomon", ...}``, :func:`jaxga.read_solomon`'s options);
@@ -160,6 +162,7 @@ class Scenario:
     point_types: tuple[tuple[str, ...] | None, ...] | None = None
     start: float = 0.0
     in_flight: tuple[InFlight, ...] = ()
+    retired: tuple[int, ...] = ()
     source: str = "<memory>"
     reader: dict[str, Any] | None = None
 
@@ -303,7 +306,8 @@ class Scenario:
                                    "battery_used": u.battery_used,
                                    **({"out_of_service": True} if u.out_of_service else {})}
                                   for u in self.in_flight]
-        timing = {"policy": self.policy, **({"start": self.start} if self.start else {})}
+        timing = {"policy": self.policy, **({"start": self.start} if self.start else {}),
+                  **({"retired": list(self.retired)} if self.retired else {})}
         return {
             **document,
             "fleet": fleet,

@@ -113,9 +113,10 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
         raise ScenarioError(f"{source}: fleet: with several [[depots]], give [[fleet.types]], "
                             "whose count says how many UAVs stand at each centre")
     costs = check.costs(top["costs"])
-    t = check.table(top.get("timing", {}), "timing", optional=("policy", "start"))
+    t = check.table(top.get("timing", {}), "timing", optional=("policy", "start", "retired"))
     policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
     start = check.number(t.get("start", 0.0), "timing.start", minimum=0.0)
+    retired = check.point_ids(t.get("retired", []), "timing.retired")
     stationed = ({(c, u.name): u.count.get(c, 0) for u in uav_types for c in centre_ids}
                  if uav_types else {("depot", "default"): fleet.size})
     in_flight = check.in_flight(flying, stationed, start,
@@ -123,6 +124,9 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
 
     ids, positions, windows, tolerances, service, load, allowed = _read_points(
         check, top["points"], depot, tuple(u.name for u in uav_types))
+    for k, pid in enumerate(retired):
+        if pid in ids:
+            raise check.fail(f"timing.retired[{k}]", "a point of the scenario has this id", pid)
     distances = (check.matrix(top["distances"], "distances", len(ids) + 1) if metric == "matrix"
                  else None)
     def located(values):  # positions exist exactly when the depot has one
@@ -136,7 +140,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
         load=None if all(q is None for q in load) else np.array([q or 0.0 for q in load]),
         centres=centres, uav_types=uav_types,
         point_types=None if all(k is None for k in allowed) else tuple(allowed),
-        start=start, in_flight=in_flight, source=source,
+        start=start, in_flight=in_flight, retired=retired, source=source,
     )
     if grid is not None:
         check_placement(grid, scenario.node_positions, scenario.node_labels, source=source)

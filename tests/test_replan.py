@@ -13,6 +13,7 @@ from jaxga.errors import ScenarioError
 from jaxga.grid import cell_of, occupancy
 from jaxga.replan import replan
 from jaxga.replan.events import events_from_document
+from jaxga.scenario_io import scenario_from_document
 
 SCENARIO = "factory20"
 # A plan of factory20 (302.26 yuan): at 600 s UAV 1 inspects point 20 (until 611 s), UAV 2
@@ -100,6 +101,23 @@ def test_a_replan_of_a_replan_keeps_the_uavs_states(noon):
     assert (state.ready, state.battery_used) == (waiting.ready, waiting.battery_used)
     with pytest.raises(ScenarioError, match="at: the plan begins at 600 s"):
         replan(noon.plan, {"at": 500.0}, scenario=noon.scenario)
+
+
+def test_point_ids_stay_unique_over_a_chain_of_replans(noon):
+    """The rest of the day retires the ids of the points inspected or removed by then (and
+    keeps them through its document), so a later re-plan's new point may not take one."""
+    retired = set(noon.scenario.retired)
+    assert 13 in retired and 2 in retired  # removed; inspected by UAV 1 before 600 s
+    assert not retired & set(noon.scenario.ids.tolist())
+    again = scenario_from_document(noon.scenario.to_document())
+    assert again.retired == noon.scenario.retired
+    point = {"id": 13, "position": [60.0, 20.0, 1.0], "window": [900.0, 960.0], "service": 5.0}
+    with pytest.raises(ScenarioError, match=r"points\[0\].id: id 13 is taken by a point an earlier"):
+        replan(noon.plan, {"at": 700.0, "points": [point]}, scenario=noon.scenario)
+    document = noon.scenario.to_document()
+    document["timing"]["retired"] = [int(noon.scenario.ids[0])]
+    with pytest.raises(ScenarioError, match=r"timing.retired\[0\]: a point of the scenario"):
+        scenario_from_document(document)
 
 
 def test_before_take_off_the_whole_plan_stands(morning):

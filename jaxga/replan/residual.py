@@ -100,6 +100,8 @@ def residual(scenario: Scenario, fleet: list[UavAt], events: Events, previous: F
                             "or removed by then (the UAVs in the air fly home as planned)")
     document["points"] = points
     kept = {p["id"] for p in points}
+    every = set(scenario.ids.tolist()) | {p["id"] for p in events.points}
+    document["timing"]["retired"] = sorted(set(scenario.retired) | (every - kept))
 
     document["timing"]["start"] = events.at
     _set_speeds(document, events)
@@ -157,6 +159,9 @@ def _check_names(scenario: Scenario, fleet: list[UavAt], events: Events, source:
     for k, pid in enumerate(new):
         if pid in ids or pid in new[:k]:
             raise ScenarioError(f"{source}: points[{k}].id: id {pid} is taken")
+        if pid in scenario.retired:
+            raise ScenarioError(f"{source}: points[{k}].id: id {pid} is taken by a point an "
+                                "earlier plan of the day inspected or dropped")
     done = {p for u in fleet for p in u.done}
     for field, named in (("remove", events.remove), ("changes", tuple(events.changes))):
         for k, pid in enumerate(named):
