@@ -54,10 +54,12 @@ def section(doc: dict, machine: str) -> list[str]:
         f"`benchmarks/time_to_target.py`, {doc['date']}: {machine}. Targets: the best known "
         "plans of `benchmarks/reference/` (most proven optimal), within a relative "
         f"{doc['rtol']:g}. jaxga: one batched call of the settings x "
-        f"{doc['seeds']} seeds per planner, stopped once every run holds its setting's target "
-        "or at the cap; a setting's time is the call's GA run time (after compilation) at the "
-        "end of the generation its last seed got there (generations, the initial one included, "
-        "timed evenly), so the settings of a call "
+        f"{doc['seeds']} seeds per planner, each run searching until it holds its setting's "
+        "target (`stop.TargetCost`), the call until every run does or the cap; a setting's "
+        "time is the call's GA run time (after compilation) at the end of the generation its "
+        "last seed got there (each generation timed by the progress callback, generation 0 by "
+        "a call of its own; rows measured before 2026-12-20 ran every run to the end and timed "
+        "the generations evenly), so the settings of a call "
         "share one call's time. OR-Tools (fuzzy-window model of `solvers.py`): one solve per "
         "setting, its solutions scored by jaxga's oracle; time of the first at the target.",
     ]

@@ -8,11 +8,11 @@ optimal). Per policy and planner:
 - ``memetic``, ``hybrid + descent`` (the paper's GA, then the fleet descent) and ``hybrid``
   (the paper's GA alone): one batched ``jaxga.solve`` call of the 16 settings x 10 seeds,
   stopped once every run holds its setting's best known cost (``stop.TargetCost`` per
-  setting, rtol 1e-5) or at the call's time cap. The time to target of a setting is the
-  call's wall time (GA run time, after compilation) at the end of the generation when the
-  last of its seeds reached the target, generations (the initial one included) timed evenly
-  over the call; the 16 settings share that call, so the times are of the whole study, not
-  of one setting alone.
+  setting, rtol 1e-5; each run stops searching once it holds its own) or at the call's time
+  cap. The time to target of a setting is the call's wall time (GA run time, after
+  compilation) at the end of the generation when the last of its seeds reached the target,
+  each generation timed by the progress callback (generation 0 by a call of its own); the 16
+  settings share that call, so the times are of the whole study, not of one setting alone.
 - ``OR-Tools`` (the fuzzy-window model of ``solvers.py``): one solve per setting, every
   solution it finds scored by jaxga's oracle; its time to target is the first solution within
   1e-5 of the best known cost.
@@ -65,32 +65,53 @@ def setting_key(setting: dict[str, float], base) -> str:
     return f"{name}={value:g}" if name != "speed" else f"{name}={value:.1f}"
 
 
-def reached_at(best_history: np.ndarray, target: np.ndarray, run_s: float) -> list[float | None]:
+def generation_seconds(marks: list[tuple[int, float]], run_s: float, first_s: float,
+                       length: int) -> np.ndarray:
+    """(length,) the call's GA seconds at the end of each generation of its history.
+
+    Args:
+        marks: (history index, wall seconds since the call began) after each chunk, from
+            the progress callback; the wall time between two marks is GA time plus a few
+            milliseconds of host work.
+        run_s: the call's GA seconds. first_s: those of generation 0 alone.
+        length: entries of the history (generation 0 first).
+    """
+    index = np.array([0] + [g for g, _ in marks])
+    last = marks[-1][1]
+    seconds = np.array([first_s] + [run_s - (last - e) for _, e in marks])
+    return np.interp(np.arange(length), index, seconds)
+
+
+def reached_at(best_history: np.ndarray, target: np.ndarray, seconds: np.ndarray
+               ) -> list[float | None]:
     """Per setting, the seconds until every seed's best was within RTOL of its target.
 
     Args:
         best_history: (settings, seeds, G + 1) best penalised cost per generation.
-        target: (settings,) yuan. run_s: the call's GA seconds, shared out per generation.
+        target: (settings,) yuan. seconds: (G + 1,) GA seconds at the end of each generation.
     """
-    # Generation 0 (the initial population, educated under memetic) counts as one generation.
-    per_generation = run_s / best_history.shape[-1]
     hit = best_history <= (target * (1 + RTOL))[:, None, None]
-    times = []
-    for runs in hit:
-        if not runs.any(axis=-1).all():
-            times.append(None)
-        else:
-            times.append(float(np.argmax(runs, axis=-1).max() + 1) * per_generation)
-    return times
+    return [float(seconds[np.argmax(runs, axis=-1).max()]) if runs.any(axis=-1).all()
+            else None for runs in hit]
 
 
 def study(planner: str, policy: str, settings, targets, cap: float) -> dict:
-    """One batched call of every setting and seed for one planner and policy."""
-    r = jaxga.solve(SCENARIO, overrides=settings, seeds=SEEDS, policy=policy,
-                    stop=stop.TargetCost(targets[:, None]) | stop.MaxRuntime(cap),
-                    **PLANNERS[planner])
+    """One batched call of every setting and seed for one planner and policy. A run stops
+    searching once it holds its target (``stop.TargetCost``), so the generations after most
+    runs got there are short; generation 0 is timed by a call of its own."""
+    marks: list[tuple[int, float]] = []
+    options = dict(overrides=settings, seeds=SEEDS, policy=policy, **PLANNERS[planner])
+
+    def mark(update):
+        stage_start = (update.stage - 1) * (update.generations + 1)
+        marks.append((stage_start + update.generation, update.elapsed_s))
+
+    r = jaxga.solve(SCENARIO, stop=stop.TargetCost(targets[:, None]) | stop.MaxRuntime(cap),
+                    progress=mark, **options)
+    first = jaxga.solve(SCENARIO, **{**options, "generations": 0})
     cost = r.cost
-    times = reached_at(r.best_history, targets, r.run_s)
+    times = reached_at(r.best_history, targets,
+                       generation_seconds(marks, r.run_s, first.run_s, r.best_history.shape[-1]))
     print(f"{policy:8} {planner:17} run {r.run_s:6.1f} s, compile {r.compile_s:5.1f} s, "
           f"settings at target {sum(t is not None for t in times)}/{len(times)}")
     return {"run_s": r.run_s, "compile_s": r.compile_s, "generations_done": r.generations_done,

@@ -59,31 +59,47 @@ def _start_batch(keys, distances, params, ga_params, initial, config: Config):
     return jax.vmap(one)(keys, params)
 
 
-def _advance_batch(state, done, distances, params, floors, ga_params, config: Config,
-                   length: int, across=None):
+def _advance_batch(state, done, distances, params, floors, targets, ga_params,
+                   config: Config, length: int, across=None):
     """``length`` generations of every run from ``done`` (``floors``: each run's fleet lower
-    bound); with ``config.run_tile``, each device's runs ``run_tile`` at a time (``across``:
-    the sharding of the run axis, if the runs are laid over several devices)."""
+    bound; ``targets``: each run's cost at which it stops, -inf for none); with
+    ``config.run_tile``, each device's runs ``run_tile`` at a time (``across``: the sharding
+    of the run axis, if the runs are laid over several devices)."""
     runs = engine(config)
 
-    def local(state, params, floors, done, distances, ga_params):
-        def one(s, p, floor):
-            inst = make_instance(distances, p)._replace(fleet_floor=floor)
+    def local(state, params, floors, targets, done, distances, ga_params):
+        def one(s, p, floor, target):
+            inst = make_instance(distances, p)._replace(fleet_floor=floor, target=target)
             return runs.advance(s, done, inst, ga_params, config, length)
 
+        rows = (state, params, floors, targets)
         if config.run_tile is None:
-            return jax.vmap(one)(state, params, floors)
-        return jax.lax.map(lambda x: one(*x), (state, params, floors),
-                           batch_size=config.run_tile)
+            return jax.vmap(one)(*rows)
+        # One run at a time unbatched, so that a run's own conditions (its target) stay
+        # branches.
+        return jax.lax.map(lambda x: one(*x), rows,
+                           batch_size=None if config.run_tile == 1 else config.run_tile)
 
     if config.run_tile is None or across is None:
-        return local(state, params, floors, done, distances, ga_params)
+        return local(state, params, floors, targets, done, distances, ga_params)
     # Each device advances its own runs; nothing passes between devices, so there is no
     # collective whose replication the check would guard.
     spec, whole = across.spec, jax.sharding.PartitionSpec()
     return jax.shard_map(local, mesh=across.mesh,
-                         in_specs=(spec, spec, spec, whole, whole, whole), out_specs=spec,
-                         check_vma=False)(state, params, floors, done, distances, ga_params)
+                         in_specs=(spec, spec, spec, spec, whole, whole, whole), out_specs=spec,
+                         check_vma=False)(state, params, floors, targets, done, distances,
+                                          ga_params)
+
+
+def run_thresholds(targets: np.ndarray | None, count: int) -> np.ndarray:
+    """(count,) float32 each run's target as the engine compares it: the largest float32 at
+    most the host's float64 target (-inf: none), so that a run the engine stops is one the
+    host's criterion counts as at its target, and the other way round."""
+    if targets is None:
+        return np.full(count, -np.inf, np.float32)
+    wide = np.asarray(targets, np.float64)
+    narrow = wide.astype(np.float32)
+    return np.where(narrow > wide, np.nextafter(narrow, np.float32(-np.inf)), narrow)
 
 
 def fleet_floors(distances: np.ndarray, per_run: list[Params]) -> np.ndarray:
@@ -101,17 +117,6 @@ def fleet_floors(distances: np.ndarray, per_run: list[Params]) -> np.ndarray:
     return np.asarray(floors, np.int32)
 
 
-def _state_arrays(state, runs: int) -> dict[str, np.ndarray]:
-    """The host arrays of an engine state's fields for a checkpoint (the real runs only; the
-    PRNG key as its key data)."""
-    arrays = {}
-    for name, value in state.items():
-        if name == "key":
-            value = jax.random.key_data(value)
-        arrays[ENGINE_PREFIX + name] = fetch(value)[:runs]
-    return arrays
-
-
 def _program(function, static: dict, args, out_shardings=None):
     """``function`` compiled for these static arguments and argument shapes (and, if given,
     the sharding of every output), on first use (where the persistent cache is on, from or
@@ -126,6 +131,14 @@ def _program(function, static: dict, args, out_shardings=None):
         compiled = program_store.compiled(jitted, args, static, (signature, shardings))
         _compiled_programs[signature] = compiled, program_bytes(compiled, jax.local_device_count())
     return _compiled_programs[signature]
+
+
+def interleaved(padded: int, devices: int) -> np.ndarray:
+    """(padded,) the run at each place of the run axis when the places are laid over
+    ``devices`` devices in equal blocks: run r on device r mod devices, so that the seeds of
+    a setting, and the settings of a sweep, share every device (the runs of one setting
+    often cost alike, and a run at its target costs nothing more)."""
+    return np.arange(padded).reshape(-1, devices).T.ravel()
 
 
 def layout(count: int):
@@ -168,6 +181,7 @@ class Batch:
     across: Any
     replicated: Any
     chunk: int
+    order: np.ndarray  # (padded,) the run at each place of the run axis (interleaved)
     compile_s: float = 0.0
     memory_bytes: int = 0
 
@@ -181,8 +195,9 @@ class Batch:
         initial = jnp.asarray(initial, jnp.int32)
         if across is not None:
             distances, ga, initial = put((distances, ga, initial), replicated)
+        order = interleaved(padded, 1 if across is None else len(jax.devices()))
         return cls(fm, distances, ga, initial, config, batch_shape, runs, padded, across, replicated,
-                   min(chunk, max(config.generations, 1)))
+                   min(chunk, max(config.generations, 1)), order)
 
     def _program(self, function, static: dict, args, out_shardings=None):
         """The compiled program, refused when the machine lacks the memory it needs."""
@@ -196,13 +211,25 @@ class Batch:
         self.memory_bytes = max(self.memory_bytes, needed)
         return program
 
-    def _pad(self, rows) -> jax.Array:
-        """Rows of the real runs padded to the device multiple with copies of the last."""
-        rows = np.asarray(rows)
-        extra = self.padded - self.runs
-        return jnp.asarray(np.concatenate([rows, np.repeat(rows[-1:], extra, axis=0)]))
+    def _placed(self, rows):
+        """Rows of the real runs (R, ...) padded to the device multiple with copies of the
+        last, at their places on the run axis (:func:`interleaved`)."""
+        padded = jnp.concatenate([rows, jnp.repeat(rows[-1:], self.padded - self.runs, axis=0)])
+        return padded[jnp.asarray(self.order)]
 
-    def _start(self, keys, batched, floors, warm: bool):
+    def _runs(self, x: jax.Array) -> np.ndarray:
+        """The host rows of the real runs, in run order, of an array laid over the run axis."""
+        placed = fetch(x)
+        return placed[np.argsort(self.order)][: self.runs]
+
+    def _state_arrays(self, state) -> dict[str, np.ndarray]:
+        """The host arrays of an engine state's fields for a checkpoint (the real runs only,
+        in run order; the PRNG key as its key data)."""
+        return {ENGINE_PREFIX + name: self._runs(jax.random.key_data(value) if name == "key"
+                                                 else value)
+                for name, value in state.items()}
+
+    def _start(self, keys, batched, floors, targets, warm: bool):
         """Generation 0 of every run: (state, best, mean, tour, starts, cost, seconds). An
         engine whose generation 0 is educated by its advance program (``births``) gets it
         there, so that the education compiles once."""
@@ -216,19 +243,19 @@ class Batch:
         seconds = agreed_seconds(time.perf_counter() - clock)
         done = -engine(self.config).births(self.config)
         while done < 0:
-            state, out, elapsed = self._advance(state, done, batched, floors)
+            state, out, elapsed = self._advance(state, done, batched, floors, targets)
             best0, mean0, tour, starts, cost = out.best[:, -1], out.mean[:, -1], *out[2:]
             seconds += elapsed
             done += self.chunk
-        rows = [fetch(x)[: self.runs] for x in (best0, mean0, tour, starts, cost)]
+        rows = [self._runs(x) for x in (best0, mean0, tour, starts, cost)]
         return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
 
-    def _advance(self, state, done: int, batched, floors):
+    def _advance(self, state, done: int, batched, floors, targets):
         """One chunk of generations from ``done``: (state, Chunk, seconds)."""
         counter = jnp.asarray(done, jnp.int32)
         if self.replicated is not None:
             counter = put(counter, self.replicated)
-        args = (state, counter, self.distances, batched, floors, self.ga)
+        args = (state, counter, self.distances, batched, floors, targets, self.ga)
         program = self._program(_advance_batch, {"config": self.config, "length": self.chunk,
                                                  "across": self.across}, args)
         clock = time.perf_counter()
@@ -237,7 +264,7 @@ class Batch:
 
     def _resumed(self, saved: dict):
         """The state of a checkpointed stage in progress, laid out as at its start."""
-        fields = {name.removeprefix(ENGINE_PREFIX): self._pad(value)
+        fields = {name.removeprefix(ENGINE_PREFIX): self._placed(jnp.asarray(value))
                   for name, value in saved.items() if name.startswith(ENGINE_PREFIX)}
         fields["key"] = jax.random.wrap_key_data(fields["key"])
         state_type = ga_engine.GAState if self.config.search is None else memetic_engine.MemeticState
@@ -259,21 +286,24 @@ class Batch:
                 chunk (see :class:`jaxga.checkpoint.Checkpoint`'s ``current``).
         """
         runs, generations = self.runs, self.config.generations
-        extra = self.padded - runs
-        batched = jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs), jnp.float32),
-                               *per_run, *[per_run[-1]] * extra)
-        keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], extra, axis=0)])
+        batched = jax.tree.map(lambda *xs: self._placed(jnp.asarray(np.stack(xs), jnp.float32)),
+                               *per_run)
+        keys = self._placed(keys)
         search = self.config.search
-        floors = jnp.asarray(fleet_floors(self.flight_map.distances, per_run + [per_run[-1]] * extra)
-                             if search is not None and search.eject
-                             and per_run[0].vehicles is None  # the bound models one type
-                             else np.zeros(self.padded, np.int32))  # 0: never binds
+        floors = self._placed(jnp.asarray(
+            fleet_floors(self.flight_map.distances, per_run)
+            if search is not None and search.eject
+            and per_run[0].vehicles is None  # the bound models one type
+            else np.zeros(runs, np.int32)))  # 0: never binds
+        shape = self.batch_shape or (runs,)
+        targets = self._placed(jnp.asarray(
+            run_thresholds(None if stop is None else stop.run_targets(shape), runs)))
         if self.across is not None:
-            keys, batched, floors = put((keys, batched, floors), self.across)
+            keys, batched, floors, targets = put((keys, batched, floors, targets), self.across)
         weight = np.array([violation_weight(np, self.flight_map.distances, p) for p in per_run])
         if resume is None:
             state, best, mean, tour, starts, cost, run_s = self._start(keys, batched, floors,
-                                                                       warm)
+                                                                       targets, warm)
             done, stopped = 0, False
         else:
             state = self._resumed(resume)
@@ -281,17 +311,17 @@ class Batch:
             tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
             done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
         while done < generations and not stopped:
-            state, out, elapsed = self._advance(state, done, batched, floors)
+            state, out, elapsed = self._advance(state, done, batched, floors, targets)
             run_s += elapsed
             steps = min(self.chunk, generations - done)
             done += steps
-            best = np.concatenate([best, fetch(out.best)[:runs, :steps]], axis=1)
-            mean = np.concatenate([mean, fetch(out.mean)[:runs, :steps]], axis=1)
-            tour, starts, cost = (fetch(x)[:runs] for x in (out.tour, out.starts, out.cost))
+            best = np.concatenate([best, self._runs(out.best)[:, :steps]], axis=1)
+            mean = np.concatenate([mean, self._runs(out.mean)[:, :steps]], axis=1)
+            tour, starts, cost = (self._runs(x) for x in (out.tour, out.starts, out.cost))
             stopped = stop is not None and stop.ends_stage(
                 Status(run_s_before + run_s, done, best, weight, self.batch_shape))
             if snapshot is not None:
-                snapshot({**_state_arrays(state, runs), "best": best, "mean": mean, "tour": tour, "starts": starts,
+                snapshot({**self._state_arrays(state), "best": best, "mean": mean, "tour": tour, "starts": starts,
                           "cost": cost, "done": done, "run_s": run_s, "stopped": stopped})
             if progress is not None:
                 progress(done, generations, best[:, -1])

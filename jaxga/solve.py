@@ -97,7 +97,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
             (``stop.NoImprovement``; default: none, ``memetic``: 10, checked after each
             chunk; give ``generations`` or more to run them all).
         stop: further stopping criteria (:mod:`jaxga.stop`, e.g. ``TargetCost(302.2325) |
-            MaxRuntime(60)``), checked after every chunk.
+            MaxRuntime(60)``), checked after every chunk; a run that holds its target cost
+            stops searching at that generation, the others going on.
         descend: fleet descent (:mod:`jaxga.descent`) for the paper's variants: after the
             GA, runs whose best plan is feasible with K UAVs try again with the fleet capped
             at K - 1, while it pays. Off: the paper's GA alone. ``memetic`` needs none (its

@@ -1,9 +1,12 @@
 """Stopping criteria of a :func:`jaxga.solve` call, composable with ``|``.
 
-A criterion is checked on the host between chunks of generations (``solve(chunk=...)``), so
-it never touches the compiled program; it holds for a batch when it holds for every run.
-``MaxRuntime`` and ``TargetCost``/``FirstFeasible`` end the whole call; ``NoImprovement``
-ends the GA stage it fires in (a fleet-descent stage may follow; see docs/algorithm.md).
+A criterion is checked on the host between chunks of generations (``solve(chunk=...)``); it
+holds for a batch when it holds for every run. ``MaxRuntime`` and
+``TargetCost``/``FirstFeasible`` end the whole call; ``NoImprovement`` ends the GA stage it
+fires in (a fleet-descent stage may follow; see docs/algorithm.md). A ``TargetCost`` also
+stops each run on its own, inside the compiled program, at the generation its best first
+costs at most its target (:meth:`Criterion.run_targets`): the runs still short of theirs
+get the machine, and a run's result stays the same alone, in any batch and in any chunks.
 
 Examples:
     >>> from jaxga import stop
@@ -42,6 +45,11 @@ class Criterion:
         """Whether the whole call stops after this chunk (no later stage starts)."""
         return False
 
+    def run_targets(self, shape: tuple[int, ...]) -> np.ndarray | None:
+        """(R,) each run's penalised cost, yuan, at which that run stops searching, for the
+        runs of a batch of ``shape`` (settings..., seeds); None: none stops on its own."""
+        return None
+
     def __or__(self, other: Criterion) -> Criterion:
         return AnyOf(self, other)
 
@@ -61,6 +69,11 @@ class AnyOf(Criterion):
 
     def ends_call(self, status: Status) -> bool:
         return any(c.ends_call(status) for c in self.criteria)
+
+    def run_targets(self, shape: tuple[int, ...]) -> np.ndarray | None:
+        # Of a run's targets, the least demanding (the largest) is the first it meets.
+        targets = [t for c in self.criteria if (t := c.run_targets(shape)) is not None]
+        return np.maximum.reduce(targets) if targets else None
 
     def __repr__(self) -> str:
         return " | ".join(map(repr, self.criteria))
@@ -108,7 +121,8 @@ class TargetCost(Criterion):
     """Stops the call once every run's best costs at most ``cost`` yuan (within ``rtol``,
     the float32 engine's rounding): e.g. a known optimum. ``cost`` is a number, or an array
     that broadcasts to the batch shape ``settings_shape + (seeds,)`` (one target per
-    setting: shape ``settings_shape + (1,)``)."""
+    setting: shape ``settings_shape + (1,)``). Each run stops searching at the generation
+    its best first meets its target, the others going on (:meth:`run_targets`)."""
 
     def __init__(self, cost, rtol: float = 1e-5):
         try:
@@ -121,12 +135,15 @@ class TargetCost(Criterion):
 
     def ends_call(self, status: Status) -> bool:
         shape = status.batch_shape or status.best.shape[:1]
+        return bool((status.best[:, -1] <= self.run_targets(shape)).all())
+
+    def run_targets(self, shape: tuple[int, ...]) -> np.ndarray:
         try:
             target = np.broadcast_to(self.cost, shape).reshape(-1)
         except ValueError:
             raise JaxgaError(f"TargetCost.cost: shape {self.cost.shape} does not broadcast to "
                              f"the batch shape {shape}") from None
-        return bool((status.best[:, -1] <= target + self.rtol * np.abs(target)).all())
+        return target + self.rtol * np.abs(target)
 
     def __repr__(self) -> str:
         value = self.cost.item() if self.cost.ndim == 0 else self.cost.tolist()

@@ -67,3 +67,15 @@ def test_one_device_equals_several(variant):
     np.testing.assert_array_equal(best, np.array(alone["best"], dtype=np.float32))
     if (os.cpu_count() or 1) > 1 and "JAXGA_HOST_DEVICES" not in os.environ:
         assert jax.local_device_count() > 1, "this process should run over several devices"
+
+
+def test_runs_are_dealt_over_the_devices():
+    """Run r sits on device r mod D, so that the seeds of one setting share every device;
+    the places are a permutation of the padded runs."""
+    from jaxga.batch import interleaved
+
+    order = interleaved(6, 2)
+    np.testing.assert_array_equal(order, [0, 2, 4, 1, 3, 5])
+    np.testing.assert_array_equal(np.sort(interleaved(12, 4)), np.arange(12))
+    assert (interleaved(12, 4).reshape(4, 3) % 4 == np.arange(4)[:, None]).all()  # a row a device
+    np.testing.assert_array_equal(interleaved(5, 1), np.arange(5))

@@ -82,6 +82,22 @@ def test_one_run_at_a_time_equals_the_whole_batch_at_once(memetic, open20, monke
     np.testing.assert_array_equal(together.mean_history, memetic.mean_history)
 
 
+def test_a_memetic_run_at_its_target_stops_alone(memetic, open20):
+    """A memetic run whose target is met after generation 0 runs no generation more (its mean
+    history stays flat; without the target it moves), and the batch's other runs, short of
+    theirs, end exactly as without a target, every generation run."""
+    from jaxga import stop
+
+    targets = [[1e6, 1.0], [1.0, 1.0]]  # (setting, seed): the first run only
+    held = solve(open20, seeds=[5, 2], overrides=SETTINGS, stop=stop.TargetCost(targets), **RUN)
+    assert held.generations_done == RUN["generations"]
+    assert (held.mean_history[0, 0] == held.mean_history[0, 0, 0]).all()
+    assert not (memetic.mean_history[0, 0] == memetic.mean_history[0, 0, 0]).all()
+    np.testing.assert_array_equal(held.tours[1:], memetic.tours[1:])
+    np.testing.assert_array_equal(held.tours[0, 1], memetic.tours[0, 1])
+    np.testing.assert_array_equal(held.best_history[0, 1], memetic.best_history[0, 1])
+
+
 def test_an_infeasible_subpopulation_reports_feasible_plans_alone_as_in_a_batch(open20):
     """With an infeasible subpopulation the runs still report feasible plans that the oracle
     scores as their fitness, and a run alone gives exactly its result in a batch."""

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from jaxga import stop
+from jaxga.batch import run_thresholds
 from jaxga.errors import JaxgaError
 from jaxga.solve import repeat, solve
 
@@ -40,6 +41,38 @@ def test_criteria_fire_only_when_every_run_meets_them():
         stop.TargetCost([1.0, 2.0, 3.0]).ends_call(shaped)
     either = clock | target
     assert either.ends_call(_status([[299]], run_s=0.1)) and repr(either) == "MaxRuntime(2.0) | TargetCost(300.0)"
+
+
+def test_run_targets_are_each_runs_own_and_agree_with_the_engines_float32():
+    """TargetCost gives each run its threshold (an AnyOf the least demanding of its targets,
+    other criteria none); the engine's float32 threshold is the largest float32 at most the
+    host's, so that a float32 best meets one exactly when it meets the other."""
+    shape = (2, 3)
+    per_setting = stop.TargetCost([[300.0], [200.0]], rtol=0.0)
+    np.testing.assert_array_equal(per_setting.run_targets(shape), [300.0] * 3 + [200.0] * 3)
+    either = per_setting | stop.TargetCost(250.0, rtol=0.0) | stop.MaxRuntime(5)
+    np.testing.assert_array_equal(either.run_targets(shape), [300.0] * 3 + [250.0] * 3)
+    assert (stop.MaxRuntime(5) | stop.NoImprovement(3)).run_targets(shape) is None
+    assert (run_thresholds(None, 2) == -np.inf).all()
+    rng = np.random.default_rng(0)
+    wide = rng.uniform(100, 5000, 1000) * (1 + 1e-5)
+    narrow = run_thresholds(wide, wide.size)
+    assert narrow.dtype == np.float32 and (narrow.astype(np.float64) <= wide).all()
+    assert (np.nextafter(narrow, np.float32(np.inf)).astype(np.float64) > wide).all()
+
+
+def test_a_run_at_its_target_stops_and_the_others_go_on(open20):
+    """A run whose target is met at once leaves its population as it is (its best and mean
+    histories stay flat), while the batch's other run, short of its own, runs every
+    generation exactly as it would without a target; the call ends at its generations."""
+    free = solve(open20, seeds=[0, 1], **SMALL)
+    held = solve(open20, seeds=[0, 1], stop=stop.TargetCost([1e6, 1.0]), **SMALL)
+    assert held.generations_done == free.generations_done == 40
+    for history in (held.best_history[0], held.mean_history[0]):
+        assert (history == history[0]).all()
+    assert not (free.mean_history[0] == free.mean_history[0, 0]).all()
+    np.testing.assert_array_equal(held.tours[1], free.tours[1])
+    np.testing.assert_array_equal(held.mean_history[1], free.mean_history[1])
 
 
 @pytest.mark.parametrize("make, words", [

@@ -23,7 +23,7 @@ from ..params import Config, GAParams
 from .adaptive import adaptive_rate
 from .crossover import order_crossover
 from .decode import decode
-from .instance import Instance
+from .instance import Instance, reached
 from .mutation import swap_mutation
 from .nnc import nnc_tour
 from .selection import tournament
@@ -131,8 +131,9 @@ def births(config: Config) -> int:
 
 def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[GAState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all; the
-    chunk's report of each generation's best and mean.
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
+    the run holds its target (``inst.target``); the chunk's report of each generation's
+    best and mean.
 
     Args:
         done: () int32 generations already run; the same for every run of a batch, so that
@@ -140,9 +141,12 @@ def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, confi
         length: generations per chunk (static).
     """
     def generation(state, index):
-        state = jax.lax.cond(done + index < config.generations,
-                             lambda s: step(s, inst, ga, config), lambda s: s, state)
-        return state, (state.cost.min(), state.cost.mean())
+        stepped = jax.lax.cond(done + index < config.generations,
+                               lambda s: step(s, inst, ga, config), lambda s: s, state)
+        if inst.target is not None:  # a select: under vmap a run's own branch runs both
+            held = reached(state.cost, inst)
+            stepped = jax.tree.map(lambda a, b: jnp.where(held, a, b), state, stepped)
+        return stepped, (stepped.cost.min(), stepped.cost.mean())
 
     state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
     return state, Chunk(best, mean, *best_so_far(state, inst, config))

@@ -40,6 +40,10 @@ class Instance(NamedTuple):
     # () int32 fewest UAVs any feasible plan needs (jaxga.diagnose.fleet_lower_bound), where
     # the batch computed it; the memetic education skips ejections that cannot pay below it.
     fleet_floor: jax.Array | None = None
+    # () float32 penalised cost, yuan, at which the run stops searching: its generations
+    # leave it as it is once its best costs at most this (jaxga.stop.TargetCost); None or
+    # -inf: never.
+    target: jax.Array | None = None
     # () bool: under ``wait``, a start past its tolerance window counts from the window's end
     # for the points after it (time warp, jaxga.search.penalty); None: never.
     warp: jax.Array | None = None
@@ -109,6 +113,11 @@ def at_row(inst: Instance, row: jax.Array) -> Instance:
                          vehicles=None,
                          launch=Launch(v.origin[row], v.ready[row], v.used[row],
                                        v.airborne[row]))
+
+
+def reached(cost: jax.Array, inst: Instance) -> jax.Array | bool:
+    """Whether a run whose population costs ``cost`` (N,) holds its target (``inst.target``)."""
+    return False if inst.target is None else cost.min() <= inst.target
 
 
 def depot_of(inst: Instance) -> jax.Array | int:

@@ -35,7 +35,7 @@ import jax.numpy as jnp
 from ..ga.crossover import order_crossover
 from ..ga.decode import split_optimal
 from ..ga.engine import Chunk
-from ..ga.instance import Instance
+from ..ga.instance import Instance, reached
 from ..ga.loops import varying
 from ..ga.nnc import nnc_tour
 from ..ga.selection import tournament
@@ -321,9 +321,11 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
 
 def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[MemeticState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all; with
-    ``done`` < 0 (from ``-births(config)``), the education of generation 0 instead, block by
-    block, and nothing after it.
+    """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
+    the run holds its target (``inst.target``; run one at a time, unbatched, a real branch
+    that frees the machine for the other runs); with ``done`` < 0 (from
+    ``-births(config)``), the education of generation 0 instead, block by block, and nothing
+    after it.
 
     Args:
         done: () int32 generations already run (not batched, so that under ``vmap`` the stop
@@ -334,7 +336,8 @@ def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, 
 
     def generation(state, index):
         g = done + index
-        active = jnp.where(done < 0, g < 0, g < config.generations)
+        active = jnp.where(done < 0, g < 0,
+                           (g < config.generations) & ~reached(state.cost, inst))
         state = jax.lax.cond(active, lambda s: step(s, inst, ga, config,
                                                     jnp.where(g < 0, g + first, -1)),
                              lambda s: s, state)
