@@ -65,20 +65,26 @@ def setting_key(setting: dict[str, float], base) -> str:
     return f"{name}={value:g}" if name != "speed" else f"{name}={value:.1f}"
 
 
-def generation_seconds(marks: list[tuple[int, float]], run_s: float, first_s: float,
+def generation_seconds(marks: list[tuple[int, int, float]], run_s: float, first_s: float,
                        length: int) -> np.ndarray:
     """(length,) the call's GA seconds at the end of each generation of its history.
 
     Args:
-        marks: (history index, wall seconds since the call began) after each chunk, from
-            the progress callback; the wall time between two marks is GA time plus a few
-            milliseconds of host work.
+        marks: (stage, generations done in it, wall seconds since the call began) after
+            each chunk, from the progress callback; a stage's history holds its generation 0
+            and the generations it ran. The wall time between two marks is GA time plus the
+            host's work (milliseconds a chunk; between fleet-descent stages, the scoring of
+            every run's plan too), counted here as GA time of the later mark.
         run_s: the call's GA seconds. first_s: those of generation 0 alone.
         length: entries of the history (generation 0 first).
     """
-    index = np.array([0] + [g for g, _ in marks])
-    last = marks[-1][1]
-    seconds = np.array([first_s] + [run_s - (last - e) for _, e in marks])
+    ran = {}  # generations each stage ran: its last mark's
+    for stage, done, _ in marks:
+        ran[stage] = done
+    start = {s: sum(ran[t] + 1 for t in ran if t < s) for s in ran}
+    index = np.array([0] + [start[s] + g for s, g, _ in marks])
+    last = marks[-1][2]
+    seconds = np.array([first_s] + [run_s - (last - e) for _, _, e in marks])
     return np.interp(np.arange(length), index, seconds)
 
 
@@ -99,16 +105,15 @@ def study(planner: str, policy: str, settings, targets, cap: float) -> dict:
     """One batched call of every setting and seed for one planner and policy. A run stops
     searching once it holds its target (``stop.TargetCost``), so the generations after most
     runs got there are short; generation 0 is timed by a call of its own."""
-    marks: list[tuple[int, float]] = []
+    marks: list[tuple[int, int, float]] = []
     options = dict(overrides=settings, seeds=SEEDS, policy=policy, **PLANNERS[planner])
 
     def mark(update):
-        stage_start = (update.stage - 1) * (update.generations + 1)
-        marks.append((stage_start + update.generation, update.elapsed_s))
+        marks.append((update.stage, update.generation, update.elapsed_s))
 
     r = jaxga.solve(SCENARIO, stop=stop.TargetCost(targets[:, None]) | stop.MaxRuntime(cap),
                     progress=mark, **options)
-    first = jaxga.solve(SCENARIO, **{**options, "generations": 0})
+    first = jaxga.solve(SCENARIO, **{**options, "generations": 0, "descend": False})
     cost = r.cost
     times = reached_at(r.best_history, targets,
                        generation_seconds(marks, r.run_s, first.run_s, r.best_history.shape[-1]))

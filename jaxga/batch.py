@@ -98,7 +98,8 @@ def run_thresholds(targets: np.ndarray | None, count: int) -> np.ndarray:
     if targets is None:
         return np.full(count, -np.inf, np.float32)
     wide = np.asarray(targets, np.float64)
-    narrow = wide.astype(np.float32)
+    with np.errstate(over="ignore"):  # beyond float32: inf, then its largest finite value
+        narrow = wide.astype(np.float32)
     return np.where(narrow > wide, np.nextafter(narrow, np.float32(-np.inf)), narrow)
 
 

@@ -119,6 +119,6 @@ def load(path: str | Path, expected: str) -> Checkpoint | None:
                               "afresh") from None
     if checkpoint.fingerprint != expected:
         raise CheckpointError(
-            f"{path}: the checkpoint belongs to another run (scenario, parameters, seeds or GA "
-            "options differ); delete it or choose another folder")
+            f"{path}: the checkpoint belongs to another run (scenario, parameters, seeds, GA "
+            "options or target costs differ); delete it or choose another folder")
     return checkpoint

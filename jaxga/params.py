@@ -231,10 +231,11 @@ class Config:
             all of them at once). It changes no result, only speed: on CPU,
             :func:`jaxga.solve` sets it from :func:`jaxga.ga.decode.tile_size`.
         run_tile: memetic runs of a device advanced together, vmapped, in one pass of a
-            ``lax.map`` over its runs (None: all of them at once). It changes no result, only
-            speed: the local search is a ``while_loop`` that, vmapped, runs until the slowest
-            of its children and runs is done, so on CPU, where the lanes are few,
-            :func:`jaxga.solve` advances one run at a time.
+            ``lax.map`` over its runs (None: all of them at once; 1: one at a time,
+            unbatched). It changes no result, only speed: the local search is a
+            ``while_loop`` that, vmapped, runs until the slowest of its children and runs is
+            done, and a run at its target is skipped only when advanced alone, so on CPU,
+            where the lanes are few, :func:`jaxga.solve` advances one run at a time.
         search: the memetic engine's options (:mod:`jaxga.search`); None: the paper's GA
             (:mod:`jaxga.ga.engine`).
     """

@@ -25,7 +25,7 @@ from .scenario import Scenario
 from .scenario_io import load_scenario, shipped_scenarios
 from .solomon import read_solomon
 from .vrplib_io import read_vrplib
-from .stop import Criterion
+from .stop import Criterion, TargetCost
 
 MAX_SEED = 2**32 - 1
 DEFAULT_CHUNK = 10  # generations per compiled call of the paper's variants
@@ -192,16 +192,20 @@ def scenario_source(scenario: Scenario) -> str:
 
 
 def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settings,
-           initial: list[list[list[int]]], arguments: Mapping[str, Any]) -> dict[str, Any]:
+           initial: list[list[list[int]]], arguments: Mapping[str, Any],
+           stop: Criterion | None = None) -> dict[str, Any]:
     """The JSON-able record of a request: the library version, the scenario's source and
     fingerprint, every argument of :data:`RECORDED` (``arguments`` holds those that
     ``checked`` does not resolve: seeds, parameters, policy, population, generations and the
     memetic options come from it), the GA parameters and, when there is one, the warm start
-    (plans as routes of point ids)."""
+    (plans as routes of point ids) and each run's target of ``stop`` (yuan, in the batch's
+    shape: it decides where each run stops, :meth:`jaxga.stop.Criterion.run_targets`)."""
     recorded_params = (checked.settings[0] if isinstance(overrides, Mapping)
                        and not checked.settings_shape
                        else None if overrides is None else checked.settings)
     search = checked.config.search
+    shape = checked.settings_shape + (len(checked.seeds),)
+    targets = None if stop is None else stop.run_targets(shape)
     values = {**arguments, "seeds": checked.seeds.tolist(), "params": recorded_params,
               "policy": checked.config.policy, "population": checked.config.population,
               "generations": checked.config.generations,
@@ -213,6 +217,7 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
         **{name: values[name] for name in RECORDED},
         "ga_params": {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(ga).items()},
         **({"initial": initial} if initial else {}),
+        **({"targets": targets.reshape(shape).tolist()} if targets is not None else {}),
     }
 
 
@@ -257,6 +262,8 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
                                              for k, v in request["ga_params"].items()})
         if request.get("initial"):
             arguments["initial"] = request["initial"]
+        if request.get("targets") is not None:  # thresholds already, rtol included
+            arguments["stop"] = TargetCost(request["targets"], rtol=0.0)
     except (KeyError, TypeError) as exc:
         raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
     return arguments

@@ -116,7 +116,7 @@ def scenario_from_document(document: dict[str, Any], *, source: str = "<memory>"
     t = check.table(top.get("timing", {}), "timing", optional=("policy", "start", "retired"))
     policy = check.choice(t.get("policy", "wait"), "timing.policy", POLICIES)
     start = check.number(t.get("start", 0.0), "timing.start", minimum=0.0)
-    retired = check.point_ids(t.get("retired", []), "timing.retired")
+    retired = _read_retired(check, t.get("retired", []))
     stationed = ({(c, u.name): u.count.get(c, 0) for u in uav_types for c in centre_ids}
                  if uav_types else {("depot", "default"): fleet.size})
     in_flight = check.in_flight(flying, stationed, start,
@@ -217,6 +217,16 @@ def _read_fleet(check: DocumentChecks, value: Any, centres: tuple[str, ...]
     return Fleet(size=sum(t.size for t in types), speed=first.speed,
                  cruise_limit=first.cruise_limit, hover_limit=first.hover_limit,
                  capacity=first.capacity), types
+
+
+def _read_retired(check: DocumentChecks, value: Any) -> tuple[int, ...]:
+    """``[timing] retired``: distinct point ids (whole numbers in [1, MAX_ID])."""
+    ids = [int(check.number(x, f"timing.retired[{k}]", integer=True, minimum=1, maximum=MAX_ID))
+           for k, x in enumerate(check.array(value, "timing.retired"))]
+    for k, pid in enumerate(ids):
+        if pid in ids[:k]:
+            raise check.fail(f"timing.retired[{k}]", "duplicate id", pid)
+    return tuple(ids)
 
 
 def _read_points(check: DocumentChecks, value: Any, depot: list[float] | None,

@@ -160,7 +160,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
     request = requests.record(scenario, checked, ga, overrides, warm_plans, {
         "variant": variant, "split": split, "tournament": tournament,
         "generation_gap": generation_gap, "nnc_share": nnc_share, "descend": descend, "descent_attempts": descent_attempts,
-        "patience": patience, "time_limit": time_limit, "chunk": chunk})
+        "patience": patience, "time_limit": time_limit, "chunk": chunk}, stop)
     batch = Batch.build(fm, config, ga, warm_tours,
                         checked.settings_shape + (len(checked.seeds),), chunk)
     keys = jax.vmap(run_key)(jnp.asarray(np.tile(checked.seeds, len(checked.run_params))
@@ -253,4 +253,4 @@ def repeat(request: Mapping[str, Any], **options) -> Result:
     Raises:
         JaxgaError: the record is incomplete, or the scenario changed since the run.
     """
-    return solve(requests.read_recorded(request), **requests.arguments_of(request), **options)
+    return solve(requests.read_recorded(request), **{**requests.arguments_of(request), **options})

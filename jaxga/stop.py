@@ -5,8 +5,10 @@ holds for a batch when it holds for every run. ``MaxRuntime`` and
 ``TargetCost``/``FirstFeasible`` end the whole call; ``NoImprovement`` ends the GA stage it
 fires in (a fleet-descent stage may follow; see docs/algorithm.md). A ``TargetCost`` also
 stops each run on its own, inside the compiled program, at the generation its best first
-costs at most its target (:meth:`Criterion.run_targets`): the runs still short of theirs
-get the machine, and a run's result stays the same alone, in any batch and in any chunks.
+costs at most its target (:meth:`Criterion.run_targets`), so a run's result stays the same
+alone, in any batch and in any chunks; on CPU, where a device advances its memetic runs one
+at a time, a stopped run costs nothing more and the runs still short of theirs get the
+machine (the paper's GA, and vmapped runs, still compute a stopped run and discard it).
 
 Examples:
     >>> from jaxga import stop
@@ -65,10 +67,16 @@ class AnyOf(Criterion):
                               for x in (c.criteria if isinstance(c, AnyOf) else (c,)))
 
     def ends_stage(self, status: Status) -> bool:
-        return any(c.ends_stage(status) for c in self.criteria)
+        return any(c.ends_stage(status) for c in self.criteria) or self._all_stopped(status)
 
     def ends_call(self, status: Status) -> bool:
-        return any(c.ends_call(status) for c in self.criteria)
+        return any(c.ends_call(status) for c in self.criteria) or self._all_stopped(status)
+
+    def _all_stopped(self, status: Status) -> bool:
+        """Whether every run has stopped at one of its targets (each at the target of another
+        criterion, it may be, so that no one criterion holds for the batch)."""
+        targets = self.run_targets(status.batch_shape or status.best.shape[:1])
+        return targets is not None and bool((status.best[:, -1] <= targets).all())
 
     def run_targets(self, shape: tuple[int, ...]) -> np.ndarray | None:
         # Of a run's targets, the least demanding (the largest) is the first it meets.
@@ -129,9 +137,11 @@ class TargetCost(Criterion):
             self.cost = np.asarray(cost, dtype=float)
         except (TypeError, ValueError):
             self.cost = np.asarray(np.nan)
-        if not np.isfinite(self.cost).all():
-            raise JaxgaError(f"TargetCost.cost: must be finite numbers (got {cost!r})")
         self.rtol = float(rtol)
+        with np.errstate(over="ignore", invalid="ignore"):
+            threshold = self.cost + self.rtol * np.abs(self.cost)
+        if not (np.isfinite(self.cost).all() and np.isfinite(threshold).all()):
+            raise JaxgaError(f"TargetCost.cost: must be finite numbers (got {cost!r})")
 
     def ends_call(self, status: Status) -> bool:
         shape = status.batch_shape or status.best.shape[:1]

@@ -114,15 +114,6 @@ class DocumentChecks:
             raise self.fail(field, f"must be at most {maximum:g}", value)
         return number
 
-    def point_ids(self, value: Any, field: str) -> tuple[int, ...]:
-        """An array of distinct point ids (whole numbers in [1, MAX_ID])."""
-        ids = [int(self.number(x, f"{field}[{k}]", integer=True, minimum=1, maximum=MAX_ID))
-               for k, x in enumerate(self.array(value, field))]
-        for k, pid in enumerate(ids):
-            if pid in ids[:k]:
-                raise self.fail(f"{field}[{k}]", "duplicate id", pid)
-        return tuple(ids)
-
     def vector(self, value: Any, field: str, length: int | tuple[int, ...], **checks: Any
                ) -> list[float]:
         """An array of ``length`` numbers (or of any of the lengths of a tuple)."""

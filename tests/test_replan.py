@@ -118,6 +118,9 @@ def test_point_ids_stay_unique_over_a_chain_of_replans(noon):
     document["timing"]["retired"] = [int(noon.scenario.ids[0])]
     with pytest.raises(ScenarioError, match=r"timing.retired\[0\]: a point of the scenario"):
         scenario_from_document(document)
+    document["timing"]["retired"] = [99, 99]
+    with pytest.raises(ScenarioError, match=r"timing.retired\[1\]: duplicate id"):
+        scenario_from_document(document)
 
 
 def test_before_take_off_the_whole_plan_stands(morning):

@@ -53,6 +53,12 @@ def test_run_targets_are_each_runs_own_and_agree_with_the_engines_float32():
     either = per_setting | stop.TargetCost(250.0, rtol=0.0) | stop.MaxRuntime(5)
     np.testing.assert_array_equal(either.run_targets(shape), [300.0] * 3 + [250.0] * 3)
     assert (stop.MaxRuntime(5) | stop.NoImprovement(3)).run_targets(shape) is None
+    # Each run at the target of another criterion: no one criterion holds, the batch stops.
+    crossed = stop.TargetCost([[100.0], [200.0]], rtol=0.0) | stop.TargetCost([[200.0], [100.0]],
+                                                                            rtol=0.0)
+    at = _status([[300, 150], [300, 150]])._replace(batch_shape=(2, 1))
+    assert crossed.ends_call(at) and crossed.ends_stage(at)
+    assert not crossed.ends_call(at._replace(best=np.array([[300.0, 150], [300, 250]])))
     assert (run_thresholds(None, 2) == -np.inf).all()
     rng = np.random.default_rng(0)
     wide = rng.uniform(100, 5000, 1000) * (1 + 1e-5)
@@ -73,6 +79,11 @@ def test_a_run_at_its_target_stops_and_the_others_go_on(open20):
     assert not (free.mean_history[0] == free.mean_history[0, 0]).all()
     np.testing.assert_array_equal(held.tours[1], free.tours[1])
     np.testing.assert_array_equal(held.mean_history[1], free.mean_history[1])
+    # The targets are part of the request: repeat() stops each run where this call did.
+    assert held.request["targets"] == [1e6 + 1e-5 * 1e6, 1.0 + 1e-5]
+    assert "targets" not in free.request
+    again = repeat(held.request)
+    np.testing.assert_array_equal(again.mean_history, held.mean_history)
 
 
 @pytest.mark.parametrize("make, words", [

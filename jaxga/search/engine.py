@@ -322,8 +322,8 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
 def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[MemeticState, Chunk]:
     """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
-    the run holds its target (``inst.target``; run one at a time, unbatched, a real branch
-    that frees the machine for the other runs); with ``done`` < 0 (from
+    the run holds its target (``inst.target``; for a run advanced alone, unbatched, a real
+    branch that frees the machine for the other runs); with ``done`` < 0 (from
     ``-births(config)``), the education of generation 0 instead, block by block, and nothing
     after it.
 
@@ -336,11 +336,14 @@ def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, 
 
     def generation(state, index):
         g = done + index
-        active = jnp.where(done < 0, g < 0,
-                           (g < config.generations) & ~reached(state.cost, inst))
-        state = jax.lax.cond(active, lambda s: step(s, inst, ga, config,
-                                                    jnp.where(g < 0, g + first, -1)),
-                             lambda s: s, state)
+        active = jnp.where(done < 0, g < 0, g < config.generations)
+
+        def run(s):  # the target's branch inside: batched, under vmap it runs both sides
+            held = (g >= 0) & reached(s.cost, inst)
+            return jax.lax.cond(held, lambda s: s, lambda s: step(
+                s, inst, ga, config, jnp.where(g < 0, g + first, -1)), s)
+
+        state = jax.lax.cond(active, run, lambda s: s, state)
         return state, (state.cost.min(), state.cost.mean())
 
     state, (best, mean) = jax.lax.scan(generation, state, jnp.arange(length))
