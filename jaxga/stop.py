@@ -67,16 +67,11 @@ class AnyOf(Criterion):
                               for x in (c.criteria if isinstance(c, AnyOf) else (c,)))
 
     def ends_stage(self, status: Status) -> bool:
-        return any(c.ends_stage(status) for c in self.criteria) or self._all_stopped(status)
+        return any(c.ends_stage(status) for c in self.criteria) or _at_targets(self, status)
 
     def ends_call(self, status: Status) -> bool:
-        return any(c.ends_call(status) for c in self.criteria) or self._all_stopped(status)
-
-    def _all_stopped(self, status: Status) -> bool:
-        """Whether every run has stopped at one of its targets (each at the target of another
-        criterion, it may be, so that no one criterion holds for the batch)."""
-        targets = self.run_targets(status.batch_shape or status.best.shape[:1])
-        return targets is not None and bool((status.best[:, -1] <= targets).all())
+        # Every run may hold a target of another criterion, so that no one criterion holds.
+        return any(c.ends_call(status) for c in self.criteria) or _at_targets(self, status)
 
     def run_targets(self, shape: tuple[int, ...]) -> np.ndarray | None:
         # Of a run's targets, the least demanding (the largest) is the first it meets.
@@ -85,6 +80,12 @@ class AnyOf(Criterion):
 
     def __repr__(self) -> str:
         return " | ".join(map(repr, self.criteria))
+
+
+def _at_targets(criterion: Criterion, status: Status) -> bool:
+    """Whether every run's best is at most its target of ``criterion`` (False: it has none)."""
+    targets = criterion.run_targets(status.batch_shape or status.best.shape[:1])
+    return targets is not None and bool((status.best[:, -1] <= targets).all())
 
 
 def _positive(name: str, value, whole: bool = False):
@@ -144,8 +145,7 @@ class TargetCost(Criterion):
             raise JaxgaError(f"TargetCost.cost: must be finite numbers (got {cost!r})")
 
     def ends_call(self, status: Status) -> bool:
-        shape = status.batch_shape or status.best.shape[:1]
-        return bool((status.best[:, -1] <= self.run_targets(shape)).all())
+        return _at_targets(self, status)
 
     def run_targets(self, shape: tuple[int, ...]) -> np.ndarray:
         try:
