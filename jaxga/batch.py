@@ -33,6 +33,7 @@ from .stop import Criterion, Status
 
 _compiled_programs: dict[Any, Any] = {}
 _lowerings = 0
+NO_PATIENCE = np.iinfo(np.int32).max  # a run's patience where no criterion gives one: never
 
 
 def lowering_count() -> int:
@@ -59,36 +60,38 @@ def _start_batch(keys, distances, params, ga_params, initial, config: Config):
     return jax.vmap(one)(keys, params)
 
 
-def _advance_batch(state, done, distances, params, floors, targets, ga_params,
+def _advance_batch(state, done, patience, distances, params, floors, targets, ga_params,
                    config: Config, length: int, across=None):
-    """``length`` generations of every run from ``done`` (``floors``: each run's fleet lower
-    bound; ``targets``: each run's cost at which it stops, -inf for none); with
-    ``config.run_tile``, each device's runs ``run_tile`` at a time (``across``: the sharding
-    of the run axis, if the runs are laid over several devices)."""
+    """``length`` generations of every run from ``done`` (``patience``: () int32 generations
+    without a better best after which a run stops, :data:`NO_PATIENCE` for none; ``floors``:
+    each run's fleet lower bound; ``targets``: each run's cost at which it stops, -inf for
+    none); with ``config.run_tile``, each device's runs ``run_tile`` at a time (``across``:
+    the sharding of the run axis, if the runs are laid over several devices)."""
     runs = engine(config)
 
-    def local(state, params, floors, targets, done, distances, ga_params):
+    def local(state, params, floors, targets, done, patience, distances, ga_params):
         def one(s, p, floor, target):
-            inst = make_instance(distances, p)._replace(fleet_floor=floor, target=target)
+            inst = make_instance(distances, p)._replace(fleet_floor=floor, target=target,
+                                                        patience=patience)
             return runs.advance(s, done, inst, ga_params, config, length)
 
         rows = (state, params, floors, targets)
         if config.run_tile is None:
             return jax.vmap(one)(*rows)
-        # One run at a time unbatched, so that a run's own conditions (its target) stay
-        # branches.
+        # One run at a time unbatched, so that a run's own conditions (its target, its
+        # patience) stay branches.
         return jax.lax.map(lambda x: one(*x), rows,
                            batch_size=None if config.run_tile == 1 else config.run_tile)
 
     if config.run_tile is None or across is None:
-        return local(state, params, floors, targets, done, distances, ga_params)
+        return local(state, params, floors, targets, done, patience, distances, ga_params)
     # Each device advances its own runs; nothing passes between devices, so there is no
     # collective whose replication the check would guard.
     spec, whole = across.spec, jax.sharding.PartitionSpec()
     return jax.shard_map(local, mesh=across.mesh,
-                         in_specs=(spec, spec, spec, spec, whole, whole, whole), out_specs=spec,
-                         check_vma=False)(state, params, floors, targets, done, distances,
-                                          ga_params)
+                         in_specs=(spec, spec, spec, spec, whole, whole, whole, whole),
+                         out_specs=spec, check_vma=False)(state, params, floors, targets, done,
+                                                          patience, distances, ga_params)
 
 
 def run_thresholds(targets: np.ndarray | None, count: int) -> np.ndarray:
@@ -230,7 +233,7 @@ class Batch:
                                                  else value)
                 for name, value in state.items()}
 
-    def _start(self, keys, batched, floors, targets, warm: bool):
+    def _start(self, keys, batched, floors, targets, patience, warm: bool):
         """Generation 0 of every run: (state, best, mean, tour, starts, cost, seconds). An
         engine whose generation 0 is educated by its advance program (``births``) gets it
         there, so that the education compiles once."""
@@ -244,19 +247,19 @@ class Batch:
         seconds = agreed_seconds(time.perf_counter() - clock)
         done = -engine(self.config).births(self.config)
         while done < 0:
-            state, out, elapsed = self._advance(state, done, batched, floors, targets)
+            state, out, elapsed = self._advance(state, done, patience, batched, floors, targets)
             best0, mean0, tour, starts, cost = out.best[:, -1], out.mean[:, -1], *out[2:]
             seconds += elapsed
             done += self.chunk
         rows = [self._runs(x) for x in (best0, mean0, tour, starts, cost)]
         return state, rows[0][:, None], rows[1][:, None], *rows[2:], seconds
 
-    def _advance(self, state, done: int, batched, floors, targets):
+    def _advance(self, state, done: int, patience: int, batched, floors, targets):
         """One chunk of generations from ``done``: (state, Chunk, seconds)."""
-        counter = jnp.asarray(done, jnp.int32)
+        counter, patience = jnp.asarray(done, jnp.int32), jnp.asarray(patience, jnp.int32)
         if self.replicated is not None:
-            counter = put(counter, self.replicated)
-        args = (state, counter, self.distances, batched, floors, targets, self.ga)
+            counter, patience = put((counter, patience), self.replicated)
+        args = (state, counter, patience, self.distances, batched, floors, targets, self.ga)
         program = self._program(_advance_batch, {"config": self.config, "length": self.chunk,
                                                  "across": self.across}, args)
         clock = time.perf_counter()
@@ -299,12 +302,13 @@ class Batch:
         shape = self.batch_shape or (runs,)
         targets = self._placed(jnp.asarray(
             run_thresholds(None if stop is None else stop.run_targets(shape), runs)))
+        patience = min((stop and stop.run_patience()) or NO_PATIENCE, NO_PATIENCE)
         if self.across is not None:
             keys, batched, floors, targets = put((keys, batched, floors, targets), self.across)
         weight = np.array([violation_weight(np, self.flight_map.distances, p) for p in per_run])
         if resume is None:
-            state, best, mean, tour, starts, cost, run_s = self._start(keys, batched, floors,
-                                                                       targets, warm)
+            state, best, mean, tour, starts, cost, run_s = self._start(
+                keys, batched, floors, targets, patience, warm)
             done, stopped = 0, False
         else:
             state = self._resumed(resume)
@@ -312,7 +316,7 @@ class Batch:
             tour, starts, cost = resume["tour"], resume["starts"], resume["cost"]
             done, run_s, stopped = resume["done"], resume["run_s"], resume["stopped"]
         while done < generations and not stopped:
-            state, out, elapsed = self._advance(state, done, batched, floors, targets)
+            state, out, elapsed = self._advance(state, done, patience, batched, floors, targets)
             run_s += elapsed
             steps = min(self.chunk, generations - done)
             done += steps

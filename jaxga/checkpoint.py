@@ -24,7 +24,7 @@ import numpy as np
 from .errors import JaxgaError
 from .output import write_npz
 
-FORMAT = 4
+FORMAT = 5
 STAGE_ARRAYS = ("tour", "starts", "cost", "best_history", "mean_history")
 STATE_ARRAYS = ("best", "mean", "tour", "starts", "cost")
 ENGINE_PREFIX = "state."  # the engine state's fields (the PRNG key as its key data)

@@ -25,7 +25,7 @@ from .scenario import Scenario
 from .scenario_io import load_scenario, shipped_scenarios
 from .solomon import read_solomon
 from .vrplib_io import read_vrplib
-from .stop import Criterion, TargetCost
+from .stop import AnyOf, Criterion, NoImprovement, TargetCost
 
 MAX_SEED = 2**32 - 1
 DEFAULT_CHUNK = 10  # generations per compiled call of the paper's variants
@@ -105,12 +105,12 @@ def _positive_or_none(name: str, value: float | None) -> None:
 
 GA_POPULATION, GA_GENERATIONS = 300, 200  # the paper's NIND and MAXGEN
 MEMETIC_GENERATIONS = 50  # each makes SearchConfig.children educated children
-MEMETIC_PATIENCE = 10  # generations without a better plan in any run before memetic stops
+MEMETIC_PATIENCE = 10  # generations without a better plan before a memetic run stops
 
 
 def default_patience(variant: str, patience: int | None) -> int | None:
-    """The stopping patience of a request: ``memetic`` stops once no run's best improved for
-    :data:`MEMETIC_PATIENCE` generations unless ``patience`` says otherwise; the paper's
+    """The stopping patience of a request: a ``memetic`` run stops once its best has not
+    improved for :data:`MEMETIC_PATIENCE` generations unless ``patience`` says otherwise; the paper's
     variants run all their generations unless it is given."""
     return MEMETIC_PATIENCE if variant == "memetic" and patience is None else patience
 
@@ -198,8 +198,10 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
     fingerprint, every argument of :data:`RECORDED` (``arguments`` holds those that
     ``checked`` does not resolve: seeds, parameters, policy, population, generations and the
     memetic options come from it), the GA parameters and, when there is one, the warm start
-    (plans as routes of point ids) and each run's target of ``stop`` (yuan, in the batch's
-    shape: it decides where each run stops, :meth:`jaxga.stop.Criterion.run_targets`)."""
+    (plans as routes of point ids), and what of ``stop`` (the call's whole criterion)
+    decides where each run stops: each run's target (yuan, in the batch's shape,
+    :meth:`jaxga.stop.Criterion.run_targets`) and the run's patience
+    (:meth:`~jaxga.stop.Criterion.run_patience`)."""
     recorded_params = (checked.settings[0] if isinstance(overrides, Mapping)
                        and not checked.settings_shape
                        else None if overrides is None else checked.settings)
@@ -218,6 +220,7 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
         "ga_params": {k: np.asarray(v).tolist() for k, v in dataclasses.asdict(ga).items()},
         **({"initial": initial} if initial else {}),
         **({"targets": targets.reshape(shape).tolist()} if targets is not None else {}),
+        **({"run_patience": patience} if (patience := stop and stop.run_patience()) else {}),
     }
 
 
@@ -262,8 +265,12 @@ def arguments_of(request: Mapping[str, Any]) -> dict[str, Any]:
                                              for k, v in request["ga_params"].items()})
         if request.get("initial"):
             arguments["initial"] = request["initial"]
-        if request.get("targets") is not None:  # thresholds already, rtol included
-            arguments["stop"] = TargetCost(request["targets"], rtol=0.0)
+        stops = [TargetCost(request["targets"], rtol=0.0)  # thresholds already, rtol included
+                 ] if request.get("targets") is not None else []
+        if request.get("run_patience"):  # the patience option's, or a stop's
+            stops.append(NoImprovement(request["run_patience"]))
+        if stops:
+            arguments["stop"] = AnyOf(*stops)
     except (KeyError, TypeError) as exc:
         raise JaxgaError(f"request: not a record of a solve() call (missing {exc})") from None
     return arguments

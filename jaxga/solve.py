@@ -93,9 +93,9 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
             every run's initial population (first stage).
         time_limit: stop after the chunk during which this many seconds of GA have passed
             (``stop.MaxRuntime``).
-        patience: stop a stage once no run's best has improved for this many generations
-            (``stop.NoImprovement``; default: none, ``memetic``: 10, checked after each
-            chunk; give ``generations`` or more to run them all).
+        patience: stop each run once its best has not improved for this many generations,
+            and a stage once every run has (``stop.NoImprovement``; default: none,
+            ``memetic``: 10; give ``generations`` or more to run them all).
         stop: further stopping criteria (:mod:`jaxga.stop`, e.g. ``TargetCost(302.2325) |
             MaxRuntime(60)``), checked after every chunk; a run that holds its target cost
             stops searching at that generation, the others going on.
@@ -106,8 +106,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         descent_attempts: capped stages in a row that may find no better plan before a
             run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
-            chunks. It changes no result, except where a stopping criterion ends a stage
-            (for ``memetic`` the default patience is one). Default: 1 for ``memetic`` (a
+            chunks. It changes no plan, except where a time limit or ``FirstFeasible`` ends
+            the call (runs stop at their target or patience at a generation). Default: 1 for ``memetic`` (a
             generation educates a batch of children), 10 for the paper's variants.
         progress: called with a :class:`~jaxga.progress.Progress` record (stage, generations
             done and planned in it, best penalised cost so far, runs, elapsed seconds) after
@@ -157,10 +157,11 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
     config = _tuned(checked.config, checked.run_params, fm.distances, len(per_run),
                     scenario.n)
     ga = ga_params if ga_params is not None else variant_ga_params(variant)
+    criterion = from_options(time_limit, patience, stop)
     request = requests.record(scenario, checked, ga, overrides, warm_plans, {
         "variant": variant, "split": split, "tournament": tournament,
         "generation_gap": generation_gap, "nnc_share": nnc_share, "descend": descend, "descent_attempts": descent_attempts,
-        "patience": patience, "time_limit": time_limit, "chunk": chunk}, stop)
+        "patience": patience, "time_limit": time_limit, "chunk": chunk}, criterion)
     batch = Batch.build(fm, config, ga, warm_tours,
                         checked.settings_shape + (len(checked.seeds),), chunk)
     keys = jax.vmap(run_key)(jnp.asarray(np.tile(checked.seeds, len(checked.run_params))
@@ -180,7 +181,7 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
     stages, plans = run_stages(
         batch, keys, per_run,
         attempts=descent_attempts if descend and config.search is None else 0,
-        stop=from_options(time_limit, patience, stop), score=score, progress=reporter,
+        stop=criterion, score=score, progress=reporter,
         checkpoint=checkpoint, identity=requests.identity(request, chunk), resume=resume)
     return _result(scenario, fm, config, variant, checked, per_run, stages, plans, request,
                    batch)

@@ -3,12 +3,14 @@
 A criterion is checked on the host between chunks of generations (``solve(chunk=...)``); it
 holds for a batch when it holds for every run. ``MaxRuntime`` and
 ``TargetCost``/``FirstFeasible`` end the whole call; ``NoImprovement`` ends the GA stage it
-fires in (a fleet-descent stage may follow; see docs/algorithm.md). A ``TargetCost`` also
-stops each run on its own, inside the compiled program, at the generation its best first
-costs at most its target (:meth:`Criterion.run_targets`), so a run's result stays the same
-alone, in any batch and in any chunks; on CPU, where a device advances its memetic runs one
-at a time, a stopped run costs nothing more and the runs still short of theirs get the
-machine (the paper's GA, and vmapped runs, still compute a stopped run and discard it).
+fires in (a fleet-descent stage may follow; see docs/algorithm.md). ``TargetCost`` and
+``NoImprovement`` also stop each run on its own, inside the compiled program, at the
+generation its best first costs at most its target (:meth:`Criterion.run_targets`) or has
+gone that many generations without improving (:meth:`Criterion.run_patience`), so a run's
+result stays the same alone, in any batch and in any chunks; on CPU, where a device advances
+its memetic runs one at a time, a stopped run costs nothing more and the runs still going
+get the machine (the paper's GA, and vmapped runs, still compute a stopped run and discard
+it).
 
 Examples:
     >>> from jaxga import stop
@@ -52,6 +54,11 @@ class Criterion:
         runs of a batch of ``shape`` (settings..., seeds); None: none stops on its own."""
         return None
 
+    def run_patience(self) -> int | None:
+        """Generations without a better best after which each run stops searching on its
+        own; None: none stops for that."""
+        return None
+
     def __or__(self, other: Criterion) -> Criterion:
         return AnyOf(self, other)
 
@@ -77,6 +84,10 @@ class AnyOf(Criterion):
         # Of a run's targets, the least demanding (the largest) is the first it meets.
         targets = [t for c in self.criteria if (t := c.run_targets(shape)) is not None]
         return np.maximum.reduce(targets) if targets else None
+
+    def run_patience(self) -> int | None:
+        patience = [p for c in self.criteria if (p := c.run_patience()) is not None]
+        return min(patience) if patience else None
 
     def __repr__(self) -> str:
         return " | ".join(map(repr, self.criteria))
@@ -111,10 +122,15 @@ class MaxRuntime(Criterion):
 
 
 class NoImprovement(Criterion):
-    """Stops a stage once no run's best improved during the last ``generations``."""
+    """Stops each run once its best has not improved for ``generations`` generations, and a
+    stage once every run has stopped (no run's best improved during the last
+    ``generations``): a run's stop does not depend on the other runs of its batch."""
 
     def __init__(self, generations: int):
         self.generations = int(_positive("NoImprovement.generations", generations, whole=True))
+
+    def run_patience(self) -> int | None:
+        return self.generations
 
     def ends_stage(self, status: Status) -> bool:
         best = status.best

@@ -98,6 +98,25 @@ def test_a_memetic_run_at_its_target_stops_alone(memetic, open20):
     np.testing.assert_array_equal(held.best_history[0, 1], memetic.best_history[0, 1])
 
 
+def test_a_stalled_memetic_run_stops_alone(memetic, open20):
+    """With patience 1 a memetic run stops at the first generation that does not improve its
+    best (restart or not): from there on its population stays as it is, and up to there its
+    histories are those it has without the patience; the others go on."""
+    stalled = solve(open20, seeds=[5, 2], overrides=SETTINGS, patience=1, **RUN)
+    assert stalled.request["run_patience"] == 1 and memetic.request["run_patience"] == 10
+    free, held = (r.best_history.reshape(4, -1) for r in (memetic, stalled))
+    free_mean, held_mean = (r.mean_history.reshape(4, -1) for r in (memetic, stalled))
+    stops = [int(np.argmax(np.diff(h) == 0)) + 1 if (np.diff(h) == 0).any() else None
+             for h in free]
+    assert any(s is not None and s < RUN["generations"] for s in stops)
+    for k, s in enumerate(stops):
+        end = held.shape[1] if s is None else s + 1
+        np.testing.assert_array_equal(held[k, :end], free[k, :end])
+        np.testing.assert_array_equal(held_mean[k, :end], free_mean[k, :end])
+        if s is not None:
+            assert (held_mean[k, s:] == held_mean[k, s]).all()
+
+
 def test_an_infeasible_subpopulation_reports_feasible_plans_alone_as_in_a_batch(open20):
     """With an infeasible subpopulation the runs still report feasible plans that the oracle
     scores as their fitness, and a run alone gives exactly its result in a batch."""

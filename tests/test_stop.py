@@ -31,6 +31,9 @@ def test_criteria_fire_only_when_every_run_meets_them():
     stalled = stop.NoImprovement(2)
     assert stalled.ends_stage(_status([[5, 4, 4, 4]])) and not stalled.ends_call(_status([[5, 4, 4, 4]]))
     assert not stalled.ends_stage(_status([[5, 4, 4, 4], [5, 5, 4, 3]]))
+    # It also stops each run on its own; of several patiences, the shortest is the first met.
+    assert stalled.run_patience() == 2 and stop.MaxRuntime(1).run_patience() is None
+    assert (stop.NoImprovement(5) | stalled | stop.MaxRuntime(1)).run_patience() == 2
     clock = stop.MaxRuntime(2.0)
     assert clock.ends_call(_status([[1]], run_s=2.0)) and not clock.ends_call(_status([[1]], run_s=1.9))
     per_setting = stop.TargetCost([[300.0], [200.0]])
@@ -84,6 +87,39 @@ def test_a_run_at_its_target_stops_and_the_others_go_on(open20):
     assert "targets" not in free.request
     again = repeat(held.request)
     np.testing.assert_array_equal(again.mean_history, held.mean_history)
+
+
+def _stop_generation(best: np.ndarray, patience: int) -> int | None:
+    """The generation at which a run of this best history (g + 1,) has gone ``patience``
+    generations without a better best (None: never)."""
+    last = 0
+    for g in range(1, best.size):
+        last = g if best[g] < best[g - 1] else last
+        if g - last >= patience:
+            return g
+    return None
+
+
+def test_a_stalled_run_stops_as_it_would_alone(open20):
+    """With a patience, each run stops once its own best has not improved for that long: its
+    population stays as it is from that generation on, and its tour and histories are the
+    ones it gives alone, whatever else its batch holds; the call ends once every run has
+    stopped. The patience is part of the request."""
+    patience = 6
+    batch = solve(open20, seeds=[0, 1], patience=patience, **SMALL)
+    stops = [_stop_generation(h, patience) for h in batch.best_history]
+    assert None not in stops and stops[0] != stops[1]
+    assert batch.generations_done == -(-max(stops) // SMALL["chunk"]) * SMALL["chunk"] < 40
+    for k, seed in enumerate((0, 1)):
+        alone = solve(open20, seeds=[seed], patience=patience, **SMALL)
+        g = alone.generations_done + 1
+        np.testing.assert_array_equal(alone.tours[0], batch.tours[k])
+        np.testing.assert_array_equal(alone.best_history[0], batch.best_history[k, :g])
+        np.testing.assert_array_equal(alone.mean_history[0], batch.mean_history[k, :g])
+        for history in (batch.best_history[k], batch.mean_history[k]):
+            assert (history[stops[k]:] == history[stops[k]]).all()
+    assert batch.request["run_patience"] == patience
+    np.testing.assert_array_equal(repeat(batch.request).mean_history, batch.mean_history)
 
 
 @pytest.mark.parametrize("make, words", [

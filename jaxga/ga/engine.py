@@ -23,7 +23,7 @@ from ..params import Config, GAParams
 from .adaptive import adaptive_rate
 from .crossover import order_crossover
 from .decode import decode
-from .instance import Instance, reached
+from .instance import Instance, finished
 from .mutation import swap_mutation
 from .nnc import nnc_tour
 from .selection import tournament
@@ -35,6 +35,7 @@ class GAState:
 
     population: jax.Array  # (N, n) int32 tours, permutations of 0..n-1
     cost: jax.Array        # (N,) float32 penalised cost of each tour
+    unimproved: jax.Array  # () int32 generations since the best cost last fell
     key: jax.Array         # PRNG key of the next generation
 
 
@@ -76,7 +77,8 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
         population = population.at[: config.seeded].set(head)
     if initial is not None and initial.shape[0]:
         population = population.at[size - initial.shape[0]:].set(initial)
-    return GAState(population=population, cost=_fitness(population, inst, config), key=k_next)
+    return GAState(population=population, cost=_fitness(population, inst, config),
+                   unimproved=jnp.zeros((), jnp.int32), key=k_next)
 
 
 def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAState:
@@ -107,9 +109,11 @@ def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAStat
 
     # top-k ranks equal costs by index, as a stable sort would, at a fraction of its time.
     elite = jax.lax.top_k(-state.cost, config.elites)[1]
+    cost = jnp.concatenate([state.cost[elite], _fitness(children, inst, config)])
     return GAState(
         population=jnp.concatenate([state.population[elite], children]),
-        cost=jnp.concatenate([state.cost[elite], _fitness(children, inst, config)]),
+        cost=cost,
+        unimproved=jnp.where(cost.min() < state.cost.min(), 0, state.unimproved + 1),
         key=key,
     )
 
@@ -132,8 +136,8 @@ def births(config: Config) -> int:
 def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[GAState, Chunk]:
     """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
-    the run holds its target (``inst.target``); the chunk's report of each generation's
-    best and mean.
+    the run holds its target or has run out of patience (:func:`~jaxga.ga.instance.finished`);
+    the chunk's report of each generation's best and mean.
 
     Args:
         done: () int32 generations already run; the same for every run of a batch, so that
@@ -143,8 +147,9 @@ def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, confi
     def generation(state, index):
         stepped = jax.lax.cond(done + index < config.generations,
                                lambda s: step(s, inst, ga, config), lambda s: s, state)
-        if inst.target is not None:  # a select: under vmap a run's own branch runs both
-            held = reached(state.cost, inst)
+        if inst.target is not None or inst.patience is not None:
+            # a select: under vmap a run's own branch would run both sides anyway
+            held = finished(state.cost, state.unimproved, inst)
             stepped = jax.tree.map(lambda a, b: jnp.where(held, a, b), state, stepped)
         return stepped, (stepped.cost.min(), stepped.cost.mean())
 

@@ -44,6 +44,9 @@ class Instance(NamedTuple):
     # leave it as it is once its best costs at most this (jaxga.stop.TargetCost); None or
     # -inf: never.
     target: jax.Array | None = None
+    # () int32 generations without a better best after which the run stops searching, as at
+    # its target (jaxga.stop.NoImprovement); None: never.
+    patience: jax.Array | None = None
     # () bool: under ``wait``, a start past its tolerance window counts from the window's end
     # for the points after it (time warp, jaxga.search.penalty); None: never.
     warp: jax.Array | None = None
@@ -115,9 +118,12 @@ def at_row(inst: Instance, row: jax.Array) -> Instance:
                                        v.airborne[row]))
 
 
-def reached(cost: jax.Array, inst: Instance) -> jax.Array | bool:
-    """Whether a run whose population costs ``cost`` (N,) holds its target (``inst.target``)."""
-    return False if inst.target is None else cost.min() <= inst.target
+def finished(cost: jax.Array, unimproved: jax.Array, inst: Instance) -> jax.Array | bool:
+    """Whether a run stops searching: its population, costing ``cost`` (N,), holds its
+    target (``inst.target``), or its best has not improved for ``unimproved`` () int32
+    generations, ``inst.patience`` or more."""
+    held = False if inst.target is None else cost.min() <= inst.target
+    return held | (False if inst.patience is None else unimproved >= inst.patience)
 
 
 def depot_of(inst: Instance) -> jax.Array | int:

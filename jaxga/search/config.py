@@ -51,8 +51,8 @@ class SearchConfig:
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never). Below the default patience of
-            ``solve`` (10 generations without a better plan in any run), so that a run stuck
-            in a poor basin restarts before the batch stops.
+            ``solve`` (a run stops after 10 generations without a better plan), so that a
+            run stuck in a poor basin restarts before it stops.
         infeasible: infeasible individuals kept per run beside the ``population`` feasible
             ones (HGS's infeasible subpopulation; 0: none). With it, the education searches
             under a penalty of infeasibility that adapts per run, so that a child may cross

@@ -35,7 +35,7 @@ import jax.numpy as jnp
 from ..ga.crossover import order_crossover
 from ..ga.decode import split_optimal
 from ..ga.engine import Chunk
-from ..ga.instance import Instance, reached
+from ..ga.instance import Instance, finished
 from ..ga.loops import varying
 from ..ga.nnc import nnc_tour
 from ..ga.selection import tournament
@@ -64,6 +64,7 @@ class MemeticState:
     violation: jax.Array
     penalty: jax.Array     # () float32 yuan per violation in the education (see educate)
     stalled: jax.Array     # () int32 generations since the best cost last fell (or a restart)
+    unimproved: jax.Array  # () int32 generations since the best cost last fell
     key: jax.Array         # PRNG key of the next generation
 
 
@@ -202,7 +203,8 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
                         objective=jnp.zeros(size, jnp.float32),
                         violation=jnp.zeros(size, jnp.float32),
                         penalty=initial_penalty(inst) if search.infeasible else inst.weight,
-                        stalled=jnp.zeros((), jnp.int32), key=k_next)
+                        stalled=jnp.zeros((), jnp.int32), unimproved=jnp.zeros((), jnp.int32),
+                        key=k_next)
 
 
 def _standing(state: MemeticState, search: SearchConfig) -> jax.Array:
@@ -261,7 +263,8 @@ def _select(state: MemeticState, brood: Brood, restart, key, inst: Instance,
     population, routes, cost, objective, violations = (x[keep] for x in merged)
     return MemeticState(population=population, routes=routes, cost=cost, objective=objective,
                         violation=violations, penalty=penalty,
-                        stalled=jnp.where(improved | restart, 0, state.stalled + 1), key=key)
+                        stalled=jnp.where(improved | restart, 0, state.stalled + 1),
+                        unimproved=jnp.where(improved, 0, state.unimproved + 1), key=key)
 
 
 def _born(brood: Brood, search: SearchConfig) -> Brood:
@@ -322,8 +325,9 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
 def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
             length: int) -> tuple[MemeticState, Chunk]:
     """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
-    the run holds its target (``inst.target``; for a run advanced alone, unbatched, a real
-    branch that frees the machine for the other runs); with ``done`` < 0 (from
+    the run holds its target or has run out of patience (:func:`~jaxga.ga.instance.finished`;
+    for a run advanced alone, unbatched, a real branch that frees the machine for the other
+    runs); with ``done`` < 0 (from
     ``-births(config)``), the education of generation 0 instead, block by block, and nothing
     after it.
 
@@ -338,8 +342,8 @@ def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, 
         g = done + index
         active = jnp.where(done < 0, g < 0, g < config.generations)
 
-        def run(s):  # the target's branch inside: batched, under vmap it runs both sides
-            held = (g >= 0) & reached(s.cost, inst)
+        def run(s):  # the run's own branch inside: batched, under vmap it runs both sides
+            held = (g >= 0) & finished(s.cost, s.unimproved, inst)
             return jax.lax.cond(held, lambda s: s, lambda s: step(
                 s, inst, ga, config, jnp.where(g < 0, g + first, -1)), s)
 

@@ -20,9 +20,10 @@ def test_a_restart_keeps_only_the_best_of_the_population():
 
 def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
     """Under ``flexible`` on factory20-open (2 UAVs at least, by the diagnosis), educating
-    with the fleet floor known gives exactly the results of educating without it. The floor
-    is read: with a floor above every fleet, every feasible first optimum keeps what the
-    education without ejection gives, where the ejection changes some of them."""
+    with the fleet floor known gives exactly the results of educating with a floor that
+    never binds (0, as the batch passes where it computed none). The floor is read: with a
+    floor above every fleet, every feasible first optimum keeps what the education without
+    ejection gives, where the ejection changes some of them."""
     import dataclasses
 
     import jax
@@ -44,17 +45,18 @@ def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
     tours = jnp.asarray(np.stack([np.random.default_rng(k).permutation(20) for k in range(8)]),
                         jnp.int32)
 
-    def run(config, floor):
-        program = jax.jit(lambda t, i: educate(t, i, config, config.search, i.weight))
-        return jax.tree.map(np.asarray, program(
-            tours, inst if floor is None else inst._replace(fleet_floor=jnp.int32(floor))))
+    def program(config):  # the floor traced: one compilation serves every floor
+        jitted = jax.jit(lambda t, i: educate(t, i, config, config.search, i.weight))
+        return lambda floor: jax.tree.map(np.asarray, jitted(
+            tours, inst._replace(fleet_floor=jnp.int32(floor))))
 
-    plain = run(config, None)
-    for a, b in zip(plain, run(config, floor)):
+    run = program(config)
+    plain = run(0)
+    for a, b in zip(plain, run(floor)):
         np.testing.assert_array_equal(a, b)
-    searched_once = run(dataclasses.replace(
-        config, search=dataclasses.replace(config.search, eject=False)), None)
+    searched_once = program(dataclasses.replace(
+        config, search=dataclasses.replace(config.search, eject=False)))(0)
     feasible = searched_once[2] < float(inst.weight)
     assert (feasible & (searched_once[2] != plain[2])).any()
-    never = run(config, 21)
+    never = run(21)
     np.testing.assert_array_equal(never[2][feasible], searched_once[2][feasible])
