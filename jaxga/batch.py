@@ -60,20 +60,21 @@ def _start_batch(keys, distances, params, ga_params, initial, config: Config):
     return jax.vmap(one)(keys, params)
 
 
-def _advance_batch(state, done, patience, distances, params, floors, targets, ga_params,
+def _advance_batch(state, done, end, patience, distances, params, floors, targets, ga_params,
                    config: Config, length: int, across=None):
-    """``length`` generations of every run from ``done`` (``patience``: () int32 generations
+    """``length`` generations of every run from ``done`` to at most ``end`` in all (``config``
+    is :meth:`~jaxga.params.Config.program`'s; ``patience``: () int32 generations
     without a better best after which a run stops, :data:`NO_PATIENCE` for none; ``floors``:
     each run's fleet lower bound; ``targets``: each run's cost at which it stops, -inf for
     none); with ``config.run_tile``, each device's runs ``run_tile`` at a time (``across``:
     the sharding of the run axis, if the runs are laid over several devices)."""
     runs = engine(config)
 
-    def local(state, params, floors, targets, done, patience, distances, ga_params):
+    def local(state, params, floors, targets, done, end, patience, distances, ga_params):
         def one(s, p, floor, target):
             inst = make_instance(distances, p)._replace(fleet_floor=floor, target=target,
                                                         patience=patience)
-            return runs.advance(s, done, inst, ga_params, config, length)
+            return runs.advance(s, done, end, inst, ga_params, config, length)
 
         rows = (state, params, floors, targets)
         if config.run_tile is None:
@@ -84,14 +85,14 @@ def _advance_batch(state, done, patience, distances, params, floors, targets, ga
                            batch_size=None if config.run_tile == 1 else config.run_tile)
 
     if config.run_tile is None or across is None:
-        return local(state, params, floors, targets, done, patience, distances, ga_params)
+        return local(state, params, floors, targets, done, end, patience, distances, ga_params)
     # Each device advances its own runs; nothing passes between devices, so there is no
     # collective whose replication the check would guard.
     spec, whole = across.spec, jax.sharding.PartitionSpec()
     return jax.shard_map(local, mesh=across.mesh,
-                         in_specs=(spec, spec, spec, spec, whole, whole, whole, whole),
+                         in_specs=(spec, spec, spec, spec) + (whole,) * 5,
                          out_specs=spec, check_vma=False)(state, params, floors, targets, done,
-                                                          patience, distances, ga_params)
+                                                          end, patience, distances, ga_params)
 
 
 def run_thresholds(targets: np.ndarray | None, count: int) -> np.ndarray:
@@ -201,7 +202,7 @@ class Batch:
             distances, ga, initial = put((distances, ga, initial), replicated)
         order = interleaved(padded, 1 if across is None else len(jax.devices()))
         return cls(fm, distances, ga, initial, config, batch_shape, runs, padded, across, replicated,
-                   min(chunk, max(config.generations, 1)), order)
+                   chunk, order)
 
     def _program(self, function, static: dict, args, out_shardings=None):
         """The compiled program, refused when the machine lacks the memory it needs."""
@@ -241,7 +242,8 @@ class Batch:
         args = (keys, self.distances, batched, self.ga, initial)
         # Every output laid over the runs: a field alike in every run (a zero counter) could
         # otherwise come out replicated, and the chunks' program takes it laid over the runs.
-        start = self._program(_start_batch, {"config": self.config}, args, self.across)
+        start = self._program(_start_batch, {"config": self.config.program()}, args,
+                              self.across)
         clock = time.perf_counter()
         state, (best0, mean0, tour, starts, cost) = jax.block_until_ready(start(*args))
         seconds = agreed_seconds(time.perf_counter() - clock)
@@ -256,12 +258,14 @@ class Batch:
 
     def _advance(self, state, done: int, patience: int, batched, floors, targets):
         """One chunk of generations from ``done``: (state, Chunk, seconds)."""
-        counter, patience = jnp.asarray(done, jnp.int32), jnp.asarray(patience, jnp.int32)
+        scalars = tuple(jnp.asarray(x, jnp.int32)
+                        for x in (done, self.config.generations, patience))
         if self.replicated is not None:
-            counter, patience = put((counter, patience), self.replicated)
-        args = (state, counter, patience, self.distances, batched, floors, targets, self.ga)
-        program = self._program(_advance_batch, {"config": self.config, "length": self.chunk,
-                                                 "across": self.across}, args)
+            scalars = put(scalars, self.replicated)
+        args = (state, *scalars, self.distances, batched, floors, targets, self.ga)
+        program = self._program(_advance_batch, {"config": self.config.program(),
+                                                 "length": self.chunk, "across": self.across},
+                                args)
         clock = time.perf_counter()
         state, out = jax.block_until_ready(program(*args))
         return state, out, agreed_seconds(time.perf_counter() - clock)

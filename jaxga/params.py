@@ -212,7 +212,8 @@ def variant_ga_params(variant: str = "hybrid") -> GAParams:
 
 @dataclasses.dataclass(frozen=True)
 class Config:
-    """Static choices: each fixes a shape or a branch, so each value compiles its own program.
+    """Static choices: each fixes a shape or a branch, so each value compiles its own program
+    (but ``generations``, which the programs take as a traced number: :meth:`program`).
 
     Attributes:
         population: NIND, individuals per run.
@@ -285,6 +286,11 @@ class Config:
                 f"generation_gap: {self.generation_gap!r} of a population of {self.population} "
                 "replaces no individual"
             )
+
+    def program(self) -> Config:
+        """The options as the compiled programs see them: without ``generations``, which they
+        take as a traced number, so that runs of other lengths share one program."""
+        return dataclasses.replace(self, generations=0)
 
     @property
     def offspring(self) -> int:

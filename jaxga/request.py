@@ -117,9 +117,9 @@ def default_patience(variant: str, patience: int | None) -> int | None:
 
 def default_chunk(variant: str, chunk: int | None) -> int:
     """The generations per compiled call of a request: :data:`MEMETIC_CHUNK` for ``memetic``,
-    whose generations each educate a batch of children (so a time limit, a target or the
-    patience is checked after every generation), else :data:`DEFAULT_CHUNK`, unless
-    ``chunk`` says otherwise."""
+    whose generations each educate a batch of children (so a time limit is checked, and a
+    call whose runs have all stopped ends, after every generation), else
+    :data:`DEFAULT_CHUNK`, unless ``chunk`` says otherwise."""
     if chunk is not None:
         return chunk
     return MEMETIC_CHUNK if variant == "memetic" else DEFAULT_CHUNK
@@ -226,9 +226,11 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
 
 def identity(request: Mapping[str, Any], chunk: int) -> str:
     """The fingerprint of everything that decides a request's results: its record without
-    the time limit, and the chunk size where patience makes it matter."""
+    the time limit, and the chunk size where a patience makes it matter (it decides where
+    the stage ends)."""
     return fingerprint({**{k: v for k, v in request.items() if k != "time_limit"},
-                        "chunk": chunk if request["patience"] else None})
+                        "chunk": chunk if request["patience"] or request.get("run_patience")
+                        else None})
 
 
 def _search_of_its_day(search: dict) -> dict:

@@ -74,7 +74,9 @@ class AnyOf(Criterion):
                               for x in (c.criteria if isinstance(c, AnyOf) else (c,)))
 
     def ends_stage(self, status: Status) -> bool:
-        return any(c.ends_stage(status) for c in self.criteria) or _at_targets(self, status)
+        # Every run may have stopped by another of its criteria (a target, the patience).
+        return any(c.ends_stage(status) for c in self.criteria) or bool(
+            _stopped_runs(self, status).all())
 
     def ends_call(self, status: Status) -> bool:
         # Every run may hold a target of another criterion, so that no one criterion holds.
@@ -97,6 +99,28 @@ def _at_targets(criterion: Criterion, status: Status) -> bool:
     """Whether every run's best is at most its target of ``criterion`` (False: it has none)."""
     targets = criterion.run_targets(status.batch_shape or status.best.shape[:1])
     return targets is not None and bool((status.best[:, -1] <= targets).all())
+
+
+def _stalled(best: np.ndarray, patience: int) -> np.ndarray:
+    """(R,) whether each run's least cost so far, of its history ``best`` (R, g + 1), has
+    not fallen during the last ``patience`` generations (as the engines count it)."""
+    if best.shape[1] <= patience:
+        return np.zeros(best.shape[0], bool)
+    record = np.minimum.accumulate(best, axis=1)
+    return record[:, -1] >= record[:, -1 - patience]
+
+
+def _stopped_runs(criterion: Criterion, status: Status) -> np.ndarray:
+    """(R,) whether each run has stopped searching on its own: at its target or out of
+    patience, by ``criterion``'s (all False where it gives neither)."""
+    best = status.best
+    stopped = np.zeros(best.shape[0], bool)
+    targets = criterion.run_targets(status.batch_shape or best.shape[:1])
+    if targets is not None:
+        stopped |= best[:, -1] <= targets
+    if (patience := criterion.run_patience()) is not None:
+        stopped |= _stalled(best, patience)
+    return stopped
 
 
 def _positive(name: str, value, whole: bool = False):
@@ -133,10 +157,7 @@ class NoImprovement(Criterion):
         return self.generations
 
     def ends_stage(self, status: Status) -> bool:
-        best = status.best
-        if best.shape[1] <= self.generations:
-            return False
-        return bool((best[:, -1] >= best[:, -1 - self.generations]).all())
+        return bool(_stalled(status.best, self.generations).all())
 
     def __repr__(self) -> str:
         return f"NoImprovement({self.generations})"

@@ -28,6 +28,14 @@ def one_device_env() -> dict[str, str]:
     return {**os.environ, "JAXGA_HOST_DEVICES": "1", "XLA_FLAGS": " ".join(flags)}
 
 
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto``: a worker more than the cores (``--maxprocesses`` still caps it). XLA
+    compiles a program on one thread, most of the suite's time, so one worker per core
+    leaves cores idle: on 2 cores the suite ran in 609 s with 3 workers, 886 s with 2, for
+    the same total time of its tests."""
+    return (os.cpu_count() or 1) + 1
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _isolated_cache(tmp_path_factory):
     """Every test session gets its own cache directory (distances and compiled programs),
@@ -190,3 +198,14 @@ def row_oracle(scenario, params, fm, policy: str, row: int, nodes) -> float:
     broken = tuple(v for v in alone.violations if v.kind != "unvisited")
     broken += tuple(station_violations(scenario, vehicle, alone.routes))
     return penalised_cost(dataclasses.replace(alone, violations=broken), fm.distances, params)
+
+
+def stop_generation(best: np.ndarray, patience: int) -> int | None:
+    """The generation at which a run of this best history (g + 1,) has gone ``patience``
+    generations without a better best (None: never)."""
+    last = 0
+    for g in range(1, best.size):
+        last = g if best[g] < best[g - 1] else last
+        if g - last >= patience:
+            return g
+    return None

@@ -13,6 +13,7 @@ from jaxga.errors import JaxgaError
 from jaxga.request import MEMETIC_PATIENCE, arguments_of, default_patience
 from jaxga.search.config import SearchConfig
 from jaxga.solve import solve
+from tests.conftest import stop_generation
 
 # restart 2: the runs restart within their 6 generations, so every test below crosses one.
 SMALL = SearchConfig(population=6, children=4, neighbours=6, max_moves=30, restart=2)
@@ -98,23 +99,30 @@ def test_a_memetic_run_at_its_target_stops_alone(memetic, open20):
     np.testing.assert_array_equal(held.best_history[0, 1], memetic.best_history[0, 1])
 
 
-def test_a_stalled_memetic_run_stops_alone(memetic, open20):
-    """With patience 1 a memetic run stops at the first generation that does not improve its
-    best (restart or not): from there on its population stays as it is, and up to there its
-    histories are those it has without the patience; the others go on."""
-    stalled = solve(open20, seeds=[5, 2], overrides=SETTINGS, patience=1, **RUN)
-    assert stalled.request["run_patience"] == 1 and memetic.request["run_patience"] == 10
-    free, held = (r.best_history.reshape(4, -1) for r in (memetic, stalled))
-    free_mean, held_mean = (r.mean_history.reshape(4, -1) for r in (memetic, stalled))
-    stops = [int(np.argmax(np.diff(h) == 0)) + 1 if (np.diff(h) == 0).any() else None
-             for h in free]
-    assert any(s is not None and s < RUN["generations"] for s in stops)
+def test_a_stalled_memetic_run_stops_alone(open20):
+    """With patience 3 a memetic run stops 3 generations after its best last fell, though its
+    restart (after 2) came in between: from there on its population stays as it is, and up
+    to there its histories are those it has without the patience, while other runs go on
+    improving. Other generations compile nothing new."""
+    from jaxga.batch import lowering_count
+
+    longer = {**RUN, "generations": 12}
+    free = solve(open20, seeds=[5, 2], overrides=SETTINGS, patience=100, **longer)
+    compiled = lowering_count()
+    stalled = solve(open20, seeds=[5, 2], overrides=SETTINGS, patience=3, **longer)
+    assert lowering_count() == compiled and stalled.request["run_patience"] == 3
+    best, held = (r.best_history.reshape(4, -1) for r in (free, stalled))
+    mean, held_mean = (r.mean_history.reshape(4, -1) for r in (free, stalled))
+    stops = [stop_generation(h, 3) for h in best]
+    last = max(g for h in best for g in range(1, h.size) if h[g] < h[g - 1])
+    assert any(s is not None and s < last for s in stops)  # one stopped, another went on
     for k, s in enumerate(stops):
         end = held.shape[1] if s is None else s + 1
-        np.testing.assert_array_equal(held[k, :end], free[k, :end])
-        np.testing.assert_array_equal(held_mean[k, :end], free_mean[k, :end])
+        np.testing.assert_array_equal(held[k, :end], best[k, :end])
+        np.testing.assert_array_equal(held_mean[k, :end], mean[k, :end])
         if s is not None:
             assert (held_mean[k, s:] == held_mean[k, s]).all()
+            assert not (mean[k, s:] == mean[k, s]).all()
 
 
 def test_an_infeasible_subpopulation_reports_feasible_plans_alone_as_in_a_batch(open20):

@@ -9,6 +9,7 @@ from jaxga import stop
 from jaxga.batch import run_thresholds
 from jaxga.errors import JaxgaError
 from jaxga.solve import repeat, solve
+from tests.conftest import stop_generation
 
 SMALL = dict(variant="hybrid", population=30, generations=40, chunk=4, descend=False)
 OPTIMUM = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13]]
@@ -34,6 +35,13 @@ def test_criteria_fire_only_when_every_run_meets_them():
     # It also stops each run on its own; of several patiences, the shortest is the first met.
     assert stalled.run_patience() == 2 and stop.MaxRuntime(1).run_patience() is None
     assert (stop.NoImprovement(5) | stalled | stop.MaxRuntime(1)).run_patience() == 2
+    # A stage ends once every run has stopped, each by its target or its patience.
+    either = stop.TargetCost(3.0, rtol=0.0) | stalled
+    assert either.ends_stage(_status([[5, 3, 3, 3], [5, 4, 4, 4]]))
+    assert not either.ends_call(_status([[5, 3, 3, 3], [5, 4, 4, 4]]))
+    assert not either.ends_stage(_status([[5, 4, 4, 4], [5, 5, 4, 4]]))
+    # The patience counts from the least cost so far (a GA without elites may lose it).
+    assert stalled.ends_stage(_status([[5, 4, 6, 5]])) and not stalled.ends_stage(_status([[5, 6, 4, 5]]))
     clock = stop.MaxRuntime(2.0)
     assert clock.ends_call(_status([[1]], run_s=2.0)) and not clock.ends_call(_status([[1]], run_s=1.9))
     per_setting = stop.TargetCost([[300.0], [200.0]])
@@ -89,17 +97,6 @@ def test_a_run_at_its_target_stops_and_the_others_go_on(open20):
     np.testing.assert_array_equal(again.mean_history, held.mean_history)
 
 
-def _stop_generation(best: np.ndarray, patience: int) -> int | None:
-    """The generation at which a run of this best history (g + 1,) has gone ``patience``
-    generations without a better best (None: never)."""
-    last = 0
-    for g in range(1, best.size):
-        last = g if best[g] < best[g - 1] else last
-        if g - last >= patience:
-            return g
-    return None
-
-
 def test_a_stalled_run_stops_as_it_would_alone(open20):
     """With a patience, each run stops once its own best has not improved for that long: its
     population stays as it is from that generation on, and its tour and histories are the
@@ -107,7 +104,7 @@ def test_a_stalled_run_stops_as_it_would_alone(open20):
     stopped. The patience is part of the request."""
     patience = 6
     batch = solve(open20, seeds=[0, 1], patience=patience, **SMALL)
-    stops = [_stop_generation(h, patience) for h in batch.best_history]
+    stops = [stop_generation(h, patience) for h in batch.best_history]
     assert None not in stops and stops[0] != stops[1]
     assert batch.generations_done == -(-max(stops) // SMALL["chunk"]) * SMALL["chunk"] < 40
     for k, seed in enumerate((0, 1)):
@@ -120,6 +117,19 @@ def test_a_stalled_run_stops_as_it_would_alone(open20):
             assert (history[stops[k]:] == history[stops[k]]).all()
     assert batch.request["run_patience"] == patience
     np.testing.assert_array_equal(repeat(batch.request).mean_history, batch.mean_history)
+
+
+def test_runs_of_other_lengths_share_one_program(open20):
+    """The generations are a traced number: a call of other generations compiles nothing
+    new, and its runs are the first generations of the longer ones."""
+    from jaxga.batch import lowering_count
+
+    short = solve(open20, seeds=[0, 1], **{**SMALL, "generations": 5})
+    compiled = lowering_count()
+    long = solve(open20, seeds=[0, 1], **{**SMALL, "generations": 9})
+    assert lowering_count() == compiled
+    assert (short.generations_done, long.generations_done) == (5, 9)
+    np.testing.assert_array_equal(long.mean_history[:, :6], short.mean_history)
 
 
 @pytest.mark.parametrize("make, words", [

@@ -90,7 +90,8 @@ def test_sweep_cli_bad_param(capsys):
 def test_compare_the_variants(capsys, tmp_path, open20):
     """compare runs the paper's variants on the same seeds; the CLI runs every variant by
     default, memetic beside the paper's three, and its table names them all."""
-    c = compare(open20, seeds=3, variants=PAPER_VARIANTS, population=30, generations=8)
+    # The sizes of compare()'s doctest: one compiled program serves both.
+    c = compare(open20, seeds=4, variants=PAPER_VARIANTS, population=20, generations=4)
     rows = c.rows()
     assert [r["variant"] for r in rows] == ["hybrid", "aga", "sga"]
     for r in rows:

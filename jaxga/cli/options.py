@@ -72,8 +72,8 @@ GA_OPTIONS = (
     _option("--time-limit", type=float, metavar="SECONDS",
             help="stop after the chunk of generations in which this much GA time passed"),
     _option("--patience", type=int, metavar="G",
-            help="stop each run once its best has not improved for G generations, and the "
-                 "call once every run has (default: none; memetic: 10)"),
+            help="stop each run once its best has not improved for G generations; a GA "
+                 "stage ends once every run has (default: none; memetic: 10)"),
     _option("--no-descend", dest="descend", action="store_false",
             help="run the paper's GA alone, without the fleet-descent stages (by default, a "
                  "run whose best plan uses K UAVs is run again with the fleet capped at K-1, "

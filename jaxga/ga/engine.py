@@ -35,7 +35,8 @@ class GAState:
 
     population: jax.Array  # (N, n) int32 tours, permutations of 0..n-1
     cost: jax.Array        # (N,) float32 penalised cost of each tour
-    unimproved: jax.Array  # () int32 generations since the best cost last fell
+    record: jax.Array      # () float32 the least cost so far (without elites it may be gone)
+    unimproved: jax.Array  # () int32 generations since the record last fell
     key: jax.Array         # PRNG key of the next generation
 
 
@@ -77,7 +78,8 @@ def init(key: jax.Array, inst: Instance, ga: GAParams, config: Config,
         population = population.at[: config.seeded].set(head)
     if initial is not None and initial.shape[0]:
         population = population.at[size - initial.shape[0]:].set(initial)
-    return GAState(population=population, cost=_fitness(population, inst, config),
+    cost = _fitness(population, inst, config)
+    return GAState(population=population, cost=cost, record=cost.min(),
                    unimproved=jnp.zeros((), jnp.int32), key=k_next)
 
 
@@ -113,7 +115,8 @@ def step(state: GAState, inst: Instance, ga: GAParams, config: Config) -> GAStat
     return GAState(
         population=jnp.concatenate([state.population[elite], children]),
         cost=cost,
-        unimproved=jnp.where(cost.min() < state.cost.min(), 0, state.unimproved + 1),
+        record=jnp.minimum(state.record, cost.min()),
+        unimproved=jnp.where(cost.min() < state.record, 0, state.unimproved + 1),
         key=key,
     )
 
@@ -133,19 +136,21 @@ def births(config: Config) -> int:
     return 0
 
 
-def advance(state: GAState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
-            length: int) -> tuple[GAState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
+def advance(state: GAState, done: jax.Array, end: jax.Array, inst: Instance, ga: GAParams,
+            config: Config, length: int) -> tuple[GAState, Chunk]:
+    """Up to ``length`` more generations, stopping at ``end`` generations in all or once
     the run holds its target or has run out of patience (:func:`~jaxga.ga.instance.finished`);
     the chunk's report of each generation's best and mean.
 
     Args:
         done: () int32 generations already run; the same for every run of a batch, so that
             under ``vmap`` the stop stays a real branch.
+        end: () int32 the run's generations in all (``config.generations``, traced: runs of
+            other lengths share the program).
         length: generations per chunk (static).
     """
     def generation(state, index):
-        stepped = jax.lax.cond(done + index < config.generations,
+        stepped = jax.lax.cond(done + index < end,
                                lambda s: step(s, inst, ga, config), lambda s: s, state)
         if inst.target is not None or inst.patience is not None:
             # a select: under vmap a run's own branch would run both sides anyway

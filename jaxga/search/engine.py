@@ -322,9 +322,9 @@ def best_so_far(state: MemeticState, inst: Instance, config: Config):
     return tour, starts, state.cost[winner]
 
 
-def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, config: Config,
-            length: int) -> tuple[MemeticState, Chunk]:
-    """Up to ``length`` more generations, stopping at ``config.generations`` in all or once
+def advance(state: MemeticState, done: jax.Array, end: jax.Array, inst: Instance,
+            ga: GAParams, config: Config, length: int) -> tuple[MemeticState, Chunk]:
+    """Up to ``length`` more generations, stopping at ``end`` generations in all or once
     the run holds its target or has run out of patience (:func:`~jaxga.ga.instance.finished`;
     for a run advanced alone, unbatched, a real branch that frees the machine for the other
     runs); with ``done`` < 0 (from
@@ -334,13 +334,15 @@ def advance(state: MemeticState, done: jax.Array, inst: Instance, ga: GAParams, 
     Args:
         done: () int32 generations already run (not batched, so that under ``vmap`` the stop
             stays a real branch).
+        end: () int32 the run's generations in all (``config.generations``, traced: runs of
+            other lengths share the program).
         length: generations per chunk (static).
     """
     first = births(config)
 
     def generation(state, index):
         g = done + index
-        active = jnp.where(done < 0, g < 0, g < config.generations)
+        active = jnp.where(done < 0, g < 0, g < end)
 
         def run(s):  # the run's own branch inside: batched, under vmap it runs both sides
             held = (g >= 0) & finished(s.cost, s.unimproved, inst)
