@@ -95,6 +95,13 @@ def section(doc: dict, machine: str) -> list[str]:
             extra += f", measured {when}" if when and when != doc["date"] else ""
             summary.append(f"{name}: {reached}/{len(keys)} settings{extra}")
         lines += ["", "Settings at target: " + "; ".join(summary) + "."]
+        if (plain := data.get("default_call")) is not None:
+            full = sum(a == doc["seeds"] for a in plain["at_target"])
+            lines += ["", f"The study as a user runs it (one `memetic` call, `solve`'s default "
+                      f"stop, no target, measured {plain['date']}): {full}/{len(keys)} settings "
+                      f"with every seed at the best known plan, {plain['run_s']:.0f} s run + "
+                      f"{plain['compile_s']:.0f} s compile, {plain['generations_done']} "
+                      "generations (each run stops once its best has not improved for 10)."]
         path = chart(policy, data["convergence"], FIGURES / f"time-to-target-{policy}.png")
         lines += ["", f"![time to target, {policy}](benchmarks/figures/{path.name})"]
     return lines

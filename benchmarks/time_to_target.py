@@ -17,10 +17,16 @@ optimal). Per policy and planner:
   solution it finds scored by jaxga's oracle; its time to target is the first solution within
   1e-5 of the best known cost.
 
+With ``--default-call``, also the study as a user runs it: one batched ``memetic`` call of
+the 16 settings x 10 seeds with ``solve``'s default stop (no target; each run stops once its
+best has not improved for the default patience, within the cap): its run time, and the
+settings whose every seed ends at the best known cost.
+
 For a chart per policy (drawn by ``report.py``), the best plan's cost against wall time on
 the base setting: 10 seeds alone in one call per planner (median and range over seeds) and
 OR-Tools' trace.
-Run: ``python benchmarks/time_to_target.py [--cap SECONDS] [--ortools-limit SECONDS]``.
+Run: ``python benchmarks/time_to_target.py [--cap SECONDS] [--ortools-limit SECONDS]
+[--default-call]``.
 """
 
 from __future__ import annotations
@@ -125,6 +131,20 @@ def study(planner: str, policy: str, settings, targets, cap: float) -> dict:
             "best_cost": cost.min(axis=1).tolist(), "mean_cost": cost.mean(axis=1).tolist()}
 
 
+def default_call(policy: str, settings, targets, cap: float) -> dict:
+    """One plain ``memetic`` call of every setting and seed with solve's default stop (no
+    target), within ``cap`` GA seconds: its times, and per setting the seeds at the target."""
+    r = jaxga.solve(SCENARIO, overrides=settings, seeds=SEEDS, policy=policy, variant="memetic",
+                    time_limit=cap)
+    at = (r.cost <= targets[:, None] * (1 + RTOL)).sum(axis=1)
+    print(f"{policy:8} {'default call':17} run {r.run_s:6.1f} s, compile {r.compile_s:5.1f} s, "
+          f"settings with every seed at target {int((at == SEEDS).sum())}/{len(at)}")
+    return {"run_s": r.run_s, "compile_s": r.compile_s, "generations_done": r.generations_done,
+            "at_target": at.tolist(), "best_cost": r.cost.min(axis=1).tolist(),
+            "mean_cost": r.cost.mean(axis=1).tolist(),
+            "date": datetime.date.today().isoformat()}
+
+
 def ortools_times(policy: str, settings, targets, limit: float, scenario, fm) -> dict:
     """OR-Tools per setting: time to the target and its best plan, scored by the oracle."""
     base = params_from_scenario(scenario)
@@ -178,6 +198,9 @@ def main() -> None:
     parser.add_argument("--settings", default="",
                         help="only these settings, by key (e.g. base,speed=1.5; default all)")
     parser.add_argument("--policies", default=",".join(POLICIES))
+    parser.add_argument("--default-call", action="store_true",
+                        help="also time the study in one memetic call with solve's default "
+                             "stop (no target), within --cap")
     args = parser.parse_args()
     scenario = jaxga.load_scenario(SCENARIO)
     fm = jaxga.flight_map(scenario)
@@ -211,9 +234,12 @@ def main() -> None:
                              args.ortools_limit, scenario, fm, args.planners.split(","))
         if same:
             curves["curves"] = {**before["convergence"]["curves"], **curves["curves"]}
+        plain = (default_call(policy, settings, targets, args.cap) if args.default_call
+                 else before.get("default_call") if same else None)
         out["policies"][policy] = {"settings": keys, "targets": targets.tolist(), "cap_s": args.cap,
                                    "chart_cap_s": args.chart_cap, "planners": rows,
-                                   "convergence": curves}
+                                   "convergence": curves,
+                                   **({"default_call": plain} if plain else {})}
     print(write_result("time_to_target", out))
 
 

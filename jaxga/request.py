@@ -110,8 +110,8 @@ MEMETIC_PATIENCE = 10  # generations without a better plan before a memetic run 
 
 def default_patience(variant: str, patience: int | None) -> int | None:
     """The stopping patience of a request: a ``memetic`` run stops once its best has not
-    improved for :data:`MEMETIC_PATIENCE` generations unless ``patience`` says otherwise; the paper's
-    variants run all their generations unless it is given."""
+    improved for :data:`MEMETIC_PATIENCE` generations unless ``patience`` says otherwise;
+    the paper's variants run all their generations unless it is given."""
     return MEMETIC_PATIENCE if variant == "memetic" and patience is None else patience
 
 
