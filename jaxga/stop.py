@@ -95,10 +95,16 @@ class AnyOf(Criterion):
         return " | ".join(map(repr, self.criteria))
 
 
+def _held(criterion: Criterion, status: Status) -> np.ndarray | None:
+    """(R,) whether each run's best is at most its target of ``criterion`` (None: none)."""
+    targets = criterion.run_targets(status.batch_shape or status.best.shape[:1])
+    return None if targets is None else status.best[:, -1] <= targets
+
+
 def _at_targets(criterion: Criterion, status: Status) -> bool:
     """Whether every run's best is at most its target of ``criterion`` (False: it has none)."""
-    targets = criterion.run_targets(status.batch_shape or status.best.shape[:1])
-    return targets is not None and bool((status.best[:, -1] <= targets).all())
+    held = _held(criterion, status)
+    return held is not None and bool(held.all())
 
 
 def _stalled(best: np.ndarray, patience: int) -> np.ndarray:
@@ -113,13 +119,10 @@ def _stalled(best: np.ndarray, patience: int) -> np.ndarray:
 def _stopped_runs(criterion: Criterion, status: Status) -> np.ndarray:
     """(R,) whether each run has stopped searching on its own: at its target or out of
     patience, by ``criterion``'s (all False where it gives neither)."""
-    best = status.best
-    stopped = np.zeros(best.shape[0], bool)
-    targets = criterion.run_targets(status.batch_shape or best.shape[:1])
-    if targets is not None:
-        stopped |= best[:, -1] <= targets
+    held = _held(criterion, status)
+    stopped = np.zeros(status.best.shape[0], bool) if held is None else held
     if (patience := criterion.run_patience()) is not None:
-        stopped |= _stalled(best, patience)
+        stopped = stopped | _stalled(status.best, patience)
     return stopped
 
 
