@@ -229,8 +229,7 @@ def identity(request: Mapping[str, Any], chunk: int) -> str:
     the time limit, and the chunk size where a patience makes it matter (it decides where
     the stage ends)."""
     return fingerprint({**{k: v for k, v in request.items() if k != "time_limit"},
-                        "chunk": chunk if request["patience"] or request.get("run_patience")
-                        else None})
+                        "chunk": chunk if request.get("run_patience") else None})
 
 
 def _search_of_its_day(search: dict) -> dict:

@@ -107,8 +107,9 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
             run stops descending.
         chunk: generations per compiled call; checks, progress and stops happen between
             chunks. It changes no plan, except where a time limit or ``FirstFeasible`` ends
-            the call (runs stop at their target or patience at a generation). Default: 1 for ``memetic`` (a
-            generation educates a batch of children), 10 for the paper's variants.
+            the call (runs stop at their target or patience at a generation). Default: 1
+            for ``memetic`` (a generation educates a batch of children), 10 for the paper's
+            variants.
         progress: called with a :class:`~jaxga.progress.Progress` record (stage, generations
             done and planned in it, best penalised cost so far, runs, elapsed seconds) after
             each chunk of each stage.

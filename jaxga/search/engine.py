@@ -327,9 +327,8 @@ def advance(state: MemeticState, done: jax.Array, end: jax.Array, inst: Instance
     """Up to ``length`` more generations, stopping at ``end`` generations in all or once
     the run holds its target or has run out of patience (:func:`~jaxga.ga.instance.finished`;
     for a run advanced alone, unbatched, a real branch that frees the machine for the other
-    runs); with ``done`` < 0 (from
-    ``-births(config)``), the education of generation 0 instead, block by block, and nothing
-    after it.
+    runs); with ``done`` < 0 (from ``-births(config)``), the education of generation 0
+    instead, block by block, and nothing after it.
 
     Args:
         done: () int32 generations already run (not batched, so that under ``vmap`` the stop
