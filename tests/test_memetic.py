@@ -139,6 +139,22 @@ def test_an_infeasible_subpopulation_reports_feasible_plans_alone_as_in_a_batch(
     np.testing.assert_array_equal(alone.best_history[0], both.best_history[1])
 
 
+def test_route_removal_by_the_pool_reports_feasible_plans_alone_as_in_a_batch(memetic, open20):
+    """With a child by route removal each generation (the ejection pool), the runs report
+    feasible plans the oracle scores as their fitness, a run alone gives exactly its result
+    in a batch, and the population differs from the one without it."""
+    import dataclasses
+
+    run = {**RUN, "search": dataclasses.replace(SMALL, pool_steps=20)}
+    both = solve(open20, seeds=[5, 2], overrides=SETTINGS, **run)
+    assert both.feasible.all()
+    np.testing.assert_allclose(both.fitness, both.cost, rtol=3e-5)
+    alone = solve(open20, seeds=[2], overrides=SETTINGS[1:], **run)
+    for field in ("tours", "best_history", "mean_history"):  # (setting, seed, ...)
+        np.testing.assert_array_equal(getattr(alone, field)[0, 0], getattr(both, field)[1, 1])
+    assert not np.array_equal(both.mean_history, memetic.mean_history)
+
+
 def test_a_memetic_warm_start_is_kept(memetic, open20):
     """A memetic run warm-started from a run's best plan never ends above it."""
     plan = memetic.plan((0, 0))

@@ -48,6 +48,13 @@ class SearchConfig:
             insertion of its points, search again and keep the better local optimum
             (:mod:`jaxga.search.eject`), so that a UAV fewer is reachable where every move
             towards it alone raises the cost.
+        pool_steps: each generation, one child more: a feasible member of the population
+            with the fewest routes, a random route of it removed by an ejection pool of at
+            most this many steps (:mod:`jaxga.search.pool`; each step places one point, or
+            exchanges it for one or two others), then educated within the fleet left; 0
+            (the default): none. Off by default, by measurement: on the generated factory
+            of 100 points it did not reach the plan of a UAV fewer within 100 s either, and
+            it costs a generation about half as much again (docs/algorithm.md).
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never). Below the default patience of
@@ -72,6 +79,7 @@ class SearchConfig:
     wide: int | None = None
     wide_flexible: int | None = 32
     eject: bool = True
+    pool_steps: int = 0
     restart: int | None = 5
     infeasible: int = 0
 
@@ -101,6 +109,7 @@ class SearchConfig:
              self.wide_flexible is None or whole(self.wide_flexible, 1),
              "None or a whole number >= 1"),
             ("eject", self.eject, isinstance(self.eject, bool), "True or False"),
+            ("pool_steps", self.pool_steps, whole(self.pool_steps, 0), "a whole number >= 0"),
             ("restart", self.restart, self.restart is None or whole(self.restart, 1),
              "None or a whole number >= 1"),
             ("infeasible", self.infeasible, whole(self.infeasible, 0), "a whole number >= 0"),

@@ -40,6 +40,28 @@ def inserted(row: jax.Array, position: jax.Array, node: jax.Array) -> jax.Array:
     return jnp.where(slots < position, row, jnp.where(slots == position, node, later))
 
 
+def insertion_positions(routes: jax.Array, node: jax.Array, allowed: jax.Array, inst: Instance,
+                        count: int | None = None) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """Where ``node`` may go in a solution (R, L): (rows, slots, allowed) (P,) of every
+    position, or with more than ``count`` (static; None: :data:`PRICED`) positions the
+    ``count`` of least detour (the metres ``node`` adds between its two neighbours) among
+    the ``allowed`` (R, L) bool ones, a slot j placing it before the route's point j."""
+    count = PRICED if count is None else count
+    rows, slots = routes.shape
+    row_index, slot_index = jnp.meshgrid(jnp.arange(rows), jnp.arange(slots), indexing="ij")
+    q, j, allowed = row_index.ravel(), slot_index.ravel(), allowed.ravel()
+    if rows * slots > count:
+        home = 0 if inst.vehicles is None else inst.vehicles.depot[:, None]  # each row's centre
+        origin = 0 if inst.vehicles is None else inst.vehicles.origin[:, None]
+        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), origin)
+        after = jnp.where(routes > 0, routes, home)
+        d = inst.distances
+        detour = (d[before, node] + d[node, after] - d[before, after]).ravel()
+        picked = jax.lax.top_k(jnp.where(allowed, -detour, -jnp.inf), count)[1]
+        q, j, allowed = q[picked], j[picked], allowed[picked]
+    return q, j, allowed
+
+
 def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
                        open_rows: jax.Array, last_resort: jax.Array, inst: Instance,
                        policy: str) -> tuple[jax.Array, jax.Array]:
@@ -48,27 +70,30 @@ def cheapest_insertion(routes: jax.Array, costs: jax.Array, node: jax.Array,
     bool only if no other has (ties: the first row, then slot); ``costs`` (R,) are the routes'
     costs, returned updated. Some open row must have room. With more than :data:`PRICED`
     positions, the least added cost among the :data:`PRICED` of least detour."""
-    rows, slots = routes.shape
+    slots = routes.shape[1]
     size = lengths(routes)
-    row_index, slot_index = jnp.meshgrid(jnp.arange(rows), jnp.arange(slots), indexing="ij")
+    slot_index = jnp.arange(slots)[None, :]
     allowed = open_rows[:, None] & (slot_index <= size[:, None]) & (size[:, None] < slots)
     preferred = allowed & ~last_resort[:, None]
-    chosen = jnp.where(preferred.any(), preferred, allowed).ravel()
-    q, j = row_index.ravel(), slot_index.ravel()
-    if rows * slots > PRICED:
-        home = 0 if inst.vehicles is None else inst.vehicles.depot[:, None]  # each row's centre
-        origin = 0 if inst.vehicles is None else inst.vehicles.origin[:, None]
-        before = jnp.where(slot_index > 0, jnp.roll(routes, 1, axis=1), origin)
-        after = jnp.where(routes > 0, routes, home)
-        d = inst.distances
-        detour = (d[before, node] + d[node, after] - d[before, after]).ravel()
-        picked = jax.lax.top_k(jnp.where(chosen, -detour, -jnp.inf), PRICED)[1]
-        q, j, chosen = q[picked], j[picked], chosen[picked]
+    q, j, chosen = insertion_positions(routes, node, jnp.where(preferred.any(), preferred,
+                                                                allowed), inst)
     priced = jax.vmap(lambda a, b: route_cost(inserted(routes[a], b, node), at_row(inst, a),
                                               policy))(q, j)
     best = jnp.argmin(jnp.where(chosen, priced - costs[q], jnp.inf))
     row, slot = q[best], j[best]
     return routes.at[row].set(inserted(routes[row], slot, node)), costs.at[row].set(priced[best])
+
+
+def inserted_all(routes: jax.Array, nodes: jax.Array, count: jax.Array, open_rows: jax.Array,
+                 last_resort: jax.Array, inst: Instance, policy: str) -> jax.Array:
+    """The solution (R, L) with ``nodes[:count]`` inserted in turn, each by
+    :func:`cheapest_insertion` (a loop over ``count`` points only: under vmap, as many as
+    the batch's largest)."""
+    def insert(k, carry):
+        return cheapest_insertion(*carry, nodes[k], open_rows, last_resort, inst, policy)
+
+    routes, _ = jax.lax.fori_loop(0, count, insert, (routes, route_costs(routes, inst, policy)))
+    return routes
 
 
 def eject_smallest(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
@@ -87,12 +112,5 @@ def eject_smallest(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
     ejected = routes[smallest]
     routes = routes.at[smallest].set(0)
     emptied = jnp.arange(rows) == smallest
-    open_rows = (size > 0) | emptied  # never a spare row
-
-    def insert(k, carry):
-        return cheapest_insertion(*carry, ejected[k], open_rows, emptied, inst, policy)
-
-    # A loop over the ejected points only (under vmap, as many as the batch's largest).
-    routes, _ = jax.lax.fori_loop(0, size[smallest], insert,
-                                  (routes, route_costs(routes, inst, policy)))
-    return routes
+    return inserted_all(routes, ejected, size[smallest], (size > 0) | emptied, emptied, inst,
+                        policy)  # never into a spare row

@@ -44,6 +44,7 @@ from .config import SearchConfig
 from .eject import eject_smallest
 from .local_search import local_search
 from .neighbours import neighbours
+from .pool import remove_route
 from .penalty import feasible, initial_penalty, relaxed, terms, updated_penalty, violation
 from .routes import from_split, lengths, to_tour
 from .survivors import candidate_cost, grouped_survivors, rank, successors, survivors
@@ -81,7 +82,7 @@ class Brood(NamedTuple):
 
 
 def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConfig,
-            penalty: jax.Array) -> Brood:
+            penalty: jax.Array, given: tuple[jax.Array, jax.Array] | None = None) -> Brood:
     """Split each tour (B, n) optimally and improve its routes by local search; with
     ``search.eject``, then empty the smallest route of that local optimum
     (:func:`jaxga.search.eject.eject_smallest`), search again with no more routes than are
@@ -91,6 +92,11 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     feasible only within the float32 slack of the GA's timing would be infeasible to the
     oracle too), so it cannot pay, nor lead to a feasible plan of its fleet (a vmapped
     search whose children all skip runs no iteration).
+
+    ``given`` (starts (B, R, L), whether given (B,)): where given, a child's search starts
+    from those routes instead of its tour's split and keeps within their fleet (the child by
+    route removal, :func:`_pool_start`); a child past the generation's ``children`` that is
+    not given is absent (an infinite cost).
 
     With an infeasible subpopulation (``search.infeasible``), the split and both searches
     price infeasibility at ``penalty`` (:func:`jaxga.search.penalty.relaxed`), and a local
@@ -110,11 +116,15 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
                             max_moves, search.screen, search.wide_for(config.policy),
                             active, search.rounds)
 
-    def one(tour):
+    def one(tour, start=None, is_given=False):
         split = split_optimal(tour, loose, config.policy, config.max_routes, max_points=slots)
         routes = from_split(tour, split.starts, config.max_routes + 1, slots)
+        cap = config.max_routes
+        if start is not None:  # a given start: searched within its own fleet
+            routes = jnp.where(is_given, start, routes)
+            cap = jnp.where(is_given, (lengths(start) > 0).sum(), cap)
         if len(kinds) == 1:
-            better = improve(routes, inst)
+            better = improve(routes, inst, cap)
             return better.routes, better.cost
 
         def phase(best, kind):  # one trace of the local search serves every pass
@@ -127,8 +137,7 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
                                  lambda r: r, best[0])
             # (An ejection that found no room elsewhere keeps the fleet, and is searched; a
             # repair keeps the fleet of the local optimum, not to undo a UAV fewer.)
-            fleet = jnp.where(ejecting | repairing, (lengths(start) > 0).sum(),
-                              config.max_routes)
+            fleet = jnp.where(ejecting | repairing, (lengths(start) > 0).sum(), cap)
             can_pay = True if search.infeasible else best[1] < inst.weight
             idle = ejecting & can_pay & (
                 False if inst.fleet_floor is None else fleet < inst.fleet_floor)
@@ -154,13 +163,19 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
         parts = jax.vmap(lambda r: terms(r, inst, config.policy))(routes)
         return Brood(tours_of(routes), routes, parts.full, parts.objective, parts.violation)
 
+    educated = jax.vmap(one)(tours) if given is None else jax.vmap(one)(tours, *given)
+    # A child past the generation's own whose start is not given is absent.
+    absent = (False if given is None
+              else (jnp.arange(tours.shape[0]) >= search.children) & ~given[1])
     if not search.infeasible:
-        routes, cost = jax.vmap(one)(tours)
+        routes, cost = educated
         zeros = jnp.zeros_like(cost)
-        return Brood(tours_of(routes), routes, cost, zeros, zeros)
-    local, repaired = jax.vmap(one)(tours)
+        return Brood(tours_of(routes), routes, jnp.where(absent, jnp.inf, cost), zeros, zeros)
+    local, repaired = educated
     local, repaired = brood(local), brood(repaired)
-    repaired = repaired._replace(cost=jnp.where(feasible(local.violation), jnp.inf, repaired.cost))
+    repaired = repaired._replace(cost=jnp.where(feasible(local.violation) | absent, jnp.inf,
+                                                repaired.cost))
+    local = local._replace(cost=jnp.where(absent, jnp.inf, local.cost))
     return jax.tree.map(lambda a, b: jnp.concatenate([a, b]), local, repaired)
 
 
@@ -267,6 +282,37 @@ def _select(state: MemeticState, brood: Brood, restart, key, inst: Instance,
                         unimproved=jnp.where(improved, 0, state.unimproved + 1), key=key)
 
 
+def _pool_start(state: MemeticState, inst: Instance, config: Config):
+    """The start of a generation's child by route removal: a feasible member of the
+    population with the fewest routes (drawn at random among them) with a random route
+    emptied by the ejection pool (:func:`jaxga.search.pool.remove_route`). Returns its routes
+    (R, L), their giant tour (n,) and whether it is one (not where no member is feasible or
+    the fewest routes are already the fleet lower bound)."""
+    # A stream of its own, so that the other draws of a generation are those without it.
+    k_member, k_route = jax.random.split(jax.random.fold_in(state.key, 1))
+    fleet = jax.vmap(lambda r: (lengths(r) > 0).sum())(state.routes)
+    ok = state.cost < inst.weight
+    fewest = jnp.min(jnp.where(ok, fleet, jnp.iinfo(jnp.int32).max))
+    eligible = ok & (fleet == fewest)
+    member = jnp.argmax(jnp.where(eligible, jax.random.uniform(k_member, fleet.shape), -1.0))
+    active = eligible.any() & (True if inst.fleet_floor is None else fewest > inst.fleet_floor)
+    start, _ = remove_route(state.routes[member], k_route, inst, config.policy,
+                            config.search.pool_steps, active)
+    return start, to_tour(start, inst.n)[0], active
+
+
+def _own(brood: Brood, search: SearchConfig) -> Brood:
+    """A brood without the child by route removal (:func:`_pool_start`), where there is one:
+    the last of each part (the local optima, and with an infeasible subpopulation the
+    repairs)."""
+    if not search.pool_steps:
+        return brood
+    c = search.children
+    keep = jnp.arange(c) if not search.infeasible else jnp.concatenate(
+        [jnp.arange(c), jnp.arange(c + 1, 2 * c + 1)])
+    return jax.tree.map(lambda x: x[keep], brood)
+
+
 def _born(brood: Brood, search: SearchConfig) -> Brood:
     """The B individuals of generation 0 from a brood: each child's local optimum, or with an
     infeasible subpopulation its repair where that is feasible."""
@@ -287,8 +333,10 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     A run whose best has not improved for ``search.restart`` generations restarts instead:
     its children are fresh :func:`starting_tours`, and only they and the best solution may
     survive (HGS's restart; under ``vmap`` both kinds of children cost the same, so the
-    fresh ones replace the OX children rather than add to them). Both kinds of step share
-    one trace of the education, which is most of the program."""
+    fresh ones replace the OX children rather than add to them). With ``search.pool_steps``,
+    a generation educates one child more, by route removal (:func:`_pool_start`; in
+    generation 0 an idle one, left out). Both kinds of step share one trace of the
+    education, which is most of the program."""
     search = config.search
     birth = block >= 0
     places = block * search.children + jnp.arange(search.children)
@@ -298,10 +346,19 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
 
     tours, restart, key = jax.lax.cond(
         birth, unborn, lambda s: _children(s, inst, ga, config), state)
-    brood = educate(tours, inst, config, search, state.penalty)
+    if not search.pool_steps:
+        brood = educate(tours, inst, config, search, state.penalty)
+    else:  # one child more in a generation (in generation 0, an idle one, left out)
+        start, tour, pooled = jax.lax.cond(
+            birth, lambda s: (s.routes[0], s.population[0], jnp.zeros((), bool)),
+            lambda s: _pool_start(s, inst, config), state)
+        given = jnp.zeros(search.children + 1, bool).at[-1].set(pooled)
+        brood = educate(jnp.concatenate([tours, tour[None]]), inst, config, search,
+                        state.penalty, (jnp.broadcast_to(start, (search.children + 1,)
+                                                         + start.shape), given))
 
     def place(state):
-        born = _born(brood, search)
+        born = _born(_own(brood, search), search)
         put = lambda a, b: a.at[places].set(b, mode="drop")  # noqa: E731
         return state.replace(population=put(state.population, born.tours),
                              routes=put(state.routes, born.routes),

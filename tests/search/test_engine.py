@@ -1,4 +1,5 @@
-"""The memetic generation's survivor rule on a restart."""
+"""The memetic generation: its survivor rule on a restart, the fleet floor, and the brood of
+generation 0."""
 
 from __future__ import annotations
 
@@ -60,3 +61,22 @@ def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
     assert (feasible & (searched_once[2] != plain[2])).any()
     never = run(21)
     np.testing.assert_array_equal(never[2][feasible], searched_once[2][feasible])
+
+
+def test_generation_0_leaves_out_the_child_by_route_removal():
+    """Where a generation educates a child by route removal, generation 0 keeps each part's
+    own children: the local optima, and with an infeasible subpopulation the repairs, each
+    without the last entry of its part."""
+    import dataclasses
+
+    from jaxga.search.config import SearchConfig
+    from jaxga.search.engine import Brood, _own
+
+    search = SearchConfig(children=3, pool_steps=5)
+    for infeasible, expected in [(0, [0, 1, 2]), (2, [0, 1, 2, 4, 5, 6])]:
+        size = (1 + (infeasible > 0)) * (search.children + 1)
+        brood = Brood(*(jnp.arange(size) for _ in range(5)))
+        kept = _own(brood, dataclasses.replace(search, infeasible=infeasible))
+        for field in kept:
+            np.testing.assert_array_equal(field, expected)
+    assert _own(brood, dataclasses.replace(search, pool_steps=0)) is brood

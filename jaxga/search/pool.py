@@ -1,0 +1,182 @@
+"""Route removal by an ejection pool: a plan with a UAV fewer, searched for at a budget
+(after Nagata and Bräysy 2009, "A powerful route minimization heuristic for the vehicle
+routing problem with time windows"; simplified, docs/algorithm.md).
+
+A random route of a solution is emptied and its points go to a pool, a stack. Step by step
+the point on top goes back into the other routes:
+
+- where some position keeps its route feasible and the plan cheaper than ``limit`` (the
+  solution's own cost, so that the UAV fewer must pay), at the one of least added cost;
+- else in exchange for one point of the route it enters, or two consecutive points where
+  no single one will do, which go on the pool: among the exchanges that keep the route
+  feasible and the plan under ``limit``, one whose ejected points have failed least often
+  to find a place (counted per point), then the one of least added cost;
+- else it goes to the bottom of the pool.
+
+Each time a point finds no simple place it counts one failure more, so that hard points
+stay where they are put and easy ones make way for them. The route emptied is drawn with
+weights 1 / size², small ones first. Where the pool is not empty after
+``steps`` steps (or :data:`PATIENCE` steps without a smaller pool), its points are placed where they cost least, feasible or not, as
+:func:`jaxga.search.eject.eject_smallest` places a route's points; the education's search
+then repairs what they broke. Every price is the exact cost of the route re-timed, over the
+:data:`~jaxga.search.eject.PRICED` positions of least detour for a placement and the
+:data:`EXCHANGED` of least detour for an exchange, so a step's work is bounded by the size
+of the route arrays, not by n.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from ..ga.instance import Instance, at_row
+from ..ga.loops import varying
+from .eject import insertion_positions, inserted, inserted_all
+from .routes import lengths
+from .timing import ordered_sum, route_cost, route_costs
+
+# Steps without a smaller pool after which the pool gives up (it mostly cycles by then).
+PATIENCE = 20
+# Positions of least detour at which an exchange of the pool's point for one or two of the
+# route's points is priced (each with every point of the route, singly and in pairs).
+EXCHANGED = 16
+
+
+def removed(row: jax.Array, slot: jax.Array) -> jax.Array:
+    """Route ``row`` (L,) without its point at ``slot``, the later ones one slot earlier."""
+    slots = jnp.arange(row.shape[0])
+    later = jnp.concatenate([row[1:], jnp.zeros(1, row.dtype)])
+    return jnp.where(slots < slot, row, later)
+
+
+class _Pool(NamedTuple):
+    routes: jax.Array  # (R, L) int32 the solution without the pool's points
+    costs: jax.Array   # (R,) float32 each route's penalised cost, yuan
+    nodes: jax.Array   # (n,) int32 the pool, a stack: its top at count - 1
+    count: jax.Array   # () int32 points in the pool
+    failed: jax.Array  # (n + 1,) int32 per node, the steps at which it found no simple place
+    steps: jax.Array   # () int32 steps taken
+    least: jax.Array   # () int32 the fewest points the pool has held
+    since: jax.Array   # () int32 steps since it held fewer than ever before
+
+
+def _placements(pool: _Pool, node, closed, inst: Instance, policy: str, limit):
+    """(routes, costs, feasible) of the solution with ``node`` at its cheapest position that
+    keeps its route feasible and the plan's cost under ``limit``."""
+    routes, costs = pool.routes, pool.costs
+    size = lengths(routes)
+    slot_index = jnp.arange(routes.shape[1])[None, :]
+    allowed = (~closed & (size > 0))[:, None] & (slot_index <= size[:, None]) & (
+        size[:, None] < routes.shape[1])
+    q, j, chosen = insertion_positions(routes, node, allowed, inst)
+    priced = jax.vmap(lambda a, b: route_cost(inserted(routes[a], b, node), at_row(inst, a),
+                                              policy))(q, j)
+    added = priced - costs[q]
+    ok = chosen & (priced < inst.weight) & (ordered_sum(costs) + added < limit)
+    best = jnp.argmin(jnp.where(ok, added, jnp.inf))
+    row = q[best]
+    return (routes.at[row].set(inserted(routes[row], j[best], node)),
+            costs.at[row].set(priced[best]), ok.any())
+
+
+def _exchanges(pool: _Pool, node, closed, inst: Instance, policy: str, limit):
+    """(routes, costs, ejected (2,) nodes (0: none), feasible) of the best exchange of
+    ``node`` for one or two consecutive points of the route it enters (see the module)."""
+    routes, costs = pool.routes, pool.costs
+    rows, slots = routes.shape
+    size = lengths(routes)
+    allowed = (~closed & (size > 0))[:, None] & (jnp.arange(slots)[None, :] <= size[:, None])
+    q, j, chosen = insertion_positions(routes, node, allowed, inst, EXCHANGED)
+    # The route with the node in it, one slot longer, then each slot i (and i + 1) out.
+    grown = jax.vmap(lambda a, b: inserted(jnp.concatenate([routes[a], jnp.zeros(1, jnp.int32)]),
+                                           b, node))(q, j)  # (P, L + 1)
+    out = jnp.arange(slots + 1)
+    pair = jnp.array([False, True])
+
+    def exchange(row, slot, at, two):
+        once = removed(row, at)
+        rest = jnp.where(two, removed(once, at), once)[:slots]
+        ejected = jnp.stack([row[at], jnp.where(two, row[jnp.minimum(at + 1, slots)], 0)])
+        size = (row > 0).sum()
+        valid = (at != slot) & (at < size) & ~(two & ((at + 1 == slot) | (at + 1 >= size)))
+        return rest, ejected, valid
+
+    rest, ejected, valid = jax.vmap(lambda row, slot: jax.vmap(lambda two: jax.vmap(
+        lambda at: exchange(row, slot, at, two))(out))(pair))(grown, j)  # (P, 2, L + 1, ...)
+    row_of = jnp.broadcast_to(q[:, None, None], valid.shape)
+    priced = jax.vmap(lambda r, a: route_cost(r, at_row(inst, a), policy))(
+        rest.reshape(-1, slots), row_of.ravel()).reshape(valid.shape)
+    added = priced - costs[row_of]
+    ok = (chosen[:, None, None] & valid & (priced < inst.weight)
+          & (ordered_sum(costs) + added < limit))
+    ok = ok & jnp.where(ok[:, 0].any(), ~pair, pair)[None, :, None]  # a single if any
+    hardness = pool.failed[ejected].sum(axis=-1)
+    least = jnp.min(jnp.where(ok, hardness, jnp.iinfo(jnp.int32).max))
+    best = jnp.argmin(jnp.where(ok & (hardness == least), added, jnp.inf))
+    p, _, _ = jnp.unravel_index(best, valid.shape)
+    row = q[p]
+    return (routes.at[row].set(rest.reshape(-1, slots)[best]),
+            costs.at[row].set(priced.ravel()[best]), ejected.reshape(-1, 2)[best], ok.any())
+
+
+def _step(pool: _Pool, closed, inst: Instance, policy: str, limit) -> _Pool:
+    """One step of the pool (see the module)."""
+    top = pool.count - 1
+    node = pool.nodes[top]
+    placed_routes, placed_costs, placed = _placements(pool, node, closed, inst, policy, limit)
+    swapped_routes, swapped_costs, ejected, swapped = _exchanges(pool, node, closed, inst,
+                                                                 policy, limit)
+    index = jnp.arange(pool.nodes.shape[0])
+    pushed = pool.nodes.at[top].set(ejected[0]).at[pool.count].set(ejected[1], mode="drop")
+    bottom = jnp.where(index == 0, node, jnp.where(index < pool.count,
+                                                   jnp.roll(pool.nodes, 1), pool.nodes))
+    pick = lambda a, b, c: jnp.where(placed, a, jnp.where(swapped, b, c))  # noqa: E731
+    count = pick(top, pool.count + (ejected[1] > 0), pool.count)
+    return _Pool(routes=pick(placed_routes, swapped_routes, pool.routes),
+                 costs=pick(placed_costs, swapped_costs, pool.costs),
+                 nodes=pick(pool.nodes, pushed, bottom), count=count,
+                 failed=pool.failed.at[node].add((~placed).astype(jnp.int32)),
+                 steps=pool.steps + 1, least=jnp.minimum(pool.least, count),
+                 since=jnp.where(count < pool.least, 0, pool.since + 1))
+
+
+def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str, steps: int,
+                 active: jax.Array | bool = True) -> tuple[jax.Array, jax.Array]:
+    """(the solution (R, L) with a random route emptied and its points placed back by the
+    ejection pool (the module's), at most ``steps`` steps, at the budget of the solution's
+    own cost; the points still in the pool then placed where they cost least, into the
+    emptied route only where no other route has room; () int32 how many were still in the
+    pool). With ``active`` False, or a single route, the solution as given.
+
+    Args:
+        routes: (R, L) int32 a solution with at least one non-empty route.
+        key: PRNG key choosing the route.
+        inst: the run's instance.
+        policy: timing policy (static).
+        steps: the most steps of the pool (static bound of the loop).
+        active: whether to remove a route (may be traced).
+    """
+    rows, slots = routes.shape
+    size = lengths(routes)
+    weight = jnp.where(size > 0, 1.0 / jnp.maximum(size, 1) ** 2, 0.0)  # small ones first
+    row = jax.random.choice(key, rows, p=weight / weight.sum())
+    active = active & ((size > 0).sum() > 1)
+    costs = route_costs(routes, inst, policy)
+    limit = ordered_sum(costs)
+    closed = jnp.arange(rows) == row
+    emptied = routes.at[row].set(0)
+    index = jnp.arange(inst.n)
+    nodes = jnp.where(index < size[row],  # the route's first point on top
+                      routes[row][jnp.clip(size[row] - 1 - index, 0, slots - 1)], 0)
+    pool = _Pool(emptied, costs.at[row].set(route_cost(emptied[row], at_row(inst, row), policy)),
+                 nodes, jnp.where(active, size[row], 0), jnp.zeros(inst.n + 1, jnp.int32),
+                 *varying((jnp.zeros((), jnp.int32),) * 3, routes))
+    pool = pool._replace(least=pool.count)
+    pool = jax.lax.while_loop(lambda p: (p.count > 0) & (p.steps < steps)
+                              & (p.since < PATIENCE),
+                              lambda p: _step(p, closed, inst, policy, limit), pool)
+    placed = inserted_all(pool.routes, pool.nodes, pool.count, (size > 0) | closed, closed,
+                          inst, policy)
+    return jnp.where(active, placed, routes), pool.count
