@@ -501,24 +501,32 @@ def large_section(doc: dict) -> list[str]:
              "| jaxga generations | jaxga GA s | jaxga compile s |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in doc["instances"]:
-        best, worst = _best_and_worst(r)
-        lines.append(
-            f"| factory{r['points']}-s{r['seed']} | {_scored(r['known'])} | "
-            f"{_scored(best)} | {_scored(worst)} | "
-            f"{_scored(r['ortools_fuzzy'] if 'cost' in r['ortools_fuzzy'] else None)} | "
-            f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | {_jaxga_timing(r)}")
+        for key in ("jaxga", "jaxga_pool"):
+            if key not in r:
+                continue
+            best, worst = _best_and_worst(r[key])
+            label = "" if key == "jaxga" else f", pool_steps {r[key]['pool_steps']}"
+            lines.append(
+                f"| factory{r['points']}-s{r['seed']}{label} | {_scored(r['known'])} | "
+                f"{_scored(best)} | {_scored(worst)} | "
+                f"{_scored(r['ortools_fuzzy'] if 'cost' in r['ortools_fuzzy'] else None)} | "
+                f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | "
+                f"{_jaxga_timing(r[key])}")
+    if any("jaxga_pool" in r for r in doc["instances"]):
+        lines += ["", "Rows with `pool_steps`: the same jaxga call with route removal by the "
+                  "ejection pool (`jaxga.SearchConfig(pool_steps=...)`, an option, off by "
+                  "default: docs/algorithm.md)."]
     return lines
 
 
-def _best_and_worst(record: dict) -> tuple[dict, dict]:
-    """The best and the worst of jaxga's seeds in an instance record (feasible first)."""
-    runs = sorted(record["jaxga"]["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
+def _best_and_worst(jaxga_record: dict) -> tuple[dict, dict]:
+    """The best and the worst of the seeds of one jaxga call's record (feasible first)."""
+    runs = sorted(jaxga_record["seeds"], key=lambda p: (not p["feasible"], p["cost"]))
     return runs[0], runs[-1]
 
 
-def _jaxga_timing(record: dict) -> str:
-    """The last cells of a row: jaxga's generations, GA seconds and compile seconds."""
-    j = record["jaxga"]
+def _jaxga_timing(j: dict) -> str:
+    """The last cells of a row: a jaxga call's generations, GA seconds and compile seconds."""
     return f"{j['generations']} | {j['run_s']:.0f} | {j['compile_s']:.0f} |"
 
 
@@ -548,12 +556,12 @@ def fleets_section(doc: dict) -> list[str]:
              "| OR-Tools | jaxga generations | jaxga GA s | jaxga compile s |",
              "| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in doc["instances"]:
-        best, worst = _best_and_worst(r)
+        best, worst = _best_and_worst(r["jaxga"])
         lines.append(
             f"| {r['scenario']} | {r['points']} | {r['uavs']} ({r['kinds']}) | {r['policy']} | "
             f"{_fleet_plan(r.get('known')) if 'known' in r else '-'} | "
             f"{_fleet_plan(best)} | {_fleet_plan(worst)} | {_fleet_plan(r['ortools'])} | "
-            f"{_jaxga_timing(r)}")
+            f"{_jaxga_timing(r['jaxga'])}")
     return lines
 
 

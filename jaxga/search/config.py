@@ -52,9 +52,10 @@ class SearchConfig:
             with the fewest routes, a random route of it removed by an ejection pool of at
             most this many steps (:mod:`jaxga.search.pool`; each step places one point, or
             exchanges it for one or two others), then educated within the fleet left; 0
-            (the default): none. Off by default, by measurement: on the generated factory
-            of 100 points it did not reach the plan of a UAV fewer within 100 s either, and
-            it costs a generation about half as much again (docs/algorithm.md).
+            (the default): none. Off by default, by measurement: it finds plans of a UAV
+            fewer that the search alone misses where windows are tight (300 steps on the
+            generated factory of 100 points), at a price in every generation where none
+            pays (docs/algorithm.md).
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never). Below the default patience of

@@ -44,8 +44,8 @@ from .config import SearchConfig
 from .eject import eject_smallest
 from .local_search import local_search
 from .neighbours import neighbours
-from .pool import remove_route
 from .penalty import feasible, initial_penalty, relaxed, terms, updated_penalty, violation
+from .pool import remove_route
 from .routes import from_split, lengths, to_tour
 from .survivors import candidate_cost, grouped_survivors, rank, successors, survivors
 

@@ -16,7 +16,7 @@ the point on top goes back into the other routes:
 Each time a point finds no simple place it counts one failure more, so that hard points
 stay where they are put and easy ones make way for them. The route emptied is drawn with
 weights 1 / size², small ones first. Where the pool is not empty after
-``steps`` steps (or :data:`PATIENCE` steps without a smaller pool), its points are placed where they cost least, feasible or not, as
+``steps`` steps, its points are placed where they cost least, feasible or not, as
 :func:`jaxga.search.eject.eject_smallest` places a route's points; the education's search
 then repairs what they broke. Every price is the exact cost of the route re-timed, over the
 :data:`~jaxga.search.eject.PRICED` positions of least detour for a placement and the
@@ -37,11 +37,9 @@ from .eject import insertion_positions, inserted, inserted_all
 from .routes import lengths
 from .timing import ordered_sum, route_cost, route_costs
 
-# Steps without a smaller pool after which the pool gives up (it mostly cycles by then).
-PATIENCE = 20
 # Positions of least detour at which an exchange of the pool's point for one or two of the
 # route's points is priced (each with every point of the route, singly and in pairs).
-EXCHANGED = 16
+EXCHANGED = 32
 
 
 def removed(row: jax.Array, slot: jax.Array) -> jax.Array:
@@ -58,8 +56,6 @@ class _Pool(NamedTuple):
     count: jax.Array   # () int32 points in the pool
     failed: jax.Array  # (n + 1,) int32 per node, the steps at which it found no simple place
     steps: jax.Array   # () int32 steps taken
-    least: jax.Array   # () int32 the fewest points the pool has held
-    since: jax.Array   # () int32 steps since it held fewer than ever before
 
 
 def _placements(pool: _Pool, node, closed, inst: Instance, policy: str, limit):
@@ -138,8 +134,7 @@ def _step(pool: _Pool, closed, inst: Instance, policy: str, limit) -> _Pool:
                  costs=pick(placed_costs, swapped_costs, pool.costs),
                  nodes=pick(pool.nodes, pushed, bottom), count=count,
                  failed=pool.failed.at[node].add((~placed).astype(jnp.int32)),
-                 steps=pool.steps + 1, least=jnp.minimum(pool.least, count),
-                 since=jnp.where(count < pool.least, 0, pool.since + 1))
+                 steps=pool.steps + 1)
 
 
 def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str, steps: int,
@@ -172,10 +167,8 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
                       routes[row][jnp.clip(size[row] - 1 - index, 0, slots - 1)], 0)
     pool = _Pool(emptied, costs.at[row].set(route_cost(emptied[row], at_row(inst, row), policy)),
                  nodes, jnp.where(active, size[row], 0), jnp.zeros(inst.n + 1, jnp.int32),
-                 *varying((jnp.zeros((), jnp.int32),) * 3, routes))
-    pool = pool._replace(least=pool.count)
-    pool = jax.lax.while_loop(lambda p: (p.count > 0) & (p.steps < steps)
-                              & (p.since < PATIENCE),
+                 varying(jnp.zeros((), jnp.int32), routes))
+    pool = jax.lax.while_loop(lambda p: (p.count > 0) & (p.steps < steps),
                               lambda p: _step(p, closed, inst, policy, limit), pool)
     placed = inserted_all(pool.routes, pool.nodes, pool.count, (size > 0) | closed, closed,
                           inst, policy)
