@@ -287,7 +287,7 @@ def _pool_start(state: MemeticState, inst: Instance, config: Config):
     population with the fewest routes (drawn at random among them) with a random route
     emptied by the ejection pool (:func:`jaxga.search.pool.remove_route`). Returns its routes
     (R, L), their giant tour (n,) and whether it is one (not where no member is feasible or
-    the fewest routes are already the fleet lower bound)."""
+    the fewest routes are one or already the fleet lower bound)."""
     # A stream of its own, so that the other draws of a generation are those without it.
     k_member, k_route = jax.random.split(jax.random.fold_in(state.key, 1))
     fleet = jax.vmap(lambda r: (lengths(r) > 0).sum())(state.routes)
@@ -295,7 +295,8 @@ def _pool_start(state: MemeticState, inst: Instance, config: Config):
     fewest = jnp.min(jnp.where(ok, fleet, jnp.iinfo(jnp.int32).max))
     eligible = ok & (fleet == fewest)
     member = jnp.argmax(jnp.where(eligible, jax.random.uniform(k_member, fleet.shape), -1.0))
-    active = eligible.any() & (True if inst.fleet_floor is None else fewest > inst.fleet_floor)
+    active = eligible.any() & (fewest > 1) & (
+        True if inst.fleet_floor is None else fewest > inst.fleet_floor)
     start, _ = remove_route(state.routes[member], k_route, inst, config.policy,
                             config.search.pool_steps, active)
     return start, to_tour(start, inst.n)[0], active
@@ -352,7 +353,8 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
         start, tour, pooled = jax.lax.cond(
             birth, lambda s: (s.routes[0], s.population[0], jnp.zeros((), bool)),
             lambda s: _pool_start(s, inst, config), state)
-        given = jnp.zeros(search.children + 1, bool).at[-1].set(pooled)
+        # On a restart only the fresh children and the best may survive: no child of a member.
+        given = jnp.zeros(search.children + 1, bool).at[-1].set(pooled & ~restart)
         brood = educate(jnp.concatenate([tours, tour[None]]), inst, config, search,
                         state.penalty, (jnp.broadcast_to(start, (search.children + 1,)
                                                          + start.shape), given))

@@ -20,8 +20,9 @@ weights 1 / size², small ones first. Where the pool is not empty after
 :func:`jaxga.search.eject.eject_smallest` places a route's points; the education's search
 then repairs what they broke. Every price is the exact cost of the route re-timed, over the
 :data:`~jaxga.search.eject.PRICED` positions of least detour for a placement and the
-:data:`EXCHANGED` of least detour for an exchange, so a step's work is bounded by the size
-of the route arrays, not by n.
+:data:`EXCHANGED` of least detour for an exchange (a full route is never entered after its
+last point), so the route timings of a step are bounded by the size of the route arrays,
+not by n.
 """
 
 from __future__ import annotations
@@ -155,8 +156,10 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
     """
     rows, slots = routes.shape
     size = lengths(routes)
-    weight = jnp.where(size > 0, 1.0 / jnp.maximum(size, 1) ** 2, 0.0)  # small ones first
-    row = jax.random.choice(key, rows, p=weight / weight.sum())
+    # Weights 1 / size², small routes first, as logits: no sum whose rounding could depend
+    # on the batch decides the draw.
+    row = jax.random.categorical(key, jnp.where(size > 0, -2.0 * jnp.log(
+        jnp.maximum(size, 1).astype(jnp.float32)), -jnp.inf))
     active = active & ((size > 0).sum() > 1)
     costs = route_costs(routes, inst, policy)
     limit = ordered_sum(costs)
