@@ -45,7 +45,7 @@ from .eject import eject_smallest
 from .local_search import local_search
 from .neighbours import neighbours
 from .penalty import feasible, initial_penalty, relaxed, terms, updated_penalty, violation
-from .pool import remove_route
+from .pool import removal_start
 from .routes import from_split, lengths, to_tour
 from .survivors import candidate_cost, grouped_survivors, rank, successors, survivors
 
@@ -94,9 +94,9 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     search whose children all skip runs no iteration).
 
     ``given`` (starts (B, R, L), whether given (B,)): where given, a child's search starts
-    from those routes instead of its tour's split and keeps within their fleet (the child by
-    route removal, :func:`_pool_start`); a child past the generation's ``children`` that is
-    not given is absent (an infinite cost).
+    from those routes instead of its tour's split and keeps within their fleet (the child
+    by route removal, :func:`jaxga.search.pool.removal_start`); a child past the
+    generation's ``children`` that is not given is absent (an infinite cost).
 
     With an infeasible subpopulation (``search.infeasible``), the split and both searches
     price infeasibility at ``penalty`` (:func:`jaxga.search.penalty.relaxed`), and a local
@@ -282,30 +282,10 @@ def _select(state: MemeticState, brood: Brood, restart, key, inst: Instance,
                         unimproved=jnp.where(improved, 0, state.unimproved + 1), key=key)
 
 
-def _pool_start(state: MemeticState, inst: Instance, config: Config):
-    """The start of a generation's child by route removal: a feasible member of the
-    population with the fewest routes (drawn at random among them) with a random route
-    emptied by the ejection pool (:func:`jaxga.search.pool.remove_route`). Returns its routes
-    (R, L), their giant tour (n,) and whether it is one (not where no member is feasible or
-    the fewest routes are one or already the fleet lower bound)."""
-    # A stream of its own, so that the other draws of a generation are those without it.
-    k_member, k_route = jax.random.split(jax.random.fold_in(state.key, 1))
-    fleet = jax.vmap(lambda r: (lengths(r) > 0).sum())(state.routes)
-    ok = state.cost < inst.weight
-    fewest = jnp.min(jnp.where(ok, fleet, jnp.iinfo(jnp.int32).max))
-    eligible = ok & (fleet == fewest)
-    member = jnp.argmax(jnp.where(eligible, jax.random.uniform(k_member, fleet.shape), -1.0))
-    active = eligible.any() & (fewest > 1) & (
-        True if inst.fleet_floor is None else fewest > inst.fleet_floor)
-    start, _ = remove_route(state.routes[member], k_route, inst, config.policy,
-                            config.search.pool_steps, active)
-    return start, to_tour(start, inst.n)[0], active
-
-
 def _own(brood: Brood, search: SearchConfig) -> Brood:
-    """A brood without the child by route removal (:func:`_pool_start`), where there is one:
-    the last of each part (the local optima, and with an infeasible subpopulation the
-    repairs)."""
+    """A brood without the child by route removal (:func:`jaxga.search.pool.removal_start`),
+    where there is one: the last of each part (the local optima, and with an infeasible
+    subpopulation the repairs)."""
     if not search.pool_steps:
         return brood
     c = search.children
@@ -335,9 +315,10 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     its children are fresh :func:`starting_tours`, and only they and the best solution may
     survive (HGS's restart; under ``vmap`` both kinds of children cost the same, so the
     fresh ones replace the OX children rather than add to them). With ``search.pool_steps``,
-    a generation educates one child more, by route removal (:func:`_pool_start`; in
-    generation 0 an idle one, left out). Both kinds of step share one trace of the
-    education, which is most of the program."""
+    a generation educates one child more, by route removal
+    (:func:`jaxga.search.pool.removal_start`; in generation 0 or on a restart an idle one,
+    absent). Both kinds of step share one trace of the education, which is most of the
+    program."""
     search = config.search
     birth = block >= 0
     places = block * search.children + jnp.arange(search.children)
@@ -350,9 +331,13 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
     if not search.pool_steps:
         brood = educate(tours, inst, config, search, state.penalty)
     else:  # one child more in a generation (in generation 0, an idle one, left out)
+        def removal(s):  # a stream of its own: the generation's other draws stay as they are
+            start, active = removal_start(s.routes, s.cost, jax.random.fold_in(s.key, 1), inst,
+                                          config.policy, search.pool_steps)
+            return start, to_tour(start, inst.n)[0], active
+
         start, tour, pooled = jax.lax.cond(
-            birth, lambda s: (s.routes[0], s.population[0], jnp.zeros((), bool)),
-            lambda s: _pool_start(s, inst, config), state)
+            birth, lambda s: (s.routes[0], s.population[0], jnp.zeros((), bool)), removal, state)
         # On a restart only the fresh children and the best may survive: no child of a member.
         given = jnp.zeros(search.children + 1, bool).at[-1].set(pooled & ~restart)
         brood = educate(jnp.concatenate([tours, tour[None]]), inst, config, search,

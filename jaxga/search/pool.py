@@ -176,3 +176,22 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
     placed = inserted_all(pool.routes, pool.nodes, pool.count, (size > 0) | closed, closed,
                           inst, policy)
     return jnp.where(active, placed, routes), pool.count
+
+
+def removal_start(routes: jax.Array, cost: jax.Array, key: jax.Array, inst: Instance,
+                  policy: str, steps: int) -> tuple[jax.Array, jax.Array]:
+    """The start of a generation's child by route removal: a feasible member of a population
+    (N, R, L) of penalised costs ``cost`` (N,) with the fewest routes, drawn at random among
+    them, after :func:`remove_route`. Returns its routes (R, L) and whether it is one (not
+    where no member is feasible, or the fewest routes are one or already the fleet lower
+    bound)."""
+    k_member, k_route = jax.random.split(key)
+    fleet = jax.vmap(lambda r: (lengths(r) > 0).sum())(routes)
+    ok = cost < inst.weight
+    fewest = jnp.min(jnp.where(ok, fleet, jnp.iinfo(jnp.int32).max))
+    eligible = ok & (fleet == fewest)
+    member = jnp.argmax(jnp.where(eligible, jax.random.uniform(k_member, fleet.shape), -1.0))
+    active = eligible.any() & (fewest > 1) & (
+        True if inst.fleet_floor is None else fewest > inst.fleet_floor)
+    start, _ = remove_route(routes[member], k_route, inst, policy, steps, active)
+    return start, active
