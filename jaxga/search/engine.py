@@ -332,14 +332,15 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
         brood = educate(tours, inst, config, search, state.penalty)
     else:  # one child more in a generation (in generation 0, an idle one, left out)
         def removal(s):  # a stream of its own: the generation's other draws stay as they are
+            # On a restart only the fresh children and the best may survive: no child of a
+            # member, and no steps of the pool spent on one.
             start, active = removal_start(s.routes, s.cost, jax.random.fold_in(s.key, 1), inst,
-                                          config.policy, search.pool_steps)
+                                          config.policy, search.pool_steps, ~restart)
             return start, to_tour(start, inst.n)[0], active
 
         start, tour, pooled = jax.lax.cond(
             birth, lambda s: (s.routes[0], s.population[0], jnp.zeros((), bool)), removal, state)
-        # On a restart only the fresh children and the best may survive: no child of a member.
-        given = jnp.zeros(search.children + 1, bool).at[-1].set(pooled & ~restart)
+        given = jnp.zeros(search.children + 1, bool).at[-1].set(pooled)
         brood = educate(jnp.concatenate([tours, tour[None]]), inst, config, search,
                         state.penalty, (jnp.broadcast_to(start, (search.children + 1,)
                                                          + start.shape), given))

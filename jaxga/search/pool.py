@@ -5,12 +5,15 @@ routing problem with time windows"; simplified, docs/algorithm.md).
 A random route of a solution is emptied and its points go to a pool, a stack. Step by step
 the point on top goes back into the other routes:
 
-- where some position keeps its route feasible and the plan cheaper than ``limit`` (the
-  solution's own cost, so that the UAV fewer must pay), at the one of least added cost;
+- where some position keeps its route feasible and the plan within the budget, at the one
+  of least added cost. The budget is the solution's own: the plan must cost less (so that
+  the UAV fewer pays) and its window penalties may not exceed the solution's (so that the
+  detours alone pay for it, as under hard windows; a plan that bought its UAV fewer with
+  lateness was one the search then could not repair);
 - else in exchange for one point of the route it enters, or two consecutive points where
   no single one will do, which go on the pool: among the exchanges that keep the route
-  feasible and the plan under ``limit``, one whose ejected points have failed least often
-  to find a place (counted per point), then the one of least added cost;
+  feasible and the plan within the budget, one whose ejected points have failed least
+  often to find a place (counted per point), then the one of least added cost;
 - else it goes to the bottom of the pool.
 
 Each time a point finds no simple place it counts one failure more, so that hard points
@@ -36,7 +39,7 @@ from ..ga.instance import Instance, at_row
 from ..ga.loops import varying
 from .eject import insertion_positions, inserted, inserted_all
 from .routes import lengths
-from .timing import ordered_sum, route_cost, route_costs
+from .timing import ordered_sum, route_cost_and_penalty
 
 # Positions of least detour at which an exchange of the pool's point for one or two of the
 # route's points is priced (each with every point of the route, singly and in pairs).
@@ -53,34 +56,49 @@ def removed(row: jax.Array, slot: jax.Array) -> jax.Array:
 class _Pool(NamedTuple):
     routes: jax.Array  # (R, L) int32 the solution without the pool's points
     costs: jax.Array   # (R,) float32 each route's penalised cost, yuan
+    penalties: jax.Array  # (R,) float32 the window penalties in each route's cost, yuan
     nodes: jax.Array   # (n,) int32 the pool, a stack: its top at count - 1
     count: jax.Array   # () int32 points in the pool
     failed: jax.Array  # (n + 1,) int32 per node, the steps at which it found no simple place
     steps: jax.Array   # () int32 steps taken
 
 
-def _placements(pool: _Pool, node, closed, inst: Instance, policy: str, limit):
-    """(routes, costs, feasible) of the solution with ``node`` at its cheapest position that
-    keeps its route feasible and the plan's cost under ``limit``."""
+class _Budget(NamedTuple):
+    cost: jax.Array     # () float32 the plan's penalised cost stays under it, yuan
+    penalty: jax.Array  # () float32 its window penalties stay at or under it, yuan
+
+
+def _within(pool: _Pool, row, priced, penalty, inst: Instance, budget: _Budget):
+    """Whether route ``row`` re-priced at ``priced`` with window penalties ``penalty``
+    (arrays of one shape) stays feasible and keeps the plan within ``budget``."""
+    cost = ordered_sum(pool.costs) + (priced - pool.costs[row])
+    penalties = ordered_sum(pool.penalties) + (penalty - pool.penalties[row])
+    return (priced < inst.weight) & (cost < budget.cost) & (penalties <= budget.penalty)
+
+
+def _placements(pool: _Pool, node, closed, inst: Instance, policy: str, budget: _Budget):
+    """(routes, costs, penalties, feasible) of the solution with ``node`` at its cheapest
+    position that keeps its route feasible and the plan within ``budget``."""
     routes, costs = pool.routes, pool.costs
     size = lengths(routes)
     slot_index = jnp.arange(routes.shape[1])[None, :]
     allowed = (~closed & (size > 0))[:, None] & (slot_index <= size[:, None]) & (
         size[:, None] < routes.shape[1])
     q, j, chosen = insertion_positions(routes, node, allowed, inst)
-    priced = jax.vmap(lambda a, b: route_cost(inserted(routes[a], b, node), at_row(inst, a),
-                                              policy))(q, j)
-    added = priced - costs[q]
-    ok = chosen & (priced < inst.weight) & (ordered_sum(costs) + added < limit)
-    best = jnp.argmin(jnp.where(ok, added, jnp.inf))
+    priced, penalty = jax.vmap(lambda a, b: route_cost_and_penalty(
+        inserted(routes[a], b, node), at_row(inst, a), policy))(q, j)
+    ok = chosen & _within(pool, q, priced, penalty, inst, budget)
+    best = jnp.argmin(jnp.where(ok, priced - costs[q], jnp.inf))
     row = q[best]
     return (routes.at[row].set(inserted(routes[row], j[best], node)),
-            costs.at[row].set(priced[best]), ok.any())
+            costs.at[row].set(priced[best]), pool.penalties.at[row].set(penalty[best]),
+            ok.any())
 
 
-def _exchanges(pool: _Pool, node, closed, inst: Instance, policy: str, limit):
-    """(routes, costs, ejected (2,) nodes (0: none), feasible) of the best exchange of
-    ``node`` for one or two consecutive points of the route it enters (see the module)."""
+def _exchanges(pool: _Pool, node, closed, inst: Instance, policy: str, budget: _Budget):
+    """(routes, costs, penalties, ejected (2,) nodes (0: none), feasible) of the best
+    exchange of ``node`` for one or two consecutive points of the route it enters (see the
+    module)."""
     routes, costs = pool.routes, pool.costs
     rows, slots = routes.shape
     size = lengths(routes)
@@ -103,37 +121,38 @@ def _exchanges(pool: _Pool, node, closed, inst: Instance, policy: str, limit):
     rest, ejected, valid = jax.vmap(lambda row, slot: jax.vmap(lambda two: jax.vmap(
         lambda at: exchange(row, slot, at, two))(out))(pair))(grown, j)  # (P, 2, L + 1, ...)
     row_of = jnp.broadcast_to(q[:, None, None], valid.shape)
-    priced = jax.vmap(lambda r, a: route_cost(r, at_row(inst, a), policy))(
-        rest.reshape(-1, slots), row_of.ravel()).reshape(valid.shape)
-    added = priced - costs[row_of]
-    ok = (chosen[:, None, None] & valid & (priced < inst.weight)
-          & (ordered_sum(costs) + added < limit))
+    priced, penalty = (x.reshape(valid.shape) for x in jax.vmap(
+        lambda r, a: route_cost_and_penalty(r, at_row(inst, a), policy))(
+            rest.reshape(-1, slots), row_of.ravel()))
+    ok = chosen[:, None, None] & valid & _within(pool, row_of, priced, penalty, inst, budget)
     ok = ok & jnp.where(ok[:, 0].any(), ~pair, pair)[None, :, None]  # a single if any
     hardness = pool.failed[ejected].sum(axis=-1)
     least = jnp.min(jnp.where(ok, hardness, jnp.iinfo(jnp.int32).max))
-    best = jnp.argmin(jnp.where(ok & (hardness == least), added, jnp.inf))
+    best = jnp.argmin(jnp.where(ok & (hardness == least), priced - costs[row_of], jnp.inf))
     p, _, _ = jnp.unravel_index(best, valid.shape)
     row = q[p]
     return (routes.at[row].set(rest.reshape(-1, slots)[best]),
-            costs.at[row].set(priced.ravel()[best]), ejected.reshape(-1, 2)[best], ok.any())
+            costs.at[row].set(priced.ravel()[best]),
+            pool.penalties.at[row].set(penalty.ravel()[best]), ejected.reshape(-1, 2)[best],
+            ok.any())
 
 
-def _step(pool: _Pool, closed, inst: Instance, policy: str, limit) -> _Pool:
+def _step(pool: _Pool, closed, inst: Instance, policy: str, budget: _Budget) -> _Pool:
     """One step of the pool (see the module)."""
     top = pool.count - 1
     node = pool.nodes[top]
-    placed_routes, placed_costs, placed = _placements(pool, node, closed, inst, policy, limit)
-    swapped_routes, swapped_costs, ejected, swapped = _exchanges(pool, node, closed, inst,
-                                                                 policy, limit)
+    *placement, placed = _placements(pool, node, closed, inst, policy, budget)
+    *exchange, ejected, swapped = _exchanges(pool, node, closed, inst, policy, budget)
     index = jnp.arange(pool.nodes.shape[0])
     pushed = pool.nodes.at[top].set(ejected[0]).at[pool.count].set(ejected[1], mode="drop")
     bottom = jnp.where(index == 0, node, jnp.where(index < pool.count,
                                                    jnp.roll(pool.nodes, 1), pool.nodes))
     pick = lambda a, b, c: jnp.where(placed, a, jnp.where(swapped, b, c))  # noqa: E731
-    count = pick(top, pool.count + (ejected[1] > 0), pool.count)
-    return _Pool(routes=pick(placed_routes, swapped_routes, pool.routes),
-                 costs=pick(placed_costs, swapped_costs, pool.costs),
-                 nodes=pick(pool.nodes, pushed, bottom), count=count,
+    routes, costs, penalties = (pick(a, b, c) for a, b, c in zip(
+        placement, exchange, (pool.routes, pool.costs, pool.penalties)))
+    return _Pool(routes=routes, costs=costs, penalties=penalties,
+                 nodes=pick(pool.nodes, pushed, bottom),
+                 count=pick(top, pool.count + (ejected[1] > 0), pool.count),
                  failed=pool.failed.at[node].add((~placed).astype(jnp.int32)),
                  steps=pool.steps + 1)
 
@@ -142,9 +161,10 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
                  active: jax.Array | bool = True) -> tuple[jax.Array, jax.Array]:
     """(the solution (R, L) with a random route emptied and its points placed back by the
     ejection pool (the module's), at most ``steps`` steps, at the budget of the solution's
-    own cost; the points still in the pool then placed where they cost least, into the
-    emptied route only where no other route has room; () int32 how many were still in the
-    pool). With ``active`` False, or a single route, the solution as given.
+    own cost and window penalties; the points still in the pool then placed where they cost
+    least, into the emptied route only where no other route has room; () int32 how many
+    were still in the pool). With ``active`` False, or a single route, the solution as
+    given.
 
     Args:
         routes: (R, L) int32 a solution with at least one non-empty route.
@@ -161,37 +181,41 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
     row = jax.random.categorical(key, jnp.where(size > 0, -2.0 * jnp.log(
         jnp.maximum(size, 1).astype(jnp.float32)), -jnp.inf))
     active = active & ((size > 0).sum() > 1)
-    costs = route_costs(routes, inst, policy)
-    limit = ordered_sum(costs)
+    costs, penalties = jax.vmap(lambda r, k: route_cost_and_penalty(r, at_row(inst, k), policy))(
+        routes, jnp.arange(rows))
+    # The penalties' sum may differ by rounding alone (float32, added in another order).
+    budget = _Budget(ordered_sum(costs), ordered_sum(penalties) * (1 + 1e-6) + 1e-5)
     closed = jnp.arange(rows) == row
     emptied = routes.at[row].set(0)
     index = jnp.arange(inst.n)
     nodes = jnp.where(index < size[row],  # the route's first point on top
                       routes[row][jnp.clip(size[row] - 1 - index, 0, slots - 1)], 0)
-    pool = _Pool(emptied, costs.at[row].set(route_cost(emptied[row], at_row(inst, row), policy)),
-                 nodes, jnp.where(active, size[row], 0), jnp.zeros(inst.n + 1, jnp.int32),
+    idle, _ = route_cost_and_penalty(emptied[row], at_row(inst, row), policy)
+    pool = _Pool(emptied, costs.at[row].set(idle), penalties.at[row].set(0.0), nodes,
+                 jnp.where(active, size[row], 0), jnp.zeros(inst.n + 1, jnp.int32),
                  varying(jnp.zeros((), jnp.int32), routes))
     pool = jax.lax.while_loop(lambda p: (p.count > 0) & (p.steps < steps),
-                              lambda p: _step(p, closed, inst, policy, limit), pool)
+                              lambda p: _step(p, closed, inst, policy, budget), pool)
     placed = inserted_all(pool.routes, pool.nodes, pool.count, (size > 0) | closed, closed,
                           inst, policy)
     return jnp.where(active, placed, routes), pool.count
 
 
 def removal_start(routes: jax.Array, cost: jax.Array, key: jax.Array, inst: Instance,
-                  policy: str, steps: int) -> tuple[jax.Array, jax.Array]:
+                  policy: str, steps: int, wanted: jax.Array | bool = True
+                  ) -> tuple[jax.Array, jax.Array]:
     """The start of a generation's child by route removal: a feasible member of a population
     (N, R, L) of penalised costs ``cost`` (N,) with the fewest routes, drawn at random among
     them, after :func:`remove_route`. Returns its routes (R, L) and whether it is one (not
-    where no member is feasible, or the fewest routes are one or already the fleet lower
-    bound)."""
+    where ``wanted`` is False, no member is feasible, or the fewest routes are one or already
+    the fleet lower bound: then the pool takes no step)."""
     k_member, k_route = jax.random.split(key)
     fleet = jax.vmap(lambda r: (lengths(r) > 0).sum())(routes)
     ok = cost < inst.weight
     fewest = jnp.min(jnp.where(ok, fleet, jnp.iinfo(jnp.int32).max))
     eligible = ok & (fleet == fewest)
     member = jnp.argmax(jnp.where(eligible, jax.random.uniform(k_member, fleet.shape), -1.0))
-    active = eligible.any() & (fewest > 1) & (
+    active = wanted & eligible.any() & (fewest > 1) & (
         True if inst.fleet_floor is None else fewest > inst.fleet_floor)
     start, _ = remove_route(routes[member], k_route, inst, policy, steps, active)
     return start, active

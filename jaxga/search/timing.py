@@ -111,9 +111,18 @@ def route_cost(route: jax.Array, inst: Instance, policy: str) -> jax.Array:
         () float32: fixed + flight + hover + window penalties + infeasibility terms, as
         :func:`jaxga.ga.routes.route_cost` gives for the same route.
     """
+    return route_cost_and_penalty(route, inst, policy)[0]
+
+
+def route_cost_and_penalty(route: jax.Array, inst: Instance,
+                           policy: str) -> tuple[jax.Array, jax.Array]:
+    """(:func:`route_cost`, the window penalties of formula 5 in it, yuan, 0 for an empty
+    route), both () float32."""
     t = _timed(route, inst, policy)
     cost = timing.route_cost(t.state, t.scan, t.cands, inst, policy)
-    return jnp.where(t.state.size > 0, cost, timing.idle_cost(inst))
+    penalty = timing.window_terms(t.state, t.scan, t.cands, inst, policy).penalty
+    empty = t.state.size == 0
+    return jnp.where(empty, timing.idle_cost(inst), cost), jnp.where(empty, 0.0, penalty)
 
 
 def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
