@@ -171,6 +171,8 @@ def check(scenario: Scenario, *, variant: str = "memetic", seeds: int | Sequence
     run_params = [with_overrides(base, s, scenario.type_names) for s in settings]
     variant_ga_params(variant)
     population, generations, search = engine_options(variant, population, generations, search)
+    if search is not None:
+        search = search.for_points(scenario.n)
     # More routes than points never help: the fleet's static bound stops at n.
     max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
     if scenario.mixed:  # the memetic engine's rows are the fleet's UAVs, every one of them
@@ -237,9 +239,10 @@ def _search_of_its_day(search: dict) -> dict:
     before route ejection existed ran without it; one made before iterations applied several
     moves applied two, without a cap after ejection; one made before restarts existed (they
     came with the second move) ran without them and applied one move per iteration; one
-    made before ``wide_flexible`` existed looked as deep under every policy (``wide``)."""
+    made before ``wide_flexible`` existed looked as deep under every policy (``wide``); one
+    made before route removal by the pool existed ran without it."""
     day = {"eject": False, "rounds": 2, "eject_moves": None,
-           "wide_flexible": search.get("wide")}
+           "wide_flexible": search.get("wide"), "pool_steps": 0}
     if "restart" not in search:
         day.update(restart=None, rounds=1)
     return day

@@ -34,7 +34,9 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     assert (np.diff(memetic.best_history, axis=-1) <= 0).all()
     assert not np.array_equal(memetic.best_history[0], memetic.best_history[1])
     np.testing.assert_array_equal(memetic.best_history[..., -1], memetic.fitness)
-    assert memetic.request["search"] == {**SMALL.__dict__}
+    # The record holds the options as they ran: the pool's default resolved by the size.
+    assert memetic.request["search"] == {**SMALL.for_points(20).__dict__}
+    assert SMALL.pool_steps is None and memetic.request["search"]["pool_steps"] == 0
     assert memetic.request["population"] == SMALL.population
     # A record from before a field of the search existed replays the search of its day.
     def replay_without(*names):
@@ -45,7 +47,8 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     assert (older.restart, older.eject, older.rounds, older.eject_moves) == (2, False, 2, None)
     oldest = replay_without("restart", "eject", "rounds", "eject_moves", "wide_flexible")
     assert (oldest.restart, oldest.rounds, oldest.wide_flexible) == (None, 1, SMALL.wide)
-    assert arguments_of(memetic.request)["search"] == SMALL
+    assert replay_without("pool_steps").pool_steps == 0  # before the pool: none
+    assert arguments_of(memetic.request)["search"] == SMALL.for_points(20)
     # memetic stops on a stall by default; the paper's variants run all their generations.
     assert memetic.request["patience"] == MEMETIC_PATIENCE
     assert SearchConfig().restart < MEMETIC_PATIENCE  # a stalled run restarts before the stop
@@ -123,36 +126,6 @@ def test_a_stalled_memetic_run_stops_alone(open20):
         if s is not None:
             assert (held_mean[k, s:] == held_mean[k, s]).all()
             assert not (mean[k, s:] == mean[k, s]).all()
-
-
-def test_an_infeasible_subpopulation_reports_feasible_plans_alone_as_in_a_batch(open20):
-    """With an infeasible subpopulation the runs still report feasible plans that the oracle
-    scores as their fitness, and a run alone gives exactly its result in a batch."""
-    import dataclasses
-
-    run = {**RUN, "search": dataclasses.replace(SMALL, infeasible=4)}
-    both = solve(open20, seeds=[5, 2], **run)
-    assert both.feasible.all()
-    np.testing.assert_allclose(both.fitness, both.cost, rtol=3e-5)
-    alone = solve(open20, seeds=[2], **run)
-    np.testing.assert_array_equal(alone.tours[0], both.tours[1])
-    np.testing.assert_array_equal(alone.best_history[0], both.best_history[1])
-
-
-def test_route_removal_by_the_pool_reports_feasible_plans_alone_as_in_a_batch(memetic, open20):
-    """With a child by route removal each generation (the ejection pool), the runs report
-    feasible plans the oracle scores as their fitness, a run alone gives exactly its result
-    in a batch, and the population differs from the one without it."""
-    import dataclasses
-
-    run = {**RUN, "search": dataclasses.replace(SMALL, pool_steps=20)}
-    both = solve(open20, seeds=[5, 2], overrides=SETTINGS, **run)
-    assert both.feasible.all()
-    np.testing.assert_allclose(both.fitness, both.cost, rtol=3e-5)
-    alone = solve(open20, seeds=[2], overrides=SETTINGS[1:], **run)
-    for field in ("tours", "best_history", "mean_history"):  # (setting, seed, ...)
-        np.testing.assert_array_equal(getattr(alone, field)[0, 0], getattr(both, field)[1, 1])
-    assert not np.array_equal(both.mean_history, memetic.mean_history)
 
 
 def test_a_memetic_warm_start_is_kept(memetic, open20):

@@ -6,6 +6,12 @@ import dataclasses
 
 from ..errors import JaxgaError
 
+# Route removal by the ejection pool by default from this many points on, with this many
+# steps: it found a UAV fewer at 100 and 200 points and paid nothing at 20 or 50
+# (docs/algorithm.md, "Route removal by an ejection pool").
+POOL_POINTS = 100
+POOL_STEPS = 300
+
 
 @dataclasses.dataclass(frozen=True)
 class SearchConfig:
@@ -51,11 +57,12 @@ class SearchConfig:
         pool_steps: each generation, one child more: a feasible member of the population
             with the fewest routes, a random route of it removed by an ejection pool of at
             most this many steps (:mod:`jaxga.search.pool`; each step places one point, or
-            exchanges it for one or two others), then educated within the fleet left; 0
-            (the default): none. Off by default, by measurement: it finds plans of a UAV
-            fewer that the search alone misses where windows are tight (300 steps on the
-            generated factory of 100 points), at a price in every generation where none
-            pays (docs/algorithm.md).
+            exchanges it for one or two others), then educated within the fleet left; 0:
+            none; None (the default): :data:`POOL_STEPS` for a problem of at least
+            :data:`POOL_POINTS` points, else none (:meth:`for_points`; the engine alone
+            reads None as none). By measurement: it finds plans of a UAV fewer that the
+            search alone misses where windows are tight, at a price in every generation,
+            which on small problems buys nothing (docs/algorithm.md).
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never). Below the default patience of
@@ -80,7 +87,7 @@ class SearchConfig:
     wide: int | None = None
     wide_flexible: int | None = 32
     eject: bool = True
-    pool_steps: int = 0
+    pool_steps: int | None = None
     restart: int | None = 5
     infeasible: int = 0
 
@@ -110,7 +117,9 @@ class SearchConfig:
              self.wide_flexible is None or whole(self.wide_flexible, 1),
              "None or a whole number >= 1"),
             ("eject", self.eject, isinstance(self.eject, bool), "True or False"),
-            ("pool_steps", self.pool_steps, whole(self.pool_steps, 0), "a whole number >= 0"),
+            ("pool_steps", self.pool_steps,
+             self.pool_steps is None or whole(self.pool_steps, 0),
+             "None or a whole number >= 0"),
             ("restart", self.restart, self.restart is None or whole(self.restart, 1),
              "None or a whole number >= 1"),
             ("infeasible", self.infeasible, whole(self.infeasible, 0), "a whole number >= 0"),
@@ -118,6 +127,13 @@ class SearchConfig:
         for name, value, ok, what in checks:
             if not ok:
                 raise JaxgaError(f"{name}: must be {what} (got {value!r})")
+
+    def for_points(self, n: int) -> SearchConfig:
+        """These options for a problem of ``n`` points: a ``pool_steps`` of None resolved
+        (see the class)."""
+        if self.pool_steps is not None:
+            return self
+        return dataclasses.replace(self, pool_steps=POOL_STEPS if n >= POOL_POINTS else 0)
 
     def kept(self) -> int:
         """Individuals a run keeps between generations: the feasible and infeasible ones."""
