@@ -5,15 +5,16 @@ routing problem with time windows"; simplified, docs/algorithm.md).
 A random route of a solution is emptied and its points go to a pool, a stack. Step by step
 the point on top goes back into the other routes:
 
-- where some position keeps its route feasible and the plan within the budget, at the one
-  of least added cost. The budget is the solution's own: the plan must cost less (so that
-  the UAV fewer pays) and its window penalties may not exceed the solution's (so that the
-  detours alone pay for it, as under hard windows; a plan that bought its UAV fewer with
-  lateness was one the search then could not repair);
+- where some position keeps its route feasible and the plan cheaper than the solution (so
+  that the UAV fewer pays), at the one of least added cost among those that keep the plan's
+  window penalties at or under the solution's where there are such (so that the detours
+  alone pay for the UAV fewer where they can, as under hard windows: a plan that bought it
+  with lateness was one the search then could not repair), else among all;
 - else in exchange for one point of the route it enters, or two consecutive points where
   no single one will do, which go on the pool: among the exchanges that keep the route
-  feasible and the plan within the budget, one whose ejected points have failed least
-  often to find a place (counted per point), then the one of least added cost;
+  feasible and the plan cheaper (those that add no window penalty first, as above), one
+  whose ejected points have failed least often to find a place (counted per point), then
+  the one of least added cost;
 - else it goes to the bottom of the pool.
 
 Each time a point finds no simple place it counts one failure more, so that hard points
@@ -65,20 +66,21 @@ class _Pool(NamedTuple):
 
 class _Budget(NamedTuple):
     cost: jax.Array     # () float32 the plan's penalised cost stays under it, yuan
-    penalty: jax.Array  # () float32 its window penalties stay at or under it, yuan
+    penalty: jax.Array  # () float32 its window penalties preferably at or under it, yuan
 
 
 def _within(pool: _Pool, row, priced, penalty, inst: Instance, budget: _Budget):
-    """Whether route ``row`` re-priced at ``priced`` with window penalties ``penalty``
-    (arrays of one shape) stays feasible and keeps the plan within ``budget``."""
+    """(whether route ``row`` re-priced at ``priced`` stays feasible and keeps the plan
+    under the budget's cost, whether its window penalties ``penalty`` keep the plan's at or
+    under the budget's), for arrays of one shape."""
     cost = ordered_sum(pool.costs) + (priced - pool.costs[row])
     penalties = ordered_sum(pool.penalties) + (penalty - pool.penalties[row])
-    return (priced < inst.weight) & (cost < budget.cost) & (penalties <= budget.penalty)
+    return (priced < inst.weight) & (cost < budget.cost), penalties <= budget.penalty
 
 
 def _placements(pool: _Pool, node, closed, inst: Instance, policy: str, budget: _Budget):
     """(routes, costs, penalties, feasible) of the solution with ``node`` at its cheapest
-    position that keeps its route feasible and the plan within ``budget``."""
+    position that keeps its route feasible and the plan within ``budget`` (the module's)."""
     routes, costs = pool.routes, pool.costs
     size = lengths(routes)
     slot_index = jnp.arange(routes.shape[1])[None, :]
@@ -87,8 +89,10 @@ def _placements(pool: _Pool, node, closed, inst: Instance, policy: str, budget: 
     q, j, chosen = insertion_positions(routes, node, allowed, inst)
     priced, penalty = jax.vmap(lambda a, b: route_cost_and_penalty(
         inserted(routes[a], b, node), at_row(inst, a), policy))(q, j)
-    ok = chosen & _within(pool, q, priced, penalty, inst, budget)
-    best = jnp.argmin(jnp.where(ok, priced - costs[q], jnp.inf))
+    fits, calm = _within(pool, q, priced, penalty, inst, budget)
+    ok = chosen & fits
+    use = jnp.where((ok & calm).any(), ok & calm, ok)
+    best = jnp.argmin(jnp.where(use, priced - costs[q], jnp.inf))
     row = q[best]
     return (routes.at[row].set(inserted(routes[row], j[best], node)),
             costs.at[row].set(priced[best]), pool.penalties.at[row].set(penalty[best]),
@@ -124,11 +128,13 @@ def _exchanges(pool: _Pool, node, closed, inst: Instance, policy: str, budget: _
     priced, penalty = (x.reshape(valid.shape) for x in jax.vmap(
         lambda r, a: route_cost_and_penalty(r, at_row(inst, a), policy))(
             rest.reshape(-1, slots), row_of.ravel()))
-    ok = chosen[:, None, None] & valid & _within(pool, row_of, priced, penalty, inst, budget)
+    fits, calm = _within(pool, row_of, priced, penalty, inst, budget)
+    ok = chosen[:, None, None] & valid & fits
     ok = ok & jnp.where(ok[:, 0].any(), ~pair, pair)[None, :, None]  # a single if any
+    use = jnp.where((ok & calm).any(), ok & calm, ok)
     hardness = pool.failed[ejected].sum(axis=-1)
-    least = jnp.min(jnp.where(ok, hardness, jnp.iinfo(jnp.int32).max))
-    best = jnp.argmin(jnp.where(ok & (hardness == least), priced - costs[row_of], jnp.inf))
+    least = jnp.min(jnp.where(use, hardness, jnp.iinfo(jnp.int32).max))
+    best = jnp.argmin(jnp.where(use & (hardness == least), priced - costs[row_of], jnp.inf))
     p, _, _ = jnp.unravel_index(best, valid.shape)
     row = q[p]
     return (routes.at[row].set(rest.reshape(-1, slots)[best]),

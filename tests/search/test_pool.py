@@ -7,7 +7,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxga.evaluate import evaluate_indices
 from jaxga.search.pool import remove_route, removed
 from jaxga.search.routes import lengths
 from tests.search.conftest import oracle, rows_of
@@ -23,9 +22,9 @@ def test_removed_moves_the_rest_one_slot_back():
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
 def test_an_emptied_pool_leaves_a_feasible_cheaper_plan_of_a_route_fewer(scenarios, policy):
     """Every point stays served once and no spare row opens; where the pool of a feasible
-    plan empties, the plan has a route fewer, still breaks nothing, costs less than before
-    and pays no more window penalties, by the oracle (the budget); where it does not, its
-    last points are placed all the same."""
+    plan empties, the plan has a route fewer, still breaks nothing and costs less than
+    before, by the oracle (the budget); where it does not, its last points are placed all
+    the same."""
     rng = np.random.default_rng(11)
     remove = jax.jit(jax.vmap(lambda r, k, inst: remove_route(r, k, inst, policy, 60),
                               in_axes=(0, 0, None)))
@@ -40,14 +39,11 @@ def test_an_emptied_pool_leaves_a_feasible_cheaper_plan_of_a_route_fewer(scenari
             assert not ((np.asarray(lengths(jnp.asarray(after))) > 0) & ~used_before).any()
             assert (after > 0).sum(axis=1).max() <= SLOTS
             ids = scenario.node_ids
-            penalty = lambda routes: evaluate_indices(  # noqa: E731
-                distances, params, rows_of(routes), policy=policy, ids=ids).costs["penalty"]
             cost_before = oracle(distances, params, rows_of(before), policy, ids)
             if rest == 0 and used_before.sum() > 1 and cost_before < float(inst.weight):
                 cost_after = oracle(distances, params, rows_of(after), policy, ids)
                 assert len(rows_of(after)) == len(rows_of(before)) - 1
                 assert cost_after < float(inst.weight)  # feasible
                 assert cost_after < cost_before
-                assert penalty(after) <= penalty(before) * (1 + 1e-5) + 1e-4
                 emptied += 1
     assert emptied > 2
