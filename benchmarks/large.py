@@ -5,9 +5,10 @@ Instances: ``jaxga generate``'s factories of ``--points`` points (default 100 an
 all on jaxga's A* distance matrix:
 
 - ``jaxga``: ``jaxga.solve(variant="memetic", seeds=4)`` with ``time_limit`` the budget (its GA
-  run time; compilation is reported apart) and no stall stop, every seed's plan kept; with
-  ``--pool-steps N``, also the same call with route removal by the ejection pool
-  (``jaxga.SearchConfig(pool_steps=N)``, docs/algorithm.md);
+  run time; compilation is reported apart) and no stall stop, every seed's plan kept, with
+  the default options (from 100 points on, route removal by the ejection pool:
+  docs/algorithm.md); with ``--pool-steps N``, also the same call with
+  ``jaxga.SearchConfig(pool_steps=N)`` (0: without the pool);
 - ``OR-Tools fuzzy`` and ``PyVRP``: the models of ``benchmarks/solvers.py``, each given the
   same budget of wall time.
 
@@ -40,19 +41,21 @@ def _score(scenario, fm, params, routes) -> dict | None:
     return scored(scenario, fm, params, routes)[POLICY]
 
 
-def jaxga_runs(scenario, fm, budget: float, pool_steps: int = 0) -> dict:
-    """Each seed's plan of one memetic batch given ``budget`` seconds of GA run time."""
+def jaxga_runs(scenario, fm, budget: float, pool_steps: int | None = None) -> dict:
+    """Each seed's plan of one memetic batch given ``budget`` seconds of GA run time, and
+    the steps of its pool (None: the default's)."""
     started = time.perf_counter()
     result = jaxga.solve(scenario, variant="memetic", seeds=SEEDS, time_limit=budget,
                          generations=10**6, patience=10**6, flight_map=fm,
                          search=jaxga.SearchConfig(pool_steps=pool_steps))
-    return {"wall_s": time.perf_counter() - started, "run_s": result.run_s,
+    return {"pool_steps": result.config.search.pool_steps,
+            "wall_s": time.perf_counter() - started, "run_s": result.run_s,
             "compile_s": result.compile_s, "generations": result.generations_done,
             "seeds": [{"cost": p.cost, "uavs": p.uavs, "feasible": p.feasible}
                       for p in result.plans]}
 
 
-def instance(points: int, seed: int, budget: float, pool_steps: int) -> dict:
+def instance(points: int, seed: int, budget: float, pool_steps: int | None) -> dict:
     """Every planner on the generated factory of ``points`` points and ``seed``."""
     generated = generate(points, seed, policy=POLICY)
     scenario = scenario_from_document(generated.document)
@@ -63,10 +66,9 @@ def instance(points: int, seed: int, budget: float, pool_steps: int) -> dict:
     record = {"points": points, "seed": seed, "known": _score(scenario, fm, params, known),
               "jaxga": jaxga_runs(scenario, fm, budget)}
     print(f"{scenario.name}: jaxga done", flush=True)
-    if pool_steps:
-        record["jaxga_pool"] = {"pool_steps": pool_steps,
-                                **jaxga_runs(scenario, fm, budget, pool_steps)}
-        print(f"{scenario.name}: jaxga with the pool done", flush=True)
+    if pool_steps is not None:
+        record["jaxga_pool"] = jaxga_runs(scenario, fm, budget, pool_steps)
+        print(f"{scenario.name}: jaxga with pool_steps {pool_steps} done", flush=True)
     for name in PEERS:
         routes, wall, objective = solved(name, scenario, fm, params, budget)
         record[name] = {"wall_s": wall, "objective": objective,
@@ -82,9 +84,9 @@ def main() -> None:
                         help="seeds of jaxga generate, one instance each")
     parser.add_argument("--budget", type=float, default=100.0,
                         help="seconds of search per planner and instance")
-    parser.add_argument("--pool-steps", type=int, default=0,
+    parser.add_argument("--pool-steps", type=int, default=None,
                         help="also run jaxga with route removal by an ejection pool of this "
-                             "many steps (0: not)")
+                             "many steps (0: without the pool)")
     args = parser.parse_args()
     records = [instance(points, seed, args.budget, args.pool_steps)
                for points in args.points for seed in args.instances]

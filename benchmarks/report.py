@@ -505,17 +505,16 @@ def large_section(doc: dict) -> list[str]:
             if key not in r:
                 continue
             best, worst = _best_and_worst(r[key])
-            label = "" if key == "jaxga" else f", pool_steps {r[key]['pool_steps']}"
+            label = f", pool_steps {r[key].get('pool_steps', 0)}"
             lines.append(
                 f"| factory{r['points']}-s{r['seed']}{label} | {_scored(r['known'])} | "
                 f"{_scored(best)} | {_scored(worst)} | "
                 f"{_scored(r['ortools_fuzzy'] if 'cost' in r['ortools_fuzzy'] else None)} | "
                 f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | "
                 f"{_jaxga_timing(r[key])}")
-    if any("jaxga_pool" in r for r in doc["instances"]):
-        lines += ["", "Rows with `pool_steps`: the same jaxga call with route removal by the "
-                  "ejection pool (`jaxga.SearchConfig(pool_steps=...)`, an option, off by "
-                  "default: docs/algorithm.md)."]
+    lines += ["", "`pool_steps`: the steps of route removal by the ejection pool in the jaxga "
+              "call (0: none; by default 300 from 100 points on: docs/algorithm.md); a second "
+              "row per factory is the same call with `jaxga.SearchConfig(pool_steps=...)`."]
     return lines
 
 

@@ -90,6 +90,15 @@ def chart(rows: list[dict], planners, title: str, ylabel: str, path: Path) -> Pa
     return path
 
 
+def _pool_of(records: list[dict]) -> str:
+    """How jaxga's runs of these records removed routes (docs/algorithm.md)."""
+    steps = {r["jaxga"].get("pool_steps") for r in records}
+    if steps == {None}:  # recorded before the pool was on by default from 100 points
+        return "without route removal by the ejection pool (the default of its day)"
+    return "route removal by the ejection pool: " + ", ".join(
+        f"{'none' if k == 0 else f'{k} steps'}" for k in sorted(k or 0 for k in steps))
+
+
 def section(doc: dict, machine: str) -> list[str]:
     """The section of one ``solomon<customers>.json``."""
     records, customers = doc["instances"], doc["customers"]
@@ -105,7 +114,8 @@ def section(doc: dict, machine: str) -> list[str]:
              f"jaxga: memetic, {doc['seeds']} seeds in one call, a time limit of "
              f"{doc['budget_s']:g} s of GA run time checked after every generation (the run "
              "ends with the generation in which it passed: its GA seconds are shown), "
-             "compilation apart"
+             "compilation apart, "
+             + _pool_of(records)
              + ("; the peers get the budget of wall time" if len(planners) > 1 else "")
              + ". Every plan scored by jaxga's evaluator: vehicles / distance (gap).", ""]
     hierarchical = customers == 100

@@ -96,7 +96,8 @@ def jaxga_runs(scenario, budget: float) -> dict:
                          generations=10**6, patience=10**6, chunk=1)
     plans = [{"vehicles": p.uavs, "distance": round(p.distance, 2), "feasible": p.feasible}
              for p in result.plans]
-    return {"wall_s": time.perf_counter() - started, "run_s": result.run_s,
+    return {"pool_steps": result.config.search.pool_steps,
+            "wall_s": time.perf_counter() - started, "run_s": result.run_s,
             "compile_s": result.compile_s, "generations": result.generations_done,
             "route_points": result.config.max_route_points, "seeds": plans}
 
