@@ -91,12 +91,14 @@ def chart(rows: list[dict], planners, title: str, ylabel: str, path: Path) -> Pa
 
 
 def _pool_of(records: list[dict]) -> str:
-    """How jaxga's runs of these records removed routes (docs/algorithm.md)."""
-    steps = {r["jaxga"].get("pool_steps") for r in records}
-    if steps == {None}:  # recorded before the pool was on by default from 100 points
-        return "without route removal by the ejection pool (the default of its day)"
+    """How jaxga's runs of these records removed routes (docs/algorithm.md): records made
+    before the pool was on by default from 100 points hold no ``pool_steps`` and ran
+    without it."""
+    steps = sorted({r["jaxga"].get("pool_steps") or 0 for r in records})
+    if steps == [0]:
+        return "without route removal by the ejection pool"
     return "route removal by the ejection pool: " + ", ".join(
-        f"{'none' if k == 0 else f'{k} steps'}" for k in sorted(k or 0 for k in steps))
+        "none" if k == 0 else f"{k} steps" for k in steps)
 
 
 def section(doc: dict, machine: str) -> list[str]:

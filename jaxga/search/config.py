@@ -7,7 +7,7 @@ import dataclasses
 from ..errors import JaxgaError
 
 # Route removal by the ejection pool by default from this many points on, with this many
-# steps: it found a UAV fewer at 100 and 200 points and paid nothing at 20 or 50
+# steps: it found a UAV fewer at 100 and 200 points and bought nothing at 20 or 50
 # (docs/algorithm.md, "Route removal by an ejection pool").
 POOL_POINTS = 100
 POOL_STEPS = 300

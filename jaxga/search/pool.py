@@ -12,7 +12,8 @@ the point on top goes back into the other routes:
   with lateness was one the search then could not repair), else among all;
 - else in exchange for one point of the route it enters, or two consecutive points where
   no single one will do, which go on the pool: among the exchanges that keep the route
-  feasible and the plan cheaper (those that add no window penalty first, as above), one
+  feasible and the plan cheaper (first those that keep its window penalties at or under
+  the solution's, as above), one
   whose ejected points have failed least often to find a place (counted per point), then
   the one of least added cost;
 - else it goes to the bottom of the pool.
@@ -167,7 +168,8 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
                  active: jax.Array | bool = True) -> tuple[jax.Array, jax.Array]:
     """(the solution (R, L) with a random route emptied and its points placed back by the
     ejection pool (the module's), at most ``steps`` steps, at the budget of the solution's
-    own cost and window penalties; the points still in the pool then placed where they cost
+    own cost (preferring moves that keep its window penalties at or under the solution's);
+    the points still in the pool then placed where they cost
     least, into the emptied route only where no other route has room; () int32 how many
     were still in the pool). With ``active`` False, or a single route, the solution as
     given.

@@ -35,5 +35,10 @@ def test_route_removal_is_on_by_default_from_pool_points_on():
 
     checked = check(jaxga.load_scenario("factory20-open"), variant="memetic")
     assert checked.config.search.pool_steps == 0
+    from jaxga.generate import generate
+    from jaxga.scenario_io import scenario_from_document
+
+    large = scenario_from_document(generate(POOL_POINTS, 11, policy="wait").document)
+    assert check(large, variant="memetic").config.search.pool_steps == POOL_STEPS
     with pytest.raises(JaxgaError, match="pool_steps: .*-1"):
         SearchConfig(pool_steps=-1)

@@ -9,11 +9,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxga.ga.instance import make_instance
+from jaxga.ga.instance import at_row, make_instance
 from jaxga.params import POLICIES
 from jaxga.search.routes import from_split, to_tour
-from jaxga.evaluate import schedule_route
-from jaxga.search.timing import flexible_starts, ordered_sum, route_costs, solution_cost
+from jaxga.evaluate import evaluate_indices, schedule_route
+from jaxga.search.timing import (flexible_starts, ordered_sum, route_cost_and_penalty,
+                                 route_costs, solution_cost)
 from tests.search.conftest import oracle, problems, route_oracle, rows_of
 
 SLOTS = 12
@@ -27,6 +28,14 @@ def _total(policy):
 @functools.cache
 def _costs(policy):
     return jax.jit(jax.vmap(lambda r, inst: route_costs(r, inst, policy), in_axes=(0, None)))
+
+
+@functools.cache
+def _penalties(policy):
+    def penalties(routes, inst):
+        return jax.vmap(lambda r, k: route_cost_and_penalty(r, at_row(inst, k), policy)[1])(
+            routes, jnp.arange(routes.shape[0]))
+    return jax.jit(jax.vmap(penalties, in_axes=(0, None)))
 
 
 def _random_solution(rng, n, rows, slots):
@@ -47,8 +56,8 @@ def _random_solution(rng, n, rows, slots):
 @pytest.mark.parametrize("name", ["factory20-open", "factory20"])
 def test_route_cost_equals_oracle(scenarios, name, policy):
     """Every route of 64 random padded solutions (lengths 1..L, feasible and infeasible, under
-    random parameter overrides) costs what the oracle says, and so does each whole solution
-    with its fleet penalty."""
+    random parameter overrides) costs what the oracle says, with the window penalties the
+    oracle counts in it, and so does each whole solution with its fleet penalty."""
     scenario = scenarios[name]
     rng = np.random.default_rng(17)
     feasible_routes = 0
@@ -56,12 +65,17 @@ def test_route_cost_equals_oracle(scenarios, name, policy):
         solutions = np.stack([_random_solution(rng, 20, 6, SLOTS) for _ in range(16)])
         inst = make_instance(distances, params)
         costs = np.asarray(_costs(policy)(jnp.asarray(solutions), inst))
-        for solution, cost in zip(solutions, costs):
-            for row, c in zip(solution, cost):
+        penalties = np.asarray(_penalties(policy)(jnp.asarray(solutions), inst))
+        for solution, cost, penalty in zip(solutions, costs, penalties):
+            for row, c, pen in zip(solution, cost, penalty):
                 route = [int(x) for x in row if x > 0]
                 reference = route_oracle(distances, params, route, policy, scenario.node_ids)
                 feasible_routes += 0 < reference < float(inst.weight)
                 assert c == pytest.approx(reference, rel=3e-5, abs=1e-3), route
+                penalised = route and evaluate_indices(
+                    distances, params, [route], policy=policy,
+                    ids=scenario.node_ids).costs["penalty"]
+                assert pen == pytest.approx(penalised or 0.0, rel=3e-5, abs=1e-3), route
             total = float(_total(policy)(jnp.asarray(solution), inst))
             assert total == pytest.approx(
                 oracle(distances, params, rows_of(solution), policy, scenario.node_ids),
