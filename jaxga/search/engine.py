@@ -332,9 +332,8 @@ def step(state: MemeticState, inst: Instance, ga: GAParams, config: Config,
         brood = educate(tours, inst, config, search, state.penalty)
     else:  # one child more in a generation (in generation 0, an idle one, left out)
         def removal(s):  # a stream of its own: the generation's other draws stay as they are
-            # On a restart only the fresh children and the best may survive: no child of a
-            # member, and no step of the pool for one (the batch saves the steps where all
-            # of its runs restart together).
+            # On a restart only the fresh children and the best survive: no child of a member
+            # and no step of the pool for one (saved where every run of a batch restarts).
             start, active = removal_start(s.routes, s.cost, jax.random.fold_in(s.key, 1), inst,
                                           config.policy, search.pool_steps, ~restart)
             return start, to_tour(start, inst.n)[0], active

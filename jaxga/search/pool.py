@@ -13,9 +13,8 @@ the point on top goes back into the other routes:
 - else in exchange for one point of the route it enters, or two consecutive points where
   no single one will do, which go on the pool: among the exchanges that keep the route
   feasible and the plan cheaper (first those that keep its window penalties at or under
-  the solution's, as above), one
-  whose ejected points have failed least often to find a place (counted per point), then
-  the one of least added cost;
+  the solution's, as above), one whose ejected points have failed least often to find a
+  place (counted per point), then the one of least added cost;
 - else it goes to the bottom of the pool.
 
 Each time a point finds no simple place it counts one failure more, so that hard points
@@ -169,10 +168,9 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
     """(the solution (R, L) with a random route emptied and its points placed back by the
     ejection pool (the module's), at most ``steps`` steps, at the budget of the solution's
     own cost (preferring moves that keep its window penalties at or under the solution's);
-    the points still in the pool then placed where they cost
-    least, into the emptied route only where no other route has room; () int32 how many
-    were still in the pool). With ``active`` False, or a single route, the solution as
-    given.
+    the points still in the pool then placed where they cost least, into the emptied route
+    only where no other route has room; () int32 how many were still in the pool). With
+    ``active`` False, or a single route, the solution as given.
 
     Args:
         routes: (R, L) int32 a solution with at least one non-empty route.
