@@ -40,7 +40,7 @@ from ..ga.instance import Instance, at_row
 from ..ga.loops import varying
 from .eject import insertion_positions, inserted, inserted_all
 from .routes import lengths
-from .timing import ordered_sum, route_cost_and_penalty
+from .timing import ordered_sum, route_cost_and_penalty, route_costs_and_penalties
 
 # Positions of least detour at which an exchange of the pool's point for one or two of the
 # route's points is priced (each with every point of the route, singly and in pairs).
@@ -187,8 +187,7 @@ def remove_route(routes: jax.Array, key: jax.Array, inst: Instance, policy: str,
     row = jax.random.categorical(key, jnp.where(size > 0, -2.0 * jnp.log(
         jnp.maximum(size, 1).astype(jnp.float32)), -jnp.inf))
     active = active & ((size > 0).sum() > 1)
-    costs, penalties = jax.vmap(lambda r, k: route_cost_and_penalty(r, at_row(inst, k), policy))(
-        routes, jnp.arange(rows))
+    costs, penalties = route_costs_and_penalties(routes, inst, policy)
     # The penalties' sum may differ by rounding alone (float32, added in another order).
     budget = _Budget(ordered_sum(costs), ordered_sum(penalties) * (1 + 1e-6) + 1e-5)
     closed = jnp.arange(rows) == row

@@ -139,8 +139,16 @@ def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
 def route_costs(routes: jax.Array, inst: Instance, policy: str) -> jax.Array:
     """(R,) penalised cost of each route of a solution (R, L), each flown by its row's UAV
     (:func:`jaxga.ga.instance.at_row`)."""
+    return route_costs_and_penalties(routes, inst, policy)[0]
+
+
+def route_costs_and_penalties(routes: jax.Array, inst: Instance,
+                              policy: str) -> tuple[jax.Array, jax.Array]:
+    """(:func:`route_costs`, (R,) the window penalties in each, yuan), as
+    :func:`route_cost_and_penalty` gives them route by route."""
     rows = jnp.arange(routes.shape[0])
-    return jax.vmap(lambda r, k: route_cost(r, at_row(inst, k), policy))(routes, rows)
+    return jax.vmap(lambda r, k: route_cost_and_penalty(r, at_row(inst, k), policy))(
+        routes, rows)
 
 
 def ordered_sum(values: jax.Array) -> jax.Array:

@@ -9,12 +9,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxga.ga.instance import at_row, make_instance
+from jaxga.ga.instance import make_instance
 from jaxga.params import POLICIES
 from jaxga.search.routes import from_split, to_tour
 from jaxga.evaluate import evaluate_indices, schedule_route
-from jaxga.search.timing import (flexible_starts, ordered_sum, route_cost_and_penalty,
-                                 route_costs, solution_cost)
+from jaxga.search.timing import (flexible_starts, ordered_sum, route_costs,
+                                 route_costs_and_penalties, solution_cost)
 from tests.search.conftest import oracle, problems, route_oracle, rows_of
 
 SLOTS = 12
@@ -32,10 +32,8 @@ def _costs(policy):
 
 @functools.cache
 def _penalties(policy):
-    def penalties(routes, inst):
-        return jax.vmap(lambda r, k: route_cost_and_penalty(r, at_row(inst, k), policy)[1])(
-            routes, jnp.arange(routes.shape[0]))
-    return jax.jit(jax.vmap(penalties, in_axes=(0, None)))
+    return jax.jit(jax.vmap(lambda r, inst: route_costs_and_penalties(r, inst, policy)[1],
+                            in_axes=(0, None)))
 
 
 def _random_solution(rng, n, rows, slots):
