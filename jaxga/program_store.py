@@ -6,14 +6,18 @@ XLA's persistent cache (:func:`jaxga.enable_compilation_cache`) keeps compiled e
 but every process still traces the Python program to find its key: several seconds for the
 memetic search. Where that cache is on, a program is exported once, written inside its
 folder (atomically), and later read back and compiled from it, which the persistent cache
-then answers. A stored program is keyed by its signature (function, static options, argument
-shapes and shardings), the JAX and jaxlib versions, JAX's settings that change a trace, the
-devices, and a digest of the package's own source, so that a changed jaxga never runs an old
-program (a module's constants changed at run time, which no source shows, are not seen).
+then answers. Processes that need the same program while none is stored take turns: one
+traces and compiles it, the others wait on a lock file beside it and then read it back (an
+advisory ``flock``; where the platform has none, each compiles its own). A stored program is
+keyed by its signature (function, static options, argument shapes and shardings), the JAX
+and jaxlib versions, JAX's settings that change a trace, the devices, and a digest of the
+package's own source, so that a changed jaxga never runs an old program (a module's
+constants changed at run time, which no source shows, are not seen).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -83,6 +87,11 @@ def compiled(jitted, args, static: dict, signature):
         return jitted.lower(*args, **static).compile()
     _register_trees()
     path = where / (_key(signature) + SUFFIX)
+    with _turn(path):
+        return _stored_or_exported(jitted, args, static, path)
+
+
+def _stored_or_exported(jitted, args, static: dict, path: Path):
     try:
         return jax.jit(jax.export.deserialize(bytearray(path.read_bytes())).call).lower(
             *args).compile()
@@ -96,9 +105,27 @@ def compiled(jitted, args, static: dict, signature):
     try:
         _write_atomically(path, data)
     except OSError as error:
-        warnings.warn(f"could not store the exported program in {where}: {error}",
-                      stacklevel=2)
+        warnings.warn(f"could not store the exported program in {path.parent}: {error}",
+                      stacklevel=3)
     return jax.jit(exported.call).lower(*args).compile()
+
+
+@contextlib.contextmanager
+def _turn(path: Path):
+    """Held while this process finds or makes the program stored at ``path``: an exclusive
+    ``flock`` on ``path`` + ``.lock``, released by the system should the process die; a
+    no-op where there is no ``fcntl`` or the lock file cannot be made."""
+    try:
+        import fcntl
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(path.with_name(path.name + ".lock"), "a")
+    except (ImportError, OSError):
+        yield
+        return
+    with handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
 
 
 def _write_atomically(path: Path, data: bytes) -> None:

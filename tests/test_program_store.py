@@ -3,6 +3,9 @@ back without tracing, replaced when damaged, keyed by the package's source."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -93,10 +96,30 @@ def test_a_store_that_cannot_be_written_only_warns(tmp_path, monkeypatch):
 
 def test_the_key_is_the_same_in_another_process():
     """Nothing in the key depends on the process (object addresses, say)."""
-    import subprocess
-    import sys
-
     script = "from jaxga import program_store; print(program_store._key('sig'))"
     other = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                            check=True).stdout.strip()
     assert other == program_store._key("sig")
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="no flock")
+def test_a_process_waits_while_another_makes_the_program(store):
+    """While this process finds or makes a stored program, another process asking for the
+    same one cannot take its turn (its lock is held); once this one is done, it can."""
+    path = store / ("key" + program_store.SUFFIX)
+    script = ("import fcntl, sys\n"
+              "with open(sys.argv[1] + '.lock', 'a') as f:\n"
+              "    try:\n"
+              "        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
+              "    except BlockingIOError:\n"
+              "        print('waits')\n"
+              "    else:\n"
+              "        print('takes its turn')\n")
+
+    def other() -> str:
+        return subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True,
+                              text=True, check=True).stdout.strip()
+
+    with program_store._turn(path):
+        assert other() == "waits"
+    assert other() == "takes its turn"
