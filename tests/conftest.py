@@ -10,22 +10,29 @@ import numpy as np
 import pytest
 
 # Before JAX starts: the tests check results, not speed, so XLA's CPU backend compiles with
-# LLVM's optimisation off, about a third less XLA compile time on the memetic programs. Results
-# are the same bit for bit (a memetic and a hybrid run under each policy were compared at
-# both levels), and the subprocesses of the tests inherit the flag.
+# LLVM's optimisation off, and the tests run on one host device (those of several devices
+# start processes of their own: tests/test_devices.py, tests/test_distributed.py). A memetic
+# program compiles in about 40 % less XLA time so (factory20-open: 13 s against 21 s with two
+# devices), most of the suite's time.
+# Results are the same bit for bit at both optimisation levels and on any number of devices
+# (factory20-open under `wait`, 10 seeds), and the subprocesses of the tests inherit these
+# settings. (XLA's older loop emitter, --xla_cpu_use_fusion_emitters=false, compiles faster
+# still but miscomputes Prins' split: tests/ga/test_decode.py fails with it.)
 NO_LLVM_OPT = "--xla_backend_optimization_level=0"
 if NO_LLVM_OPT not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {NO_LLVM_OPT}".strip()
+os.environ.setdefault("JAXGA_HOST_DEVICES", "1")
 
-import jaxga  # noqa: E402  (after the flag)
+import jaxga  # noqa: E402  (after the flags)
 from jaxga._devices import FLAG  # noqa: E402
 
 
-def one_device_env() -> dict[str, str]:
-    """This process's environment for a subprocess of one host device: JAXGA_HOST_DEVICES=1
-    and XLA_FLAGS without the host-device count (its other flags kept)."""
+def devices_env(count: int) -> dict[str, str]:
+    """This process's environment for a subprocess of ``count`` host devices:
+    JAXGA_HOST_DEVICES=count and XLA_FLAGS without the host-device count (its other flags
+    kept)."""
     flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if not f.startswith(FLAG)]
-    return {**os.environ, "JAXGA_HOST_DEVICES": "1", "XLA_FLAGS": " ".join(flags)}
+    return {**os.environ, "JAXGA_HOST_DEVICES": str(count), "XLA_FLAGS": " ".join(flags)}
 
 
 def pytest_xdist_auto_num_workers(config):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 
@@ -14,7 +13,7 @@ import pytest
 from jaxga.search.config import SearchConfig
 
 from jaxga.solve import solve
-from tests.conftest import one_device_env
+from tests.conftest import devices_env
 
 SCRIPT = """
 import json, sys, jaxga
@@ -33,7 +32,9 @@ RUNS = {
                 "search": {"population": 6, "children": 4, "neighbours": 6, "max_moves": 30,
                            "restart": 2}},
 }
-# Runs the one-device process makes alone, as (setting, seed) of the batch, and their options
+# The tests run on one host device (tests/conftest.py); the fresh process runs on SEVERAL.
+SEVERAL = 2
+# Runs the fresh process makes alone, as (setting, seed) of the batch, and their options
 # there; None: the whole batch. A memetic program costs half a minute to compile, so one
 # process checks both that a run alone equals the same run in a batch and that one device
 # equals several (the hybrid case checks the second on the same batch).
@@ -49,9 +50,10 @@ def _solve(options: dict):
 
 @pytest.mark.parametrize("variant", RUNS)
 def test_one_device_equals_several(variant):
-    """The same runs on one host device (a fresh process) and on this process's devices (one
-    per core) give bit-identical tours and histories, an odd batch padded and trimmed; for
-    memetic the fresh process runs one of the batch's runs alone."""
+    """The same runs on this process's one host device and on several (a fresh process)
+    give bit-identical tours and histories, an odd batch padded and trimmed; for memetic the
+    fresh process runs one of the batch's runs alone."""
+    assert jax.local_device_count() == 1, "the tests run on one host device (tests/conftest.py)"
     here = _solve(RUNS[variant])
     there = RUNS[variant]
     tours, best = here.tours, here.best_history
@@ -59,14 +61,12 @@ def test_one_device_equals_several(variant):
         index, options = ALONE[variant]
         there = {**there, **options}
         tours, best = tours[index][None], best[index][None]
-    out = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(there)], env=one_device_env(),
-                         capture_output=True, text=True, check=True)
-    alone = json.loads(out.stdout.strip().splitlines()[-1])
-    assert alone["devices"] == 1
-    np.testing.assert_array_equal(tours, np.array(alone["tours"]))
-    np.testing.assert_array_equal(best, np.array(alone["best"], dtype=np.float32))
-    if (os.cpu_count() or 1) > 1 and "JAXGA_HOST_DEVICES" not in os.environ:
-        assert jax.local_device_count() > 1, "this process should run over several devices"
+    out = subprocess.run([sys.executable, "-c", SCRIPT, json.dumps(there)],
+                         env=devices_env(SEVERAL), capture_output=True, text=True, check=True)
+    spread = json.loads(out.stdout.strip().splitlines()[-1])
+    assert spread["devices"] == SEVERAL
+    np.testing.assert_array_equal(tours, np.array(spread["tours"]))
+    np.testing.assert_array_equal(best, np.array(spread["best"], dtype=np.float32))
 
 
 def test_runs_are_dealt_over_the_devices():

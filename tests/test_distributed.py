@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from jaxga.solve import solve
-from tests.conftest import one_device_env
+from tests.conftest import devices_env
 
 OPTIONS = dict(seeds=[5, 6, 7], variant="hybrid", population=20, generations=4, descend=False)
 
@@ -34,7 +34,7 @@ def test_two_processes_equal_one(open20):
     """Two processes, one host device each, share a batch of three runs (padded to the two
     devices); each gets every run's tour and history, bit-identical to this process's."""
     here = solve(open20, **OPTIONS)
-    env = one_device_env()
+    env = devices_env(1)
     address = f"localhost:{_free_port()}"
     workers = [subprocess.Popen([sys.executable, "-c", SCRIPT, address, str(i)], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
