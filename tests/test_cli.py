@@ -158,18 +158,18 @@ def test_solve_from_a_plan_repeats_the_run(capsys, tmp_path):
     source.write_text(importlib.resources.files("jaxga.scenarios")
                       .joinpath("factory20-open.toml").read_text())
     out = tmp_path / "run"
-    code, _, _ = run(capsys, "solve", str(source), "--seeds", "2", *SOLVE_SMALL,
+    code, _, _ = run(capsys, "solve", str(source), "--seeds", "3", *SOLVE_SMALL,
                      "--set", "speed=1.2", "--out", str(out), "--quiet")
     assert code == 0
     plan = json.loads((out / "plan.json").read_text())
-    assert plan["request"]["jaxga"] == __version__ and plan["request"]["seeds"] == [0, 1]
+    assert plan["request"]["jaxga"] == __version__ and plan["request"]["seeds"] == [0, 1, 2]
     assert plan["request"]["params"] == {"speed": 1.2}
     assert len(plan["request"]["scenario"]["fingerprint"]) == 64
     code, again, _ = run(capsys, "solve", "--from", str(out / "plan.json"), "--json")
     first = json.loads((out / "solve.json").read_text())
     assert code == 0 and json.loads(again)["runs"] == first["runs"]
     assert json.loads(again)["best"] == first["best"]
-    code, _, err = run(capsys, "solve", "--from", str(out / "plan.json"), "--seeds", "3")
+    code, _, err = run(capsys, "solve", "--from", str(out / "plan.json"), "--seeds", "2")
     assert code == 2 and "drop --seeds" in err
     source.write_text(source.read_text().replace("speed = 0.8", "speed = 0.9"))
     code, _, err = run(capsys, "solve", "--from", str(out / "plan.json"))
@@ -267,9 +267,9 @@ def test_evaluate_plan_refuses_a_file_that_is_no_plan(capsys, tmp_path, content,
 
 def test_compare_variants_runs_those_in_order(capsys):
     """compare --variants sga,hybrid runs only those two, in that order (one UAV: no plan is
-    feasible, exit 3)."""
+    feasible, exit 3; three seeds: the batch of the test of solve's table above)."""
     code, out, err = run(capsys, "compare", "factory20-open", "--variants", "sga,hybrid",
-                         "--seeds", "2", *GA_SMALL, "--set", "fleet=1", "--json")
+                         "--seeds", "3", *GA_SMALL, "--set", "fleet=1", "--json")
     assert code == 3 and "warning: sga found no feasible plan" in err
     assert list(json.loads(out)["variants"]) == ["sga", "hybrid"]
 

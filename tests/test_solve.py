@@ -124,41 +124,45 @@ def test_a_bad_override_is_a_parameter_error(open20):
     assert isinstance(caught.value, jaxga.JaxgaError) and lowering_count() == before
 
 
-def test_chunking_changes_no_result(alone, open20):
-    """Running the generations in chunks of 3 (with a partial last chunk) or 10 is identical."""
-    chunked = solve(open20, seeds=[5], chunk=3, **SMALL)
-    np.testing.assert_array_equal(alone.tours, chunked.tours)
-    np.testing.assert_array_equal(alone.best_history, chunked.best_history)
-    np.testing.assert_array_equal(alone.mean_history, chunked.mean_history)
+def test_chunking_changes_no_result(batch, open20):
+    """Running the generations in chunks of 3 (with a partial last chunk) or 10 is identical
+    (three runs: the program of tests/test_resume.py's runs)."""
+    chunked = solve(open20, seeds=[9, 5, 2], chunk=3, **SMALL)
+    np.testing.assert_array_equal(batch.tours, chunked.tours)
+    np.testing.assert_array_equal(batch.best_history, chunked.best_history)
+    np.testing.assert_array_equal(batch.mean_history, chunked.mean_history)
 
 
 def test_stopping_rules(open20):
-    """A tiny time limit stops after the first chunk; patience stops a stalled run early;
-    progress is reported after each chunk."""
+    """A tiny time limit stops after the first chunk; patience stops stalled runs early;
+    progress is reported after each chunk (two runs: the program of the progress test below)."""
     seen = []
-    quick = solve(open20, seeds=[5], variant="hybrid", population=30, generations=40, chunk=4,
-                  time_limit=1e-9,
-                  descend=False,
-                  progress=seen.append)
+    quick = solve(open20, seeds=[5, 0], variant="hybrid", population=30, generations=40,
+                  chunk=4, time_limit=1e-9, descend=False, progress=seen.append)
     assert quick.generations_done == 4 and [u[:3] for u in seen] == [(1, 4, 40)]
-    assert seen[0].runs == 1 and seen[0].best_cost == pytest.approx(quick.best_history[0, -1])
-    assert quick.best_history.shape == (1, 5)
-    patient = solve(open20, seeds=[5], variant="hybrid", population=30, generations=400,
-                    chunk=4, patience=8,
-                    descend=False)
+    assert seen[0].runs == 2
+    assert seen[0].best_cost == pytest.approx(quick.best_history[:, -1].min())
+    assert quick.best_history.shape == (2, 5)
+    patient = solve(open20, seeds=[5, 0], variant="hybrid", population=30, generations=400,
+                    chunk=4, patience=8, descend=False)
     assert patient.generations_done < 400
-    best = patient.best_history[0]
-    assert best[-1] == best[-9]
+    best = patient.best_history
+    np.testing.assert_array_equal(best[:, -1], best[:, -9])
 
 
 def test_list_of_settings(open20):
     """A list of settings overrides only what each names: service=40 sets point 1's 60 s too,
-    while a speed-only setting keeps it."""
-    r = solve(open20, seeds=1, overrides=[{"speed": 1.5}, {"service": 40.0}], **SMALL)
-    assert r.batch_shape == (2, 1)
+    while a speed-only setting keeps it, and an empty one keeps the scenario's values (three
+    settings: the batch shape of the tests above, one compiled program)."""
+    settings = [{"speed": 1.5}, {"service": 40.0}, {}]
+    r = solve(open20, seeds=1, overrides=settings, **SMALL)
+    assert r.batch_shape == (3, 1)
     assert float(r.params[0].service[0]) == 60.0 and float(r.params[1].service[0]) == 40.0
     assert float(r.params[1].speed) == pytest.approx(0.8)
-    assert [rec["params"] for rec in r.runs()] == [{"speed": 1.5}, {"service": 40.0}]
+    base = jaxga.params_from_scenario(open20)
+    for name in ("speed", "service", "fixed"):
+        np.testing.assert_array_equal(getattr(r.params[2], name), getattr(base, name))
+    assert [rec["params"] for rec in r.runs()] == settings
 
 
 def test_variants_share_one_program(open20):
@@ -226,13 +230,13 @@ def test_a_failed_descent_attempt_is_tried_again(open20):
 def test_a_batch_that_would_not_fit_is_refused(open20, monkeypatch):
     """The compiled batch's memory, as XLA reports it, is recorded; with too little memory
     available the call is refused before running, naming the batch and the figures."""
-    small = solve(open20, seeds=4, **SMALL)
+    small = solve(open20, seeds=3, **SMALL)  # the batch shape of the tests above
     assert 0 < small.memory_bytes < 2**30
     assert small.to_json()["memory_bytes"] == small.memory_bytes
     monkeypatch.setattr("jaxga.memory.available_bytes", lambda: small.memory_bytes // 2)
-    with pytest.raises(ParameterError, match=r"batch: 4 run\(s\) of population 30 need about .* "
+    with pytest.raises(ParameterError, match=r"batch: 3 run\(s\) of population 30 need about .* "
                                              r"GiB is available; run at most 1 per call"):
-        solve(open20, seeds=4, **SMALL)
+        solve(open20, seeds=3, **SMALL)
 
 
 @pytest.mark.parametrize("setting", [
@@ -244,7 +248,8 @@ def test_extreme_parameters_stay_finite_and_agree_with_the_oracle(open20, settin
     oracle's penalised cost to float32 precision."""
     import json
 
-    r = solve(open20, seeds=1, variant="hybrid", population=20, generations=3, overrides=setting,
+    # (three seeds: a batch shape of tests/test_distributed.py's, one program for both)
+    r = solve(open20, seeds=3, variant="hybrid", population=20, generations=3, overrides=setting,
               descend=False)
     plan = r.plans[0]
     assert penalised_cost(plan, r.flight_map.distances, r.params[0]) == pytest.approx(
