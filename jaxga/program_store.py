@@ -8,7 +8,7 @@ memetic search. Where that cache is on, a program is exported once, written insi
 folder (atomically), and later read back and compiled from it, which the persistent cache
 then answers. Processes that need the same program while none is stored take turns: one
 traces and compiles it, the others wait on a lock file beside it and then read it back (an
-advisory ``flock``; where the platform has none, each compiles its own). A stored program is
+advisory ``flock``; where there is none, each compiles its own). A stored program is
 keyed by its signature (function, static options, argument shapes and shardings), the JAX
 and jaxlib versions, JAX's settings that change a trace, the devices, and a digest of the
 package's own source, so that a changed jaxga never runs an old program (a module's
@@ -87,16 +87,26 @@ def compiled(jitted, args, static: dict, signature):
         return jitted.lower(*args, **static).compile()
     _register_trees()
     path = where / (_key(signature) + SUFFIX)
-    with _turn(path):
-        return _stored_or_exported(jitted, args, static, path)
+    stored = _stored(path, args)
+    if stored is not None:
+        return stored
+    with _turn(path):  # (another process may have stored it in the meantime)
+        stored = _stored(path, args)
+        return stored if stored is not None else _exported(jitted, args, static, path)
 
 
-def _stored_or_exported(jitted, args, static: dict, path: Path):
+def _stored(path: Path, args):
+    """The program stored at ``path`` compiled for ``args``; None where none is stored, or
+    the one stored is damaged or does not fit."""
     try:
         return jax.jit(jax.export.deserialize(bytearray(path.read_bytes())).call).lower(
             *args).compile()
-    except Exception:  # none stored, or one that is damaged or does not fit: export again
-        pass
+    except Exception:
+        return None
+
+
+def _exported(jitted, args, static: dict, path: Path):
+    """``jitted`` exported, stored at ``path`` and compiled for ``args``."""
     try:
         exported = jax.export.export(jitted)(*args, **static)
         data = exported.serialize()
@@ -112,20 +122,30 @@ def _stored_or_exported(jitted, args, static: dict, path: Path):
 
 @contextlib.contextmanager
 def _turn(path: Path):
-    """Held while this process finds or makes the program stored at ``path``: an exclusive
-    ``flock`` on ``path`` + ``.lock``, released by the system should the process die; a
-    no-op where there is no ``fcntl`` or the lock file cannot be made."""
-    try:
-        import fcntl
+    """Held while this process makes the program to be stored at ``path``: an exclusive
+    ``flock`` on ``path`` + ``.lock`` (opened read-only, so that the users of a shared cache
+    share it too), released by the system should the process die. A no-op in a job of
+    several processes (each compiles its own, and JAX writes its cache from the first
+    alone), where the platform has no ``fcntl``, and where the lock file cannot be made or
+    locked."""
+    handle = None
+    if jax.process_count() == 1:
+        try:
+            import fcntl
 
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle = open(path.with_name(path.name + ".lock"), "a")
-    except (ImportError, OSError):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            handle = os.open(path.with_name(path.name + ".lock"), os.O_RDONLY | os.O_CREAT,
+                             0o666)
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        except (ImportError, OSError):
+            if handle is not None:
+                os.close(handle)
+            handle = None
+    try:
         yield
-        return
-    with handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        yield
+    finally:
+        if handle is not None:
+            os.close(handle)  # (which releases the lock)
 
 
 def _write_atomically(path: Path, data: bytes) -> None:

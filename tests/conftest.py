@@ -10,29 +10,38 @@ import numpy as np
 import pytest
 
 # Before JAX starts: the tests check results, not speed, so XLA's CPU backend compiles with
-# LLVM's optimisation off, and the tests run on one host device (those of several devices
-# start processes of their own: tests/test_devices.py, tests/test_distributed.py). A memetic
-# program compiles in about 40 % less XLA time so (factory20-open: 13 s against 21 s with two
-# devices), most of the suite's time.
-# Results are the same bit for bit at both optimisation levels and on any number of devices
-# (factory20-open under `wait`, 10 seeds), and the subprocesses of the tests inherit these
-# settings. (XLA's older loop emitter, --xla_cpu_use_fusion_emitters=false, compiles faster
-# still but miscomputes Prins' split: tests/ga/test_decode.py fails with it.)
+# LLVM's optimisation off, and the tests run on one host device, whatever the environment
+# says (tests/test_devices.py and tests/test_resume.py start processes of several devices,
+# tests/test_distributed.py two processes of one). A memetic program compiles in about 40 %
+# less XLA time so (factory20-open: 13 s against 21 s with two devices), most of the suite's
+# time. Results are the same bit for bit at both optimisation levels and on any number of
+# devices (factory20-open under `wait`, 10 seeds), and the subprocesses of the tests inherit
+# these settings. (XLA's older loop emitter, --xla_cpu_use_fusion_emitters=false, compiles
+# faster still but miscomputes Prins' split: tests/ga/test_decode.py fails with it.)
 NO_LLVM_OPT = "--xla_backend_optimization_level=0"
-if NO_LLVM_OPT not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {NO_LLVM_OPT}".strip()
-os.environ.setdefault("JAXGA_HOST_DEVICES", "1")
+HOST_DEVICES = "--xla_force_host_platform_device_count"  # jaxga._devices.FLAG (JAX not started)
+
+
+def _flags_without_host_devices() -> list[str]:
+    return [f for f in os.environ.get("XLA_FLAGS", "").split() if not f.startswith(HOST_DEVICES)]
+
+
+os.environ["XLA_FLAGS"] = " ".join(
+    [f for f in _flags_without_host_devices() if not f.startswith(NO_LLVM_OPT)] + [NO_LLVM_OPT])
+os.environ["JAXGA_HOST_DEVICES"] = "1"
 
 import jaxga  # noqa: E402  (after the flags)
 from jaxga._devices import FLAG  # noqa: E402
+
+assert FLAG == HOST_DEVICES
 
 
 def devices_env(count: int) -> dict[str, str]:
     """This process's environment for a subprocess of ``count`` host devices:
     JAXGA_HOST_DEVICES=count and XLA_FLAGS without the host-device count (its other flags
     kept)."""
-    flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if not f.startswith(FLAG)]
-    return {**os.environ, "JAXGA_HOST_DEVICES": str(count), "XLA_FLAGS": " ".join(flags)}
+    return {**os.environ, "JAXGA_HOST_DEVICES": str(count),
+            "XLA_FLAGS": " ".join(_flags_without_host_devices())}
 
 
 def pytest_xdist_auto_num_workers(config):

@@ -103,23 +103,32 @@ def test_the_key_is_the_same_in_another_process():
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="no flock")
-def test_a_process_waits_while_another_makes_the_program(store):
-    """While this process finds or makes a stored program, another process asking for the
-    same one cannot take its turn (its lock is held); once this one is done, it can."""
-    path = store / ("key" + program_store.SUFFIX)
-    script = ("import fcntl, sys\n"
-              "with open(sys.argv[1] + '.lock', 'a') as f:\n"
-              "    try:\n"
-              "        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
-              "    except BlockingIOError:\n"
-              "        print('waits')\n"
-              "    else:\n"
-              "        print('takes its turn')\n")
+def test_a_process_waits_while_another_makes_the_program(store, monkeypatch):
+    """While this process makes a program to store, another process asking for the same one
+    cannot take its turn (its lock is held); once this one is done, it can."""
+    script = ("import fcntl, os, sys\n"
+              "handle = os.open(sys.argv[1], os.O_RDONLY)\n"
+              "try:\n"
+              "    fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
+              "except BlockingIOError:\n"
+              "    print('waits')\n"
+              "else:\n"
+              "    print('takes its turn')\n")
 
-    def other() -> str:
-        return subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True,
-                              text=True, check=True).stdout.strip()
+    def other(path) -> str:
+        return subprocess.run([sys.executable, "-c", script, f"{path}.lock"],
+                              capture_output=True, text=True, check=True).stdout.strip()
 
-    with program_store._turn(path):
-        assert other() == "waits"
-    assert other() == "takes its turn"
+    seen = []
+    making = program_store._exported
+
+    def exported(jitted, args, static, path):
+        seen.append(other(path))
+        return making(jitted, args, static, path)
+
+    monkeypatch.setattr(program_store, "_exported", exported)
+    args = (variant_ga_params("memetic"), jnp.arange(2.0))
+    program = program_store.compiled(_program(), args, {"factor": 2.0}, "sig")
+    np.testing.assert_array_equal(program(*args)[1], [0.0, 2.0])
+    (path,) = store.glob("*" + program_store.SUFFIX)
+    assert seen == ["waits"] and other(path) == "takes its turn"

@@ -4,7 +4,6 @@ exception, or a process killed outright) ends with the results of an uninterrupt
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -16,6 +15,7 @@ import pytest
 from jaxga.checkpoint import CheckpointError
 from jaxga.cli import main
 from jaxga.solve import solve
+from tests.conftest import devices_env
 
 RUN = dict(seeds=[6, 3, 1], variant="hybrid", population=30, generations=8, chunk=3)
 
@@ -75,13 +75,14 @@ def _outputs(folder):
 
 @pytest.mark.slow
 def test_a_killed_cli_run_resumes_to_the_same_outputs(tmp_path, capsys):
-    """`jaxga solve --out DIR` killed with SIGKILL mid-run leaves a checkpoint; the same command
-    with --resume finishes it, and its outputs equal those of a run never interrupted."""
+    """`jaxga solve --out DIR` killed with SIGKILL mid-run (a process of two host devices)
+    leaves a checkpoint; the same command with --resume (in this process, of one device)
+    finishes it, and its outputs equal those of a run never interrupted."""
     args = ["solve", "factory20-open", "--seeds", "2", "--variant", "hybrid", "--population", "30",
             "--generations",
             "30", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
     killed = tmp_path / "killed"
-    env = {**os.environ, "JAXGA_HOST_DEVICES": "2"}
+    env = devices_env(2)  # its checkpoint resumes here, on one device
     process = subprocess.Popen([sys.executable, "-m", "jaxga.cli", *args, "--out", str(killed)],
                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     checkpoint = killed / "checkpoint.npz"
