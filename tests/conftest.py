@@ -10,14 +10,15 @@ import numpy as np
 import pytest
 
 # Before JAX starts: the tests check results, not speed, so XLA's CPU backend compiles with
-# LLVM's optimisation off, and the tests run on one host device, whatever the environment
-# says (tests/test_devices.py and tests/test_resume.py start processes of several devices,
-# tests/test_distributed.py two processes of one). A memetic program compiles in about 40 %
-# less XLA time so (factory20-open: 13 s against 21 s with two devices), most of the suite's
-# time. Results are the same bit for bit at both optimisation levels and on any number of
-# devices (factory20-open under `wait`, 10 seeds), and the subprocesses of the tests inherit
-# these settings. (XLA's older loop emitter, --xla_cpu_use_fusion_emitters=false, compiles
-# faster still but miscomputes Prins' split: tests/ga/test_decode.py fails with it.)
+# LLVM's optimisation off, and the tests run on one host device, whatever the environment says
+# (tests/test_devices.py and tests/test_resume.py start processes of several devices,
+# tests/test_distributed.py two processes of one). A memetic program compiles in about 40 % less
+# XLA time so (factory20-open on an idle 2-core machine: 13 s against 21 s with two devices);
+# the suite as a whole gains less, as tracing and the tests' NumPy work stay. Results are the
+# same bit for bit at both optimisation levels and on any number of devices (factory20-open
+# under `wait`, 10 seeds), and the subprocesses of the tests inherit these settings. (XLA's
+# older loop emitter, --xla_cpu_use_fusion_emitters=false, compiles faster still but miscomputes
+# Prins' split: tests/ga/test_decode.py fails with it.)
 NO_LLVM_OPT = "--xla_backend_optimization_level=0"
 HOST_DEVICES = "--xla_force_host_platform_device_count"  # jaxga._devices.FLAG (JAX not started)
 
