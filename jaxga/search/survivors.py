@@ -54,7 +54,8 @@ def biased_fitness(cost: jax.Array, distance: jax.Array, size: int,
 
 def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
     """Indices (size,) of the ``size`` individuals of least biased fitness among M, the best
-    one first.
+    one first. Individuals of infinite ``cost`` are absent: they count in no one's
+    diversity and come after every present one.
 
     Args:
         cost: (M,) penalised costs.
@@ -62,8 +63,10 @@ def survivors(cost: jax.Array, succ: jax.Array, size: int) -> jax.Array:
         size: survivors (static).
     """
     m, n = cost.shape[0], succ.shape[1] - 1
-    distance = broken_pairs(succ) + jnp.eye(m, dtype=jnp.int32) * (n + 1)  # never one's own
-    return jnp.argsort(biased_fitness(cost, distance, size), stable=True)[:size]
+    present = jnp.isfinite(cost)
+    apart = ~(present[:, None] & present[None, :]) | jnp.eye(m, dtype=bool)  # or one's own
+    distance = jnp.where(apart, n + 1, broken_pairs(succ))
+    return jnp.argsort(biased_fitness(cost, distance, size, present), stable=True)[:size]
 
 
 def grouped_survivors(cost: jax.Array, relaxed_cost: jax.Array, ok: jax.Array,

@@ -1,4 +1,4 @@
-"""The memetic generation: its survivor rule on a restart, the fleet floor, and the brood of
+"""The memetic generation: its survivor rules, the fleet floor, and the brood of
 generation 0."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from jaxga.search.survivors import candidate_cost
+from jaxga.search.survivors import candidate_cost, survivors
 
 
 def test_a_restart_keeps_only_the_best_of_the_population():
@@ -17,6 +17,28 @@ def test_a_restart_keeps_only_the_best_of_the_population():
                                   [np.inf, 1.0, np.inf, 5.0, 4.0])
     np.testing.assert_array_equal(candidate_cost(population, children, jnp.array(False)),
                                   [3.0, 1.0, 2.0, 5.0, 4.0])
+
+
+def test_absent_individuals_count_in_no_diversity_and_survive_last():
+    """Survivors among present and absent (infinite cost) individuals are those chosen among
+    the present alone, whatever the absent are (here clones of present ones, which would
+    make those look alike); where the present are too few, every one of them survives
+    before any absent one."""
+    rng = np.random.default_rng(3)
+    m, n = 12, 15
+    succ = np.stack([np.concatenate([[0], rng.permutation(n + 1)[:n]]) for _ in range(m)])
+    cost = rng.uniform(100.0, 200.0, m).astype(np.float32)
+    absent = np.array([1, 4, 5, 9, 10])
+    succ[absent] = succ[[0, 2, 3, 6, 7]]  # clones of present individuals
+    cost[absent] = np.inf
+    present = np.setdiff1d(np.arange(m), absent)
+    for size in (3, 5, 6):
+        alone = np.asarray(survivors(jnp.asarray(cost[present]), jnp.asarray(succ[present]),
+                                     size))
+        np.testing.assert_array_equal(
+            survivors(jnp.asarray(cost), jnp.asarray(succ), size), present[alone])
+    keep = np.asarray(survivors(jnp.asarray(cost), jnp.asarray(succ), 9))
+    assert sorted(keep[:len(present)]) == list(present)
 
 
 def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):
