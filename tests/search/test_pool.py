@@ -7,10 +7,16 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxga.search.pool import remove_route, removed
+import jaxga
+from jaxga.evaluate import evaluate_indices
+from jaxga.ga.instance import make_instance
+from jaxga.overrides import with_overrides
+from jaxga.params import params_from_scenario
+from jaxga.search.pool import _Budget, _placements, _Pool, remove_route, removed
 from jaxga.search.routes import lengths
-from tests.search.conftest import oracle, rows_of
-from tests.search.test_eject import SLOTS, _solutions
+from jaxga.search.timing import route_costs_and_penalties
+from tests.search.conftest import oracle, route_oracle, rows_of
+from tests.search.test_eject import MAX_ROUTES, SLOTS, _programs, _solutions
 
 
 def test_removed_moves_the_rest_one_slot_back():
@@ -47,3 +53,98 @@ def test_an_emptied_pool_leaves_a_feasible_cheaper_plan_of_a_route_fewer(scenari
                 assert cost_after < cost_before
                 emptied += 1
     assert emptied > 2
+
+
+def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
+    """A point taken out of a plan (factory20-open's optimum, split random tours) goes, by
+    the oracle's prices, to the position of least added cost among those that keep its
+    route feasible, the plan under the budget's cost and its window penalties at or under
+    the budget's, where there are any, else among those that keep the route feasible and
+    the plan under the budget's cost; a closed row never takes it. Both kinds of case
+    occur. (Here the cheapest fitting position was always among the least penalised, so
+    this test cannot tell the preference from its absence; docs/algorithm.md gives its
+    effect on generated factories of 100 points.)"""
+    policy, rng = "wait", np.random.default_rng(5)
+    place = jax.jit(lambda pool, node, closed, inst, budget: _placements(
+        pool, node, closed, inst, policy, budget)[::3])
+    priced = jax.jit(lambda r, inst: route_costs_and_penalties(r, inst, policy))
+    scenario = scenarios["factory20-open"]
+    ids = scenario.node_ids
+    optimum = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13], [], []]
+    distances = jaxga.flight_map(scenario).distances
+    split_tours = _programs(policy)[0]
+    within = only_penalised = 0  # cases with a fitting position within the penalties, without
+    for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
+        # Then agreed windows a fifth as wide, their breaks priced low: many places are late.
+        params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
+        params = params.replace(
+            tolerance_start=np.zeros_like(params.tolerance_start),
+            tolerance_end=params.tolerance_end + 900.0,
+            window_end=params.window_start + narrow * (params.window_end - params.window_start))
+        inst = make_instance(distances, params)
+        weight = float(inst.weight)
+        tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
+        split = np.asarray(split_tours(tours, inst))
+
+        def oracle_of(route):  # (cost, window penalties) of one route (node indices)
+            if not route:
+                return 0.0, 0.0
+            plan = evaluate_indices(distances, params, [route], policy=policy, ids=ids)
+            return route_oracle(distances, params, route, policy, ids), plan.costs["penalty"]
+
+        cases = [(optimum, node) for node in range(1, 21)] + [
+            ([[x for x in row if x > 0] for row in solution], int(rng.integers(1, 21)))
+            for solution in split]
+        for plan, node in cases:
+            taken = [[x for x in row if x != node] for row in plan]
+            padded = np.array([row + [0] * (SLOTS - len(row)) for row in taken], np.int32)
+            # closed: the point's own row (where the pool comes from), or a random one
+            own = next(q for q, row in enumerate(plan) if node in row)
+            closed = np.arange(MAX_ROUTES + 1) == (own if rng.uniform() < 0.5
+                                                   else rng.integers(MAX_ROUTES + 1))
+            prices = [oracle_of(row) for row in taken]
+            plan_cost = sum(c for c, _ in prices)
+            plan_penalty = sum(p for _, p in prices)
+            budget_cost = plan_cost + float(rng.uniform(0.0, 300.0))
+            options = []  # (added cost, fits, plan's penalties, row, slot) of each position
+            for q, row in enumerate(taken):
+                if closed[q] or not row or len(row) >= SLOTS:
+                    continue
+                for j in range(len(row) + 1):
+                    cost, penalty = oracle_of(row[:j] + [node] + row[j:])
+                    total = plan_cost - prices[q][0] + cost
+                    options.append((cost - prices[q][0], cost < weight and total < budget_cost,
+                                    plan_penalty - prices[q][1] + penalty, q, j))
+                    if min(abs(cost - weight), abs(total - budget_cost)) < 1e-2:
+                        options = None  # too close to a bound for float32 to tell
+                        break
+                if options is None:
+                    break
+            if not options:
+                continue
+            # a budget of window penalties between the plan's and its most with the point
+            budget_penalty = plan_penalty + float(rng.uniform()) * (
+                max(o[2] for o in options) - plan_penalty)
+            if min(abs(o[2] - budget_penalty) for o in options) < 1e-2:
+                continue
+            options = [(added, fits, penalties <= budget_penalty, q, j)
+                       for added, fits, penalties, q, j in options]
+            costs, penalties = priced(jnp.asarray(padded), inst)
+            pool = _Pool(jnp.asarray(padded), costs, penalties, jnp.zeros(20, jnp.int32),
+                         jnp.zeros((), jnp.int32), jnp.zeros(21, jnp.int32),
+                         jnp.zeros((), jnp.int32))
+            budget = _Budget(jnp.float32(budget_cost), jnp.float32(budget_penalty))
+            out, feasible = place(pool, jnp.int32(node), jnp.asarray(closed), inst, budget)
+            fitting = [o for o in options if o[1]]
+            assert bool(feasible) == bool(fitting)
+            if not fitting:
+                continue
+            calm = [o for o in fitting if o[2]]
+            wanted = calm or fitting
+            row, slot = (int(x[0]) for x in np.nonzero(np.asarray(out) == node))
+            chosen = [o for o in options if (o[3], o[4]) == (row, slot)]
+            assert chosen and chosen[0] in wanted
+            assert chosen[0][0] <= min(o[0] for o in wanted) + 1e-3
+            within += bool(calm)
+            only_penalised += not calm
+    assert within > 0 and only_penalised > 0
