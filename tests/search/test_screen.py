@@ -30,6 +30,24 @@ def _open_windows(params):
                           hover_limit=np.float64(1e7), fleet=np.float64(ROWS))
 
 
+@jax.jit
+def _estimates_and_gains(routes, inst, near):
+    """Per variant of each move family, (estimate, exact gain, rows) of each of its moves
+    (u, v) on the solution ``routes`` (one program for them all)."""
+    ctx = context(routes, N)
+    est = screen.Estimator(routes, ctx, screen.schedule(routes, ctx, inst, "wait"), inst, ROWS)
+    costs = route_costs(routes, inst, "wait")
+    out = []
+    for family in FAMILIES:
+        for extra, to_depot in zip(family.variants, family.to_depot):
+            u, v = _pairs(near, to_depot, False)
+            rough = jax.vmap(lambda a, b: family.estimate(a, b, est, *extra))(u, v)
+            proposal = jax.vmap(lambda a, b: family.propose(a, b, ctx, *extra))(u, v)
+            exact = price(routes, costs, proposal, inst, "wait", ROWS)
+            out.append((rough, exact.gain, exact.rows))
+    return out
+
+
 @pytest.mark.parametrize("seed", range(2))
 def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
     """With windows, batteries and the capacity out of play, every estimate of a move between
@@ -42,22 +60,12 @@ def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
     for row, part in enumerate(np.array_split(rng.permutation(N) + 1, ROWS - 1)):
         routes[row, :len(part)] = part
     routes = jnp.asarray(routes)
-    ctx = context(routes, N)
-    est = screen.Estimator(routes, ctx, screen.schedule(routes, ctx, inst, "wait"), inst, ROWS)
-    costs = route_costs(routes, inst, "wait")
-    near = neighbours(inst, 6)
     compared = opened = emptied = 0
-    for family in FAMILIES:
-        for extra, to_depot in zip(family.variants, family.to_depot):
-            u, v = _pairs(near, to_depot, False)
-            rough = jax.vmap(lambda a, b: family.estimate(a, b, est, *extra))(u, v)
-            proposal = jax.vmap(lambda a, b: family.propose(a, b, ctx, *extra))(u, v)
-            exact = price(routes, costs, proposal, inst, "wait", ROWS)
-            rows, gain = np.asarray(exact.rows), np.asarray(exact.gain)
-            between = (rows[:, 0] != rows[:, 1]) & np.isfinite(gain)
-            np.testing.assert_allclose(np.asarray(rough)[between], gain[between],
-                                       rtol=1e-5, atol=1e-4)
-            compared += between.sum()
-            opened += (gain[between] < -50.0).sum()  # a UAV more: -100 yuan fixed
-            emptied += (gain[between] > 50.0).sum()
+    for rough, gain, rows in _estimates_and_gains(routes, inst, neighbours(inst, 6)):
+        rough, gain, rows = np.asarray(rough), np.asarray(gain), np.asarray(rows)
+        between = (rows[:, 0] != rows[:, 1]) & np.isfinite(gain)
+        np.testing.assert_allclose(rough[between], gain[between], rtol=1e-5, atol=1e-4)
+        compared += between.sum()
+        opened += (gain[between] < -50.0).sum()  # a UAV more: -100 yuan fixed
+        emptied += (gain[between] > 50.0).sum()
     assert compared > 200 and opened > 5 and emptied > 5, (compared, opened, emptied)
