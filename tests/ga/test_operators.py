@@ -100,7 +100,14 @@ def test_nnc_tours_are_permutations_and_diverse(open_instance):
 def test_nnc_beats_random_tours(open_instance):
     """The plain NNC tour decodes cheaper than the best of 300 random tours."""
     ga = jax.tree.map(jnp.asarray, variant_ga_params("hybrid"))
-    tour = nnc_tour(jax.random.key(0), open_instance, ga, "wait", False)
-    cost = lambda t: decode(t, open_instance, split="optimal", policy="wait", max_routes=5).cost  # noqa: E731
-    random = jax.vmap(lambda k: jax.random.permutation(k, 20))(jax.random.split(jax.random.key(1), 300))
-    assert float(cost(tour)) < float(jax.vmap(cost)(random).min())
+
+    @jax.jit  # one program, not some 130 compiled op by op
+    def costs(inst):
+        tour = nnc_tour(jax.random.key(0), inst, ga, "wait", False)
+        random = jax.vmap(lambda k: jax.random.permutation(k, 20))(
+            jax.random.split(jax.random.key(1), 300))
+        return jax.vmap(lambda t: decode(t, inst, split="optimal", policy="wait",
+                                         max_routes=5).cost)(jnp.concatenate([tour[None], random]))
+
+    nnc, *random = np.asarray(costs(open_instance))
+    assert nnc < min(random)
