@@ -43,7 +43,8 @@ def biased_fitness(cost: jax.Array, distance: jax.Array, size: int,
     """(M,) HGS's biased fitness of M individuals (lower is better): the rank of the cost plus,
     weighted by the share of non-elites among ``size`` survivors, the rank of the diversity
     (the summed distance to the :data:`CLOSEST` closest others in ``distance`` (M, M));
-    the best is -1. Ranks are among the ``member`` (M,) bool individuals, which come first."""
+    the best is -1. Ranks are among the ``member`` (M,) bool individuals, which come first
+    where the others' costs are infinite (as both callers make them)."""
     m = cost.shape[0]
     closest = -jax.lax.top_k(-distance, min(CLOSEST, m - 1))[0]
     diversity = closest.sum(axis=1)  # the mean's order, exactly

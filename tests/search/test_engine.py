@@ -23,7 +23,7 @@ def test_absent_individuals_count_in_no_diversity_and_survive_last():
     """Survivors among present and absent (infinite cost) individuals are those chosen among
     the present alone, whatever the absent are (here clones of present ones, which would
     make those look alike); where the present are too few, every one of them survives
-    before any absent one."""
+    before any absent one, however alike the present are and however diverse the absent."""
     rng = np.random.default_rng(3)
     m, n = 12, 15
     succ = np.stack([np.concatenate([[0], rng.permutation(n + 1)[:n]]) for _ in range(m)])
@@ -39,6 +39,14 @@ def test_absent_individuals_count_in_no_diversity_and_survive_last():
             survivors(jnp.asarray(cost), jnp.asarray(succ), size), present[alone])
     keep = np.asarray(survivors(jnp.asarray(cost), jnp.asarray(succ), 9))
     assert sorted(keep[:len(present)]) == list(present)
+    # Present near-clones and absent individuals of every diversity: still present first.
+    for count in (0, 1, 4):
+        succ = np.stack([np.concatenate([[0], rng.permutation(n + 1)[:n]]) for _ in range(m)])
+        succ[:count] = succ[0]
+        succ[:count, 1] = (succ[0, 1] + np.arange(count)) % (n + 1)
+        cost = np.where(np.arange(m) < count, rng.uniform(100.0, 200.0, m), np.inf)
+        keep = np.asarray(survivors(jnp.asarray(cost, jnp.float32), jnp.asarray(succ), 6))
+        assert sorted(keep[:count]) == list(range(count))
 
 
 def test_the_fleet_floor_skips_only_ejections_that_cannot_pay(scenarios):

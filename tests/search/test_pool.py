@@ -61,9 +61,9 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
     route feasible, the plan under the budget's cost and its window penalties at or under
     the budget's, where there are any, else among those that keep the route feasible and
     the plan under the budget's cost; a closed row never takes it. Both kinds of case
-    occur. (Here the cheapest fitting position was always among the least penalised, so
-    this test cannot tell the preference from its absence; docs/algorithm.md gives its
-    effect on generated factories of 100 points.)"""
+    occur. (Here the cheapest fitting position was always within the penalty budget where
+    any fitting one was, so this test cannot tell the preference from its absence;
+    docs/algorithm.md gives its effect on generated factories of 100 points.)"""
     policy, rng = "wait", np.random.default_rng(5)
     place = jax.jit(lambda pool, node, closed, inst, budget: _placements(
         pool, node, closed, inst, policy, budget)[::3])
@@ -92,16 +92,16 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
             plan = evaluate_indices(distances, params, [route], policy=policy, ids=ids)
             return route_oracle(distances, params, route, policy, ids), plan.costs["penalty"]
 
-        cases = [(optimum, node) for node in range(1, 21)] + [
-            ([[x for x in row if x > 0] for row in solution], int(rng.integers(1, 21)))
+        # closed: the point's own row (where the pool comes from), or a random one
+        cases = [(optimum, node, own) for node in range(1, 21) for own in (True, False)] + [
+            ([[x for x in row if x > 0] for row in solution], int(rng.integers(1, 21)), False)
             for solution in split]
-        for plan, node in cases:
+        for plan, node, own in cases:
             taken = [[x for x in row if x != node] for row in plan]
             padded = np.array([row + [0] * (SLOTS - len(row)) for row in taken], np.int32)
-            # closed: the point's own row (where the pool comes from), or a random one
-            own = next(q for q, row in enumerate(plan) if node in row)
-            closed = np.arange(MAX_ROUTES + 1) == (own if rng.uniform() < 0.5
-                                                   else rng.integers(MAX_ROUTES + 1))
+            closed = np.arange(MAX_ROUTES + 1) == (
+                next(q for q, row in enumerate(plan) if node in row) if own
+                else rng.integers(MAX_ROUTES + 1))
             prices = [oracle_of(row) for row in taken]
             plan_cost = sum(c for c, _ in prices)
             plan_penalty = sum(p for _, p in prices)
@@ -122,8 +122,9 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
                     break
             if not options:
                 continue
-            # a budget of window penalties between the plan's and its most with the point
-            budget_penalty = plan_penalty + float(rng.uniform()) * (
+            # a budget of window penalties between the plan's and its most with the point,
+            # often near the plan's
+            budget_penalty = plan_penalty + float(rng.uniform()) ** 3 * (
                 max(o[2] for o in options) - plan_penalty)
             if min(abs(o[2] - budget_penalty) for o in options) < 1e-2:
                 continue
