@@ -56,7 +56,7 @@ def test_an_emptied_pool_leaves_a_feasible_cheaper_plan_of_a_route_fewer(scenari
 
 
 def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
-    """A point taken out of a plan (factory20-open's optimum, split random tours) goes, by
+    """A point taken out of a plan (factory20-open's optimal plan, split random tours) goes, by
     the oracle's prices, to the position of least added cost among those that keep its
     route feasible, the plan under the budget's cost and its window penalties at or under
     the budget's, where there are any, else among those that keep the route feasible and
@@ -74,8 +74,9 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
     distances = jaxga.flight_map(scenario).distances
     split_tours = _programs(policy)[0]
     within = only_penalised = 0  # cases with a fitting position within the penalties, without
+    # The scenario's windows, then agreed windows a fifth as wide with their breaks priced
+    # low, so that many places are late (tolerance windows wide in both: many fit).
     for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
-        # Then agreed windows a fifth as wide, their breaks priced low: many places are late.
         params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
         params = params.replace(
             tolerance_start=np.zeros_like(params.tolerance_start),
