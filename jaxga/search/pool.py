@@ -11,10 +11,11 @@ the point on top goes back into the other routes:
   alone pay for the UAV fewer where they can, as under hard windows: a plan that bought it
   with lateness was one the search then could not repair), else among all;
 - else in exchange for one point of the route it enters, or two consecutive points where
-  no single one will do, which go on the pool: among the exchanges that keep the route
-  feasible and the plan cheaper (first those that keep its window penalties at or under
-  the solution's, as above), one whose ejected points have failed least often to find a
-  place (counted per point), then the one of least added cost;
+  no single one will do (the first within :data:`REACH` slots of where it enters), which
+  go on the pool: among the exchanges that keep the route feasible and the plan cheaper
+  (first those that keep its window penalties at or under the solution's, as above), one
+  whose ejected points have failed least often to find a place (counted per point), then
+  the one of least added cost;
 - else it goes to the bottom of the pool.
 
 Each time a point finds no simple place it counts one failure more, so that hard points
@@ -25,8 +26,8 @@ weights 1 / size², small ones first. Where the pool is not empty after
 then repairs what they broke. Every price is the exact cost of the route re-timed, over the
 :data:`~jaxga.search.eject.PRICED` positions of least detour for a placement and the
 :data:`EXCHANGED` of least detour for an exchange (a full route is never entered after its
-last point), so the route timings of a step are bounded by the size of the route arrays,
-not by n.
+last point), so a step re-times a bounded number of routes, each in O(L) for routes of L
+slots, whatever n.
 """
 
 from __future__ import annotations
@@ -43,8 +44,11 @@ from .routes import lengths
 from .timing import ordered_sum, route_cost_and_penalty, route_costs_and_penalties
 
 # Positions of least detour at which an exchange of the pool's point for one or two of the
-# route's points is priced (each with every point of the route, singly and in pairs).
+# route's points is priced, each with the points up to REACH slots before or after it,
+# singly and in pairs: on routes of L slots, a step's exchanges re-time 64 (2 REACH + 1)
+# routes, not 64 (L + 1) (on Solomon's R201, L = 72, a third of the time).
 EXCHANGED = 32
+REACH = 8
 
 
 def removed(row: jax.Array, slot: jax.Array) -> jax.Array:
@@ -108,22 +112,26 @@ def _exchanges(pool: _Pool, node, closed, inst: Instance, policy: str, budget: _
     size = lengths(routes)
     allowed = (~closed & (size > 0))[:, None] & (jnp.arange(slots)[None, :] <= size[:, None])
     q, j, chosen = insertion_positions(routes, node, allowed, inst, EXCHANGED)
-    # The route with the node in it, one slot longer, then each slot i (and i + 1) out.
+    # The route with the node in it, one slot longer, then each slot i within REACH of the
+    # node's (and i + 1) out.
     grown = jax.vmap(lambda a, b: inserted(jnp.concatenate([routes[a], jnp.zeros(1, jnp.int32)]),
                                            b, node))(q, j)  # (P, L + 1)
-    out = jnp.arange(slots + 1)
+    offsets = jnp.arange(-REACH, REACH + 1)
     pair = jnp.array([False, True])
 
-    def exchange(row, slot, at, two):
+    def exchange(row, slot, offset, two):
+        at = jnp.clip(slot + offset, 0, slots)
         once = removed(row, at)
         rest = jnp.where(two, removed(once, at), once)[:slots]
         ejected = jnp.stack([row[at], jnp.where(two, row[jnp.minimum(at + 1, slots)], 0)])
         size = (row > 0).sum()
-        valid = (at != slot) & (at < size) & ~(two & ((at + 1 == slot) | (at + 1 >= size)))
+        valid = (slot + offset >= 0) & (at != slot) & (at < size) & ~(
+            two & ((at + 1 == slot) | (at + 1 >= size)))
         return rest, ejected, valid
 
+    # (P, 2, 2 REACH + 1, ...): position, single or pair, slot of the first point out
     rest, ejected, valid = jax.vmap(lambda row, slot: jax.vmap(lambda two: jax.vmap(
-        lambda at: exchange(row, slot, at, two))(out))(pair))(grown, j)  # (P, 2, L + 1, ...)
+        lambda offset: exchange(row, slot, offset, two))(offsets))(pair))(grown, j)
     row_of = jnp.broadcast_to(q[:, None, None], valid.shape)
     priced, penalty = (x.reshape(valid.shape) for x in jax.vmap(
         lambda r, a: route_cost_and_penalty(r, at_row(inst, a), policy))(

@@ -12,7 +12,8 @@ from jaxga.evaluate import evaluate_indices
 from jaxga.ga.instance import make_instance
 from jaxga.overrides import with_overrides
 from jaxga.params import params_from_scenario
-from jaxga.search.pool import _Budget, _placements, _Pool, remove_route, removed
+from jaxga.search.pool import (REACH, _Budget, _exchanges, _placements, _Pool, remove_route,
+                               removed)
 from jaxga.search.routes import lengths
 from jaxga.search.timing import route_costs_and_penalties
 from tests.search.conftest import oracle, route_oracle, rows_of
@@ -150,3 +151,100 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
             within += bool(calm)
             only_penalised += not calm
     assert within > 0 and only_penalised > 0
+
+
+def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
+    """The pool's point enters a route in exchange for one of its points, or two consecutive
+    ones where no single one will do, each within REACH slots of where it enters: among the
+    exchanges that keep the route feasible and the plan under the budget's cost (first those
+    that keep its window penalties at or under the budget's), one whose ejected points have
+    failed least often, then the one of least added cost, by the oracle's prices. Plans of
+    two long routes (19 points) put some ejections out of reach; in half of the cases the
+    budget lies where only pairs keep the plan under it, so both kinds are chosen."""
+    policy, rng = "wait", np.random.default_rng(8)
+    exchange = jax.jit(lambda pool, node, closed, inst, budget: _exchanges(
+        pool, node, closed, inst, policy, budget))
+    priced = jax.jit(lambda r, inst: route_costs_and_penalties(r, inst, policy))
+    scenario = scenarios["factory20-open"]
+    ids = scenario.node_ids
+    distances = jaxga.flight_map(scenario).distances
+    kinds = set()  # how many points the chosen exchanges ejected
+    for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
+        params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
+        params = params.replace(
+            tolerance_start=np.zeros_like(params.tolerance_start),
+            tolerance_end=params.tolerance_end + 900.0,
+            window_end=params.window_start + narrow * (params.window_end - params.window_start))
+        inst = make_instance(distances, params)
+        weight = float(inst.weight)
+        prices = {}
+
+        def oracle_of(route):  # (cost, window penalties) of one route (node indices)
+            if tuple(route) not in prices:
+                plan = evaluate_indices(distances, params, [route], policy=policy, ids=ids)
+                prices[tuple(route)] = (route_oracle(distances, params, route, policy, ids),
+                                        plan.costs["penalty"]) if route else (0.0, 0.0)
+            return prices[tuple(route)]
+
+        for case in range(12):
+            node = int(rng.integers(1, 21))
+            tour = [int(x) + 1 for x in rng.permutation(20) if x + 1 != node]
+            cut = int(rng.integers(7, 13))
+            taken = [tour[:cut], tour[cut:], [], [], []]
+            route_prices = [oracle_of(row) for row in taken]
+            plan_cost = sum(c for c, _ in route_prices)
+            plan_penalty = sum(p for _, p in route_prices)
+            failed = rng.integers(0, 3, 21)
+            options = []  # (added cost, feasible, plan's penalties, hardness, row, route, ejected)
+            for q, row in enumerate(taken[:2]):
+                for j in range(len(row) + 1):
+                    grown = row[:j] + [node] + row[j:]
+                    for at in range(max(j - REACH, 0), min(j + REACH, len(row)) + 1):
+                        for out in ([at], [at, at + 1]):
+                            if j in out or out[-1] >= len(grown):
+                                continue
+                            rest = [x for k, x in enumerate(grown) if k not in out]
+                            cost, penalty = oracle_of(rest)
+                            options.append((cost - route_prices[q][0], cost < weight,
+                                            plan_penalty - route_prices[q][1] + penalty,
+                                            int(failed[[grown[k] for k in out]].sum()), q,
+                                            rest, len(out)))
+            feasible = [o for o in options if o[1]]
+            if not feasible:
+                continue
+            # the plan's added cost bounded near its least, in every other case between
+            # the cheapest pair's and the cheapest single's, so that only pairs fit
+            least = [min([o[0] for o in feasible if o[6] == k] or [np.inf]) for k in (1, 2)]
+            low, high = (least[1], least[0]) if case % 2 and least[1] < least[0] else (
+                min(least), min(least) + 30.0)
+            budget_cost = plan_cost + float(rng.uniform(low, min(high, low + 30.0)))
+            budget_penalty = plan_penalty + float(rng.uniform()) ** 3 * (
+                max(o[2] for o in options) - plan_penalty)
+            if (min(abs(plan_cost + o[0] - budget_cost) for o in options) < 1e-2
+                    or min(abs(o[2] - budget_penalty) for o in options) < 1e-2
+                    or min(abs(o[0] + route_prices[o[4]][0] - weight) for o in options) < 1e-2):
+                continue  # too close to a bound for float32 to tell
+            padded = np.array([row + [0] * (SLOTS - len(row)) for row in taken], np.int32)
+            costs, penalties = priced(jnp.asarray(padded), inst)
+            pool = _Pool(jnp.asarray(padded), costs, penalties, jnp.zeros(20, jnp.int32),
+                         jnp.zeros((), jnp.int32), jnp.asarray(failed, jnp.int32),
+                         jnp.zeros((), jnp.int32))
+            budget = _Budget(jnp.float32(budget_cost), jnp.float32(budget_penalty))
+            closed = np.arange(MAX_ROUTES + 1) == 2
+            routes, new_costs, _, ejected, found = jax.tree.map(np.asarray, exchange(
+                pool, jnp.int32(node), jnp.asarray(closed), inst, budget))
+            fitting = [o for o in feasible if plan_cost + o[0] < budget_cost]
+            assert bool(found) == bool(fitting)
+            if not fitting:
+                continue
+            fitting = [o for o in fitting if o[6] == 1] or fitting
+            wanted = [o for o in fitting if o[2] <= budget_penalty] or fitting
+            wanted = [o for o in wanted if o[3] == min(w[3] for w in wanted)]
+            row = int(np.nonzero((routes == node).any(axis=1))[0][0])
+            chosen = [o for o in options if (o[4], o[5]) == (row, rows_of(routes[row:row + 1])[0])]
+            assert chosen and chosen[0] in wanted
+            assert chosen[0][0] <= min(o[0] for o in wanted) + 1e-3
+            assert sorted(x for x in ejected if x) == sorted(set(taken[row]) - set(chosen[0][5]))
+            np.testing.assert_allclose(new_costs[row], oracle_of(chosen[0][5])[0], rtol=1e-5)
+            kinds.add(chosen[0][6])
+    assert kinds == {1, 2}
