@@ -6,7 +6,7 @@ all on jaxga's A* distance matrix:
 
 - ``jaxga``: ``jaxga.solve(variant="memetic", seeds=4)`` with ``time_limit`` the budget (its GA
   run time; compilation is reported apart) and no stall stop, every seed's plan kept, with
-  the default options (from 100 points on, route removal by the ejection pool:
+  the default options (from 100 points on, on short routes, route removal by the ejection pool:
   docs/algorithm.md); with ``--pool-steps N``, also the same call with
   ``jaxga.SearchConfig(pool_steps=N)`` (0: without the pool);
 - ``OR-Tools fuzzy`` and ``PyVRP``: the models of ``benchmarks/solvers.py``, each given the

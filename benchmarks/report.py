@@ -513,7 +513,8 @@ def large_section(doc: dict) -> list[str]:
                 f"{_scored(r['pyvrp'] if 'cost' in r['pyvrp'] else None)} | "
                 f"{_jaxga_timing(r[key])}")
     lines += ["", "`pool_steps`: the steps of route removal by the ejection pool in the jaxga "
-              "call (0: none; by default 300 from 100 points on: docs/algorithm.md)"
+              "call (0: none; by default 300 from 100 points on, on routes of at most 32 points: "
+              "docs/algorithm.md)"
               + ("; a second row per factory is the same call with "
                  "`jaxga.SearchConfig(pool_steps=...)`" if any("jaxga_pool" in r for r in
                                                                 doc["instances"]) else "")

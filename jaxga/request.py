@@ -47,7 +47,8 @@ class Checked(NamedTuple):
     settings_shape: tuple[int, ...]    # shape of the parameter settings
     settings: list[dict[str, float]]   # one override mapping per setting, flat in C order
     run_params: list[Params]           # the parameters of each setting (float64)
-    config: Config                     # the static choices (before solve() tunes the layout)
+    config: Config                     # the static choices (before solve() tunes the layout
+                                       # and resolves the search's defaults)
 
 
 def settings_list(overrides: Settings) -> tuple[tuple[int, ...], list[dict[str, float]]]:
@@ -171,8 +172,6 @@ def check(scenario: Scenario, *, variant: str = "memetic", seeds: int | Sequence
     run_params = [with_overrides(base, s, scenario.type_names) for s in settings]
     variant_ga_params(variant)
     population, generations, search = engine_options(variant, population, generations, search)
-    if search is not None:
-        search = search.for_points(scenario.n)
     # More routes than points never help: the fleet's static bound stops at n.
     max_routes = min(int(max(float(p.fleet) for p in run_params)), scenario.n)
     if scenario.mixed:  # the memetic engine's rows are the fleet's UAVs, every one of them

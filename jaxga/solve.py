@@ -157,6 +157,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
     per_run = [p for p in checked.run_params for _ in checked.seeds]
     config = _tuned(checked.config, checked.run_params, fm.distances, len(per_run),
                     scenario.n)
+    checked = checked._replace(config=dataclasses.replace(
+        checked.config, search=config.search))  # the record holds the resolved search
     ga = ga_params if ga_params is not None else variant_ga_params(variant)
     criterion = from_options(time_limit, patience, stop)
     request = requests.record(scenario, checked, ga, overrides, warm_plans, {
@@ -193,13 +195,17 @@ def _tuned(config: Config, run_params: list[Params], distances, runs: int, n: in
     batteries, windows and capacities imply, rounded up to a multiple of :data:`ROUTE_POINTS_STEP` (when
     it binds), and on CPU the decode tile and the memetic run tile. None changes a feasible plan's cost; the bound
     removes only routes that break a window, a battery or the capacity from the search, so a run whose
-    best plan is infeasible may end elsewhere."""
+    best plan is infeasible may end elsewhere. The memetic search's defaults that depend on the
+    routes' length are resolved by it (:meth:`~jaxga.search.config.SearchConfig.for_problem`)."""
     # (the bound models one UAV type from node 0: none for several centres or types)
     longest = (n if run_params[0].vehicles is not None else
                max(route_points_bound(p, distances) for p in run_params))
     longest = -(-longest // ROUTE_POINTS_STEP) * ROUTE_POINTS_STEP
     if longest < n and longest * config.max_routes >= n:
         config = dataclasses.replace(config, max_route_points=longest)
+    if config.search is not None:  # its defaults resolved for the routes' length
+        config = dataclasses.replace(config, search=config.search.for_problem(
+            n, config.search.slots(n, config.max_route_points)))
     if jax.default_backend() == "cpu":
         per_device = -(-runs // jax.device_count())
         config = dataclasses.replace(config, decode_tile=tile_size(config, n, per_device),

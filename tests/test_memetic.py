@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 
 import numpy as np
@@ -35,7 +37,8 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     assert not np.array_equal(memetic.best_history[0], memetic.best_history[1])
     np.testing.assert_array_equal(memetic.best_history[..., -1], memetic.fitness)
     # The record holds the options as they ran: the pool's default resolved by the size.
-    assert memetic.request["search"] == {**SMALL.for_points(20).__dict__}
+    resolved = dataclasses.replace(SMALL, pool_steps=0)
+    assert memetic.request["search"] == {**resolved.__dict__}
     assert SMALL.pool_steps is None and memetic.request["search"]["pool_steps"] == 0
     assert memetic.request["population"] == SMALL.population
     # A record from before a field of the search existed replays the search of its day.
@@ -48,7 +51,7 @@ def test_memetic_reports_what_the_oracle_scores(memetic):
     oldest = replay_without("restart", "eject", "rounds", "eject_moves", "wide_flexible")
     assert (oldest.restart, oldest.rounds, oldest.wide_flexible) == (None, 1, SMALL.wide)
     assert replay_without("pool_steps").pool_steps == 0  # before the pool: none
-    assert arguments_of(memetic.request)["search"] == SMALL.for_points(20)
+    assert arguments_of(memetic.request)["search"] == resolved
     # memetic stops on a stall by default; the paper's variants run all their generations.
     assert memetic.request["patience"] == MEMETIC_PATIENCE
     assert SearchConfig().restart < MEMETIC_PATIENCE  # a stalled run restarts before the stop

@@ -6,10 +6,13 @@ import dataclasses
 
 from ..errors import JaxgaError
 
-# Route removal by the ejection pool by default from this many points on, with this many
-# steps: it found a UAV fewer at 100 and 200 points and bought nothing at 20 or 50
-# (docs/algorithm.md, "Route removal by an ejection pool").
+# Route removal by the ejection pool by default from this many points on, where a route
+# holds at most POOL_ROUTE_POINTS (the padded route length L), with this many steps: it
+# found a UAV fewer at 100 and 200 points and bought nothing at 20 or 50; a step costs
+# O(L), and on routes of 40 or more slots (Solomon's R2 and RC2) it took the time of most
+# generations (docs/algorithm.md, "Route removal by an ejection pool").
 POOL_POINTS = 100
+POOL_ROUTE_POINTS = 32
 POOL_STEPS = 300
 
 
@@ -59,10 +62,11 @@ class SearchConfig:
             most this many steps (:mod:`jaxga.search.pool`; each step places one point, or
             exchanges it for one or two others), then educated within the fleet left; 0:
             none; None (the default): :data:`POOL_STEPS` for a problem of at least
-            :data:`POOL_POINTS` points, else none (:meth:`for_points`; the engine alone
-            reads None as none). By measurement: it finds plans of a UAV fewer that the
-            search alone misses where windows are tight, at a price in every generation,
-            which on small problems buys nothing (docs/algorithm.md).
+            :data:`POOL_POINTS` points whose routes hold at most :data:`POOL_ROUTE_POINTS`,
+            else none (:meth:`for_problem`; the engine alone reads None as none). By
+            measurement: it finds plans of a UAV fewer that the search alone misses where
+            windows are tight, at a price in every generation, which on small problems, or
+            on long routes, buys nothing (docs/algorithm.md).
         restart: generations without a better best after which a run's population restarts
             from fresh tours and its best solution (HGS's restart: a population of local
             optima that stalls has converged; None: never). Below the default patience of
@@ -128,12 +132,13 @@ class SearchConfig:
             if not ok:
                 raise JaxgaError(f"{name}: must be {what} (got {value!r})")
 
-    def for_points(self, n: int) -> SearchConfig:
-        """These options for a problem of ``n`` points: a ``pool_steps`` of None resolved
-        (see the class)."""
+    def for_problem(self, n: int, slots: int) -> SearchConfig:
+        """These options for a problem of ``n`` points and routes of ``slots`` (L, as
+        :meth:`slots` gives it): a ``pool_steps`` of None resolved (see the class)."""
         if self.pool_steps is not None:
             return self
-        return dataclasses.replace(self, pool_steps=POOL_STEPS if n >= POOL_POINTS else 0)
+        pooled = n >= POOL_POINTS and slots <= POOL_ROUTE_POINTS
+        return dataclasses.replace(self, pool_steps=POOL_STEPS if pooled else 0)
 
     def kept(self) -> int:
         """Individuals a run keeps between generations: the feasible and infeasible ones."""
