@@ -9,7 +9,7 @@ from ..errors import JaxgaError
 # Route removal by the ejection pool by default from this many points on, where a route
 # holds at most POOL_ROUTE_POINTS (the padded route length L), with this many steps: it
 # found a UAV fewer at 100 and 200 points and bought nothing at 20 or 50; a step costs
-# O(L), and on routes of 40 or more slots (Solomon's R2 and RC2) it took the time of most
+# O(L), and on routes of 72 slots (Solomon's R2 and RC2) it took the time of most
 # generations (docs/algorithm.md, "Route removal by an ejection pool").
 POOL_POINTS = 100
 POOL_ROUTE_POINTS = 32

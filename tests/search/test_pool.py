@@ -158,9 +158,11 @@ def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
     ones where no single one will do, each within REACH slots of where it enters: among the
     exchanges that keep the route feasible and the plan under the budget's cost (first those
     that keep its window penalties at or under the budget's), one whose ejected points have
-    failed least often, then the one of least added cost, by the oracle's prices. Plans of
-    two long routes (19 points) put some ejections out of reach; in half of the cases the
-    budget lies where only pairs keep the plan under it, so both kinds are chosen."""
+    failed least often, then the one of least added cost, by the oracle's prices; the other
+    rows stay as they were. Plans of two long routes (19 points) put some ejections out of
+    reach, and in some cases the rule over every point of the route would choose another
+    exchange; in half of the cases the budget lies where only pairs keep the plan under it,
+    so both kinds are chosen."""
     policy, rng = "wait", np.random.default_rng(8)
     exchange = jax.jit(lambda pool, node, closed, inst, budget: _exchanges(
         pool, node, closed, inst, policy, budget))
@@ -169,6 +171,7 @@ def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
     ids = scenario.node_ids
     distances = jaxga.flight_map(scenario).distances
     kinds = set()  # how many points the chosen exchanges ejected
+    beyond = 0  # cases where the rule over every point of the route chooses otherwise
     for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
         params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
         params = params.replace(
@@ -195,20 +198,23 @@ def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
             plan_cost = sum(c for c, _ in route_prices)
             plan_penalty = sum(p for _, p in route_prices)
             failed = rng.integers(0, 3, 21)
-            options = []  # (added cost, feasible, plan's penalties, hardness, row, route, ejected)
+            failed[0] = 0  # no node
+            # (added cost, feasible, plan's penalties, hardness, row, route, ejected) of each
+            # exchange, within reach and beyond
+            options, farther = [], []
             for q, row in enumerate(taken[:2]):
-                for j in range(len(row) + 1):
+                for j in range(min(len(row), SLOTS - 1) + 1):  # a full route: not after it
                     grown = row[:j] + [node] + row[j:]
-                    for at in range(max(j - REACH, 0), min(j + REACH, len(row)) + 1):
+                    for at in range(len(grown)):
                         for out in ([at], [at, at + 1]):
                             if j in out or out[-1] >= len(grown):
                                 continue
                             rest = [x for k, x in enumerate(grown) if k not in out]
                             cost, penalty = oracle_of(rest)
-                            options.append((cost - route_prices[q][0], cost < weight,
-                                            plan_penalty - route_prices[q][1] + penalty,
-                                            int(failed[[grown[k] for k in out]].sum()), q,
-                                            rest, len(out)))
+                            (options if abs(at - j) <= REACH else farther).append((
+                                cost - route_prices[q][0], cost < weight,
+                                plan_penalty - route_prices[q][1] + penalty,
+                                int(failed[[grown[k] for k in out]].sum()), q, rest, len(out)))
             feasible = [o for o in options if o[1]]
             if not feasible:
                 continue
@@ -231,20 +237,30 @@ def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
                          jnp.zeros((), jnp.int32))
             budget = _Budget(jnp.float32(budget_cost), jnp.float32(budget_penalty))
             closed = np.arange(MAX_ROUTES + 1) == 2
-            routes, new_costs, _, ejected, found = jax.tree.map(np.asarray, exchange(
+            routes, new_costs, new_penalties, ejected, found = jax.tree.map(np.asarray, exchange(
                 pool, jnp.int32(node), jnp.asarray(closed), inst, budget))
-            fitting = [o for o in feasible if plan_cost + o[0] < budget_cost]
-            assert bool(found) == bool(fitting)
-            if not fitting:
+            def wanted_among(candidates):  # the exchanges the rule may choose
+                fitting = [o for o in candidates if o[1] and plan_cost + o[0] < budget_cost]
+                fitting = [o for o in fitting if o[6] == 1] or fitting
+                wanted = [o for o in fitting if o[2] <= budget_penalty] or fitting
+                return [o for o in wanted if o[3] == min(w[3] for w in wanted)]
+
+            wanted = wanted_among(options)
+            assert bool(found) == bool(wanted)
+            if not wanted:
                 continue
-            fitting = [o for o in fitting if o[6] == 1] or fitting
-            wanted = [o for o in fitting if o[2] <= budget_penalty] or fitting
-            wanted = [o for o in wanted if o[3] == min(w[3] for w in wanted)]
+            everywhere = wanted_among(options + farther)
+            beyond += min(o[0] for o in everywhere) < min(o[0] for o in wanted) - 1e-3 or (
+                everywhere[0][3] != wanted[0][3] or everywhere[0][6] != wanted[0][6])
             row = int(np.nonzero((routes == node).any(axis=1))[0][0])
             chosen = [o for o in options if (o[4], o[5]) == (row, rows_of(routes[row:row + 1])[0])]
             assert chosen and chosen[0] in wanted
             assert chosen[0][0] <= min(o[0] for o in wanted) + 1e-3
             assert sorted(x for x in ejected if x) == sorted(set(taken[row]) - set(chosen[0][5]))
             np.testing.assert_allclose(new_costs[row], oracle_of(chosen[0][5])[0], rtol=1e-5)
+            np.testing.assert_allclose(new_penalties[row], oracle_of(chosen[0][5])[1],
+                                       rtol=1e-5, atol=1e-4)
+            others = np.arange(MAX_ROUTES + 1) != row
+            np.testing.assert_array_equal(routes[others], padded[others])
             kinds.add(chosen[0][6])
-    assert kinds == {1, 2}
+    assert kinds == {1, 2} and beyond > 0
