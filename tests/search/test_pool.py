@@ -26,6 +26,33 @@ def test_removed_moves_the_rest_one_slot_back():
         np.testing.assert_array_equal(removed(row, slot), expected)
 
 
+def _wide_tolerances(scenario):
+    """(params, instance) of ``scenario`` with wide tolerance windows (many places fit): its
+    agreed windows, then agreed windows a fifth as wide with their breaks priced low (many
+    places late)."""
+    distances = jaxga.flight_map(scenario).distances
+    for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
+        params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
+        params = params.replace(
+            tolerance_start=np.zeros_like(params.tolerance_start),
+            tolerance_end=params.tolerance_end + 900.0,
+            window_end=params.window_start + narrow * (params.window_end - params.window_start))
+        yield params, make_instance(distances, params)
+
+
+def _priced_by_oracle(scenario, params, policy):
+    """(cost, window penalties) of one route (node indices) by the oracle, memoised."""
+    distances, ids, prices = jaxga.flight_map(scenario).distances, scenario.node_ids, {}
+
+    def price(route):
+        if tuple(route) not in prices:
+            plan = evaluate_indices(distances, params, [route], policy=policy, ids=ids)
+            prices[tuple(route)] = (route_oracle(distances, params, route, policy, ids),
+                                    plan.costs["penalty"]) if route else (0.0, 0.0)
+        return prices[tuple(route)]
+    return price
+
+
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
 def test_an_emptied_pool_leaves_a_feasible_cheaper_plan_of_a_route_fewer(scenarios, policy):
     """Every point stays served once and no spare row opens; where the pool of a feasible
@@ -70,29 +97,15 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
         pool, node, closed, inst, policy, budget)[::3])
     priced = jax.jit(lambda r, inst: route_costs_and_penalties(r, inst, policy))
     scenario = scenarios["factory20-open"]
-    ids = scenario.node_ids
     optimum = [[2, 16, 18, 8, 17], [14, 5, 11, 19, 7, 10, 20, 1], [15, 12, 6, 9, 3, 4, 13], [], []]
-    distances = jaxga.flight_map(scenario).distances
     split_tours = _programs(policy)[0]
     within = only_penalised = 0  # cases with a fitting position within the penalties, without
-    # The scenario's windows, then agreed windows a fifth as wide with their breaks priced
-    # low, so that many places are late (tolerance windows wide in both: many fit).
-    for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
-        params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
-        params = params.replace(
-            tolerance_start=np.zeros_like(params.tolerance_start),
-            tolerance_end=params.tolerance_end + 900.0,
-            window_end=params.window_start + narrow * (params.window_end - params.window_start))
-        inst = make_instance(distances, params)
+    for params, inst in _wide_tolerances(scenario):
         weight = float(inst.weight)
         tours = jnp.asarray(np.stack([rng.permutation(20) for _ in range(8)]), jnp.int32)
         split = np.asarray(split_tours(tours, inst))
 
-        def oracle_of(route):  # (cost, window penalties) of one route (node indices)
-            if not route:
-                return 0.0, 0.0
-            plan = evaluate_indices(distances, params, [route], policy=policy, ids=ids)
-            return route_oracle(distances, params, route, policy, ids), plan.costs["penalty"]
+        oracle_of = _priced_by_oracle(scenario, params, policy)
 
         # closed: the point's own row (where the pool comes from), or a random one
         cases = [(optimum, node, own) for node in range(1, 21) for own in (True, False)] + [
@@ -168,26 +181,11 @@ def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
         pool, node, closed, inst, policy, budget))
     priced = jax.jit(lambda r, inst: route_costs_and_penalties(r, inst, policy))
     scenario = scenarios["factory20-open"]
-    ids = scenario.node_ids
-    distances = jaxga.flight_map(scenario).distances
     kinds = set()  # how many points the chosen exchanges ejected
     beyond = 0  # cases where the rule over every point of the route chooses otherwise
-    for penalty_scale, narrow in [(1.0, 1.0), (1e-4, 0.2)]:
-        params = with_overrides(params_from_scenario(scenario), {"penalty_scale": penalty_scale})
-        params = params.replace(
-            tolerance_start=np.zeros_like(params.tolerance_start),
-            tolerance_end=params.tolerance_end + 900.0,
-            window_end=params.window_start + narrow * (params.window_end - params.window_start))
-        inst = make_instance(distances, params)
+    for params, inst in _wide_tolerances(scenario):
         weight = float(inst.weight)
-        prices = {}
-
-        def oracle_of(route):  # (cost, window penalties) of one route (node indices)
-            if tuple(route) not in prices:
-                plan = evaluate_indices(distances, params, [route], policy=policy, ids=ids)
-                prices[tuple(route)] = (route_oracle(distances, params, route, policy, ids),
-                                        plan.costs["penalty"]) if route else (0.0, 0.0)
-            return prices[tuple(route)]
+        oracle_of = _priced_by_oracle(scenario, params, policy)
 
         for case in range(12):
             node = int(rng.integers(1, 21))
