@@ -615,6 +615,16 @@ def test_bad_options_are_one_line_errors(files, data, command):
     assert_error(*run_cli(argv), [name for _, names in bad for name in names])
 
 
+@pytest.mark.parametrize("command", ("evaluate",) + GA_COMMANDS)
+def test_options_are_spelled_in_full(files, command):
+    """No option is taken by an abbreviation, and a value that reads as an option is the
+    missing value of the option before it, named as such (hypothesis found ``--population
+    --s`` reported as an ambiguous ``--s``)."""
+    argv = _base(command, str(files / "tiny.toml"))
+    assert_error(*run_cli(argv + ["--js"]), ["--js"])
+    assert_error(*run_cli(argv + ["--out", "--s"]), ["--out"])
+
+
 def _missing(name: str) -> bool:
     """Whether ``name`` is neither a file nor a shipped scenario, and reads as an argument rather
     than an option (argparse takes ``-x`` for an option)."""

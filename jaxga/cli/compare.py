@@ -39,9 +39,10 @@ def add(sub) -> None:
                     "compare.json and a chart of the convergence curves.",
         epilog="Example: jaxga compare factory20 --seeds 10 --out results/compare",
     )
-    parser.add_argument("--variants", type=variant_list, default=VARIANTS, metavar="V1,V2,...",
-                        help=f"the variants to run, in order (default {','.join(VARIANTS)}). "
-                             f"{VARIANT_HELP}")
+    parser.add_argument("--variants", "--variant", type=variant_list, default=VARIANTS,
+                        metavar="V1,V2,...",
+                        help=f"the variants to run, in order (default {','.join(VARIANTS)}; "
+                             f"--variant memetic: that one alone). {VARIANT_HELP}")
     parser.set_defaults(run=run, default_seeds=10)
 
 

@@ -37,7 +37,13 @@ ProgressFactory = Callable[[str], Callable[[Progress], None] | None]
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one ``error:`` line and exit code 2."""
+    """An argument parser whose errors are one ``error:`` line and exit code 2, and whose
+    options are spelled in full: no abbreviations, so that an option added later never
+    makes a command line ambiguous, and a value that reads as an option (``--population
+    --s``) is a missing value of the option it follows."""
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **{"allow_abbrev": False, **kwargs})
 
     def error(self, message: str):  # noqa: D401 - argparse's name
         self.exit(EXIT_ERROR, f"error: {message} (see '{self.prog} --help')\n")
