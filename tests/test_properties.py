@@ -617,12 +617,12 @@ def test_bad_options_are_one_line_errors(files, data, command):
 
 @pytest.mark.parametrize("command", ("evaluate",) + GA_COMMANDS)
 def test_options_are_spelled_in_full(files, command):
-    """No option is taken by an abbreviation, and a value that reads as an option is the
-    missing value of the option before it, named as such (hypothesis found ``--population
-    --s`` reported as an ambiguous ``--s``)."""
+    """No option is taken by an abbreviation (``--js`` was ``--json``), and a value that reads
+    as an option is the missing value of the option before it, named as such (hypothesis
+    found ``--population --s`` reported as an ambiguous ``--s``)."""
     argv = _base(command, str(files / "tiny.toml"))
-    assert_error(*run_cli(argv + ["--js"]), ["--js"])
-    assert_error(*run_cli(argv + ["--out", "--s"]), ["--out"])
+    assert_error(*run_cli(argv + ["--js"]), ["unrecognized arguments: --js"])
+    assert_error(*run_cli(argv + ["--set", "--p"]), ["argument --set: expected one argument"])
 
 
 def _missing(name: str) -> bool:

@@ -40,9 +40,10 @@ def add(sub) -> None:
         epilog="Example: jaxga compare factory20 --seeds 10 --out results/compare",
     )
     parser.add_argument("--variants", "--variant", type=variant_list, default=VARIANTS,
-                        metavar="V1,V2,...",
-                        help=f"the variants to run, in order (default {','.join(VARIANTS)}; "
-                             f"--variant memetic: that one alone). {VARIANT_HELP}")
+                        metavar="V[,V...]",
+                        help=f"the variants to run, in order (default {','.join(VARIANTS)}); "
+                             f"--variant is the same option (--variant memetic runs memetic "
+                             f"alone). {VARIANT_HELP}")
     parser.set_defaults(run=run, default_seeds=10)
 
 
