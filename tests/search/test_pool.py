@@ -168,7 +168,7 @@ def test_a_placement_keeps_the_window_penalties_where_it_can(scenarios):
 
 def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
     """The pool's point enters a route in exchange for one of its points, or two consecutive
-    ones where no single one will do, each within REACH slots of where it enters: among the
+    ones where no single one will do, the first within REACH slots of where it enters: among the
     exchanges that keep the route feasible and the plan under the budget's cost (first those
     that keep its window penalties at or under the budget's), one whose ejected points have
     failed least often, then the one of least added cost, by the oracle's prices; the other
@@ -237,6 +237,7 @@ def test_an_exchange_ejects_near_points_by_the_oracles_rule(scenarios):
             closed = np.arange(MAX_ROUTES + 1) == 2
             routes, new_costs, new_penalties, ejected, found = jax.tree.map(np.asarray, exchange(
                 pool, jnp.int32(node), jnp.asarray(closed), inst, budget))
+
             def wanted_among(candidates):  # the exchanges the rule may choose
                 fitting = [o for o in candidates if o[1] and plan_cost + o[0] < budget_cost]
                 fitting = [o for o in fitting if o[6] == 1] or fitting
