@@ -91,14 +91,34 @@ def chart(rows: list[dict], planners, title: str, ylabel: str, path: Path) -> Pa
 
 
 def _pool_of(records: list[dict]) -> str:
-    """How jaxga's runs of these records removed routes (docs/algorithm.md): records made
-    before the pool was on by default from 100 points hold no ``pool_steps`` and ran
-    without it."""
-    steps = sorted({r["jaxga"].get("pool_steps") or 0 for r in records})
-    if steps == [0]:
+    """How jaxga's runs of these records removed routes (docs/algorithm.md), class by class:
+    records made before the pool was on by default from 100 points hold no ``pool_steps``
+    and ran without it."""
+    classes: dict[int, list[str]] = {}
+    for r in records:
+        steps = classes.setdefault(r["jaxga"].get("pool_steps") or 0, [])
+        if r["class"] not in steps:
+            steps.append(r["class"])
+    if list(classes) == [0]:
         return "without route removal by the ejection pool"
-    return "route removal by the ejection pool: " + ", ".join(
-        "none" if k == 0 else f"{k} steps" for k in steps)
+    return "route removal by the ejection pool: " + "; ".join(
+        ("none" if k == 0 else f"{k} steps") + " on " + ", ".join(names)
+        for k, names in sorted(classes.items(), reverse=True))
+
+
+def _dates_of(doc: dict) -> str:
+    """When the records were measured: one date, or each date with its instances' count;
+    and the peers' dates where their plans are older than the records."""
+    def listed(dates):
+        counts = {d: dates.count(d) for d in sorted(set(dates))}
+        if len(counts) == 1:
+            return next(iter(counts))
+        return ", ".join(f"{d} ({k} instances)" for d, k in counts.items())
+
+    records = doc["instances"]
+    text = listed([r.get("date", doc["date"]) for r in records])
+    kept = [r["peers_date"] for r in records if "peers_date" in r]
+    return text + (f" (the peers' plans: {listed(kept)})" if kept else "")
 
 
 def section(doc: dict, machine: str) -> list[str]:
@@ -111,7 +131,7 @@ def section(doc: dict, machine: str) -> list[str]:
                  "distances truncated to one decimal)")
     versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
     lines = [f"## Solomon VRPTW, {customers} customers, {doc['budget_s']:g} s per planner", "",
-             f"`benchmarks/solomon.py --customers {customers}` on {machine}"
+             f"`benchmarks/solomon.py --customers {customers}`, {_dates_of(doc)}: {machine}"
              + (f"; {versions}" if len(planners) > 1 else "") + f". Against {reference}. "
              f"jaxga: memetic, {doc['seeds']} seeds in one call, a time limit of "
              f"{doc['budget_s']:g} s of GA run time checked after every generation (the run "

@@ -24,13 +24,18 @@ Planners, each given ``--budget`` seconds per instance:
 Every plan is scored by jaxga's reference evaluator: vehicles, distance (rounded to 2
 decimals, the literature's convention for double precision), feasibility.
 Run: ``python benchmarks/solomon.py [--budget SECONDS] [--customers 25|50|100]
-[--instances C101 R201 ...] [--data DIR]``.
+[--instances C101 R201 ...] [--data DIR] [--no-peers] [--update]``. With ``--update``, the
+instances run replace theirs in the results file of the same cut and budget, the others stay
+as they were measured (each record holds its date); with ``--no-peers`` as well, a rerun
+instance keeps its peers' earlier plans, and their date.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import datetime
+import json
 import math
 import time
 from pathlib import Path
@@ -42,7 +47,7 @@ from jaxga.params import params_from_scenario
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 from pyvrp.stop import MaxRuntime
 
-from common import peer_record, write_result
+from common import RESULTS, peer_record, write_result
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "solomon"
 SEEDS = 4
@@ -205,19 +210,42 @@ def main() -> None:
     parser.add_argument("--instances", nargs="+", help="instance names (default: all 56)")
     parser.add_argument("--no-peers", dest="peers", action="store_false",
                         help="jaxga only")
+    parser.add_argument("--update", action="store_true",
+                        help="replace only these instances' records in the results file")
     args = parser.parse_args()
     if not (args.data / "bks.csv").is_file():
         parser.error(f"--data {args.data}: no bks.csv there (give the Solomon data folder)")
     reference = references(args.data, args.customers)
     names = args.instances or instance_names(args.data)
-    records = []
-    for name in names:  # the file is rewritten after each instance: a stopped run keeps them
-        records.append({**instance(args.data, name, args.customers, args.budget, args.peers),
-                        "reference": reference[name]})
-        path = write_result(f"solomon{args.customers}", {
+    name = f"solomon{args.customers}"
+    earlier = earlier_records(name, args.budget) if args.update else {}
+    records = dict.fromkeys(earlier) | dict.fromkeys(names)  # the file's order, new ones last
+    records = {k: earlier.get(k) for k in records}
+    for instance_name in names:  # the file is rewritten after each: a stopped run keeps them
+        record = instance(args.data, instance_name, args.customers, args.budget, args.peers)
+        before = earlier.get(instance_name, {})
+        kept = {k: before[k] for k in ("pyvrp", "ortools") if not args.peers and k in before}
+        if kept:
+            kept["peers_date"] = before.get("peers_date", before["date"])
+        records[instance_name] = {**record, **kept, "reference": reference[instance_name],
+                                  "date": datetime.date.today().isoformat()}
+        path = write_result(name, {
             "budget_s": args.budget, "seeds": SEEDS, "customers": args.customers,
-            **peer_record(), "instances": records})
+            **peer_record(), "instances": [r for r in records.values() if r is not None]})
     print(f"wrote {path}")
+
+
+def earlier_records(name: str, budget: float) -> dict[str, dict]:
+    """The records of ``benchmarks/results/<name>.json`` by instance, each with its date (a
+    record without one is as old as the file); a file of another budget is refused."""
+    path = RESULTS / f"{name}.json"
+    if not path.is_file():
+        return {}
+    doc = json.loads(path.read_text())
+    if doc["budget_s"] != budget:
+        raise SystemExit(f"--update: {path} holds a budget of {doc['budget_s']:g} s, "
+                         f"not {budget:g} s")
+    return {r["instance"]: {"date": doc["date"], **r} for r in doc["instances"]}
 
 
 if __name__ == "__main__":
