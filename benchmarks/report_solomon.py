@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -39,20 +40,22 @@ def _cell(plan: dict | None, reference: dict) -> str:
 
 
 def summary(records: list[dict], planners, hierarchical: bool) -> list[dict]:
-    """Per class and planner: instances, feasible plans, plans at the reference (no more
-    vehicles when ``hierarchical``, and no longer), vehicles above the reference in sum, and
-    the mean distance gap over the plans that are comparable: with the reference's vehicles
-    under the hierarchical objective, every feasible plan under the distance objective."""
+    """Per class and planner: instances (where it ran), feasible plans, plans at the
+    reference (no more vehicles when ``hierarchical``, and no longer), vehicles above the
+    reference in sum, and the mean distance gap over the plans that are comparable: with the
+    reference's vehicles under the hierarchical objective, every feasible plan under the
+    distance objective."""
     rows = []
     for cls in dict.fromkeys(r["class"] for r in records):
         mine = [r for r in records if r["class"] == cls]
         for planner, _ in planners:
-            plans = [(plan_of(r, planner), r["reference"]) for r in mine]
+            ran = [r for r in mine if planner in r]  # a peer may not have run everywhere
+            plans = [(plan_of(r, planner), r["reference"]) for r in ran]
             ok = [(p, ref) for p, ref in plans if p is not None and p["feasible"]]
             same = [(p, ref) for p, ref in ok
                     if not hierarchical or p["vehicles"] == ref["vehicles"]]
             gaps = [gap(p, ref) for p, ref in same]
-            rows.append({"class": cls, "planner": planner, "instances": len(mine),
+            rows.append({"class": cls, "planner": planner, "instances": len(ran),
                          "feasible": len(ok),
                          "at_reference": sum(
                              (not hierarchical or p["vehicles"] <= ref["vehicles"])
@@ -94,31 +97,34 @@ def _pool_of(records: list[dict]) -> str:
     """How jaxga's runs of these records removed routes (docs/algorithm.md), class by class:
     records made before the pool was on by default from 100 points hold no ``pool_steps``
     and ran without it."""
-    classes: dict[int, list[str]] = {}
+    by_steps: dict[int, list[str]] = {}
     for r in records:
-        steps = classes.setdefault(r["jaxga"].get("pool_steps") or 0, [])
-        if r["class"] not in steps:
-            steps.append(r["class"])
-    if list(classes) == [0]:
+        names = by_steps.setdefault(r["jaxga"].get("pool_steps") or 0, [])
+        if r["class"] not in names:
+            names.append(r["class"])
+    if list(by_steps) == [0]:
         return "without route removal by the ejection pool"
     return "route removal by the ejection pool: " + "; ".join(
         ("none" if k == 0 else f"{k} steps") + " on " + ", ".join(names)
-        for k, names in sorted(classes.items(), reverse=True))
+        for k, names in sorted(by_steps.items(), reverse=True))
+
+
+def _listed(dates: list[str]) -> str:
+    """One date, or each date with the number of instances of that date."""
+    counts = sorted(Counter(dates).items())
+    if len(counts) == 1:
+        return counts[0][0]
+    return ", ".join(f"{d}: {k} instances" for d, k in counts)
 
 
 def _dates_of(doc: dict) -> str:
-    """When the records were measured: one date, or each date with its instances' count;
-    and the peers' dates where their plans are older than the records."""
-    def listed(dates):
-        counts = {d: dates.count(d) for d in sorted(set(dates))}
-        if len(counts) == 1:
-            return next(iter(counts))
-        return ", ".join(f"{d} ({k} instances)" for d, k in counts.items())
-
-    records = doc["instances"]
-    text = listed([r.get("date", doc["date"]) for r in records])
-    kept = [r["peers_date"] for r in records if "peers_date" in r]
-    return text + (f" (the peers' plans: {listed(kept)})" if kept else "")
+    """When the records were measured, and the peers' plans where they are older."""
+    dated = [(r.get("date", doc["date"]), r) for r in doc["instances"]]
+    peers = [(r.get("peers_date", d), d) for d, r in dated if "pyvrp" in r or "ortools" in r]
+    text = _listed([d for d, _ in dated])
+    if all(p == d for p, d in peers):
+        return text
+    return f"{text}; the peers' plans {_listed([p for p, _ in peers])}"
 
 
 def section(doc: dict, machine: str) -> list[str]:
@@ -171,7 +177,8 @@ def section(doc: dict, machine: str) -> list[str]:
         worst = max(r["jaxga"]["seeds"], key=lambda s: (not s["feasible"], s["vehicles"],
                                                         s["distance"]))
         lines.append(f"| {r['instance']} | {ref['vehicles']} / {ref['distance']:.2f} | "
-                     + " | ".join(_cell(plan_of(r, p), ref) for p, _ in planners)
+                     + " | ".join(_cell(plan_of(r, p), ref) if p in r else "not run"
+                                  for p, _ in planners)
                      + f" | {_cell(worst, ref)} | {r['jaxga']['generations']} | "
                      f"{r['jaxga']['run_s']:.0f} |")
     return lines

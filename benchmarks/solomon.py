@@ -200,6 +200,36 @@ def instance(data: Path, name: str, customers: int, budget: float, peers: bool) 
     return record
 
 
+def earlier_results(name: str, budget: float) -> dict:
+    """The results file ``benchmarks/results/<name>.json`` ({} if there is none), each of its
+    records with its date (a record without one is as old as the file); a file of another
+    budget or number of seeds is refused."""
+    path = RESULTS / f"{name}.json"
+    if not path.is_file():
+        return {}
+    doc = json.loads(path.read_text())
+    if (doc["budget_s"], doc["seeds"]) != (budget, SEEDS):
+        raise SystemExit(f"--update: {path} holds {doc['seeds']} seeds and a budget of "
+                         f"{doc['budget_s']:g} s, not {SEEDS} and {budget:g} s")
+    return {**doc, "instances": [{"date": doc["date"], **r} for r in doc["instances"]]}
+
+
+def updated(record: dict, before: dict, peers: bool, today: str) -> dict:
+    """An instance's new ``record``, dated ``today``; where the peers did not run
+    (``peers`` False), with their plans of its earlier record ``before``, if any, and the
+    date of those plans."""
+    kept = {k: before[k] for k in ("pyvrp", "ortools") if not peers and k in before}
+    if kept:
+        kept["peers_date"] = before.get("peers_date", before["date"])
+    return {**record, **kept, "date": today}
+
+
+def in_order(records: dict[str, dict]) -> list[dict]:
+    """Records by instance name, class by class as :func:`instance_names` orders them."""
+    return [records[k] for k in sorted(records, key=lambda k: (
+        CLASSES.index(solomon_class(k)), k))]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=DATA,
@@ -218,34 +248,20 @@ def main() -> None:
     reference = references(args.data, args.customers)
     names = args.instances or instance_names(args.data)
     name = f"solomon{args.customers}"
-    earlier = earlier_records(name, args.budget) if args.update else {}
-    records = dict.fromkeys(earlier) | dict.fromkeys(names)  # the file's order, new ones last
-    records = {k: earlier.get(k) for k in records}
+    earlier = earlier_results(name, args.budget) if args.update else {}
+    records = {r["instance"]: r for r in earlier.get("instances", [])}
+    # The peers' versions are those of the plans kept, where the peers do not run.
+    versions = {} if args.peers or not earlier else {"peer_versions": earlier["peer_versions"]}
+    today = datetime.date.today().isoformat()
     for instance_name in names:  # the file is rewritten after each: a stopped run keeps them
-        record = instance(args.data, instance_name, args.customers, args.budget, args.peers)
-        before = earlier.get(instance_name, {})
-        kept = {k: before[k] for k in ("pyvrp", "ortools") if not args.peers and k in before}
-        if kept:
-            kept["peers_date"] = before.get("peers_date", before["date"])
-        records[instance_name] = {**record, **kept, "reference": reference[instance_name],
-                                  "date": datetime.date.today().isoformat()}
+        record = {**instance(args.data, instance_name, args.customers, args.budget, args.peers),
+                  "reference": reference[instance_name]}
+        records[instance_name] = updated(record, records.get(instance_name, {}), args.peers,
+                                         today)
         path = write_result(name, {
             "budget_s": args.budget, "seeds": SEEDS, "customers": args.customers,
-            **peer_record(), "instances": [r for r in records.values() if r is not None]})
+            **peer_record(), **versions, "instances": in_order(records)})
     print(f"wrote {path}")
-
-
-def earlier_records(name: str, budget: float) -> dict[str, dict]:
-    """The records of ``benchmarks/results/<name>.json`` by instance, each with its date (a
-    record without one is as old as the file); a file of another budget is refused."""
-    path = RESULTS / f"{name}.json"
-    if not path.is_file():
-        return {}
-    doc = json.loads(path.read_text())
-    if doc["budget_s"] != budget:
-        raise SystemExit(f"--update: {path} holds a budget of {doc['budget_s']:g} s, "
-                         f"not {budget:g} s")
-    return {r["instance"]: {"date": doc["date"], **r} for r in doc["instances"]}
 
 
 if __name__ == "__main__":
