@@ -41,7 +41,8 @@ def _cell(plan: dict | None, reference: dict) -> str:
 
 def summary(records: list[dict], planners, hierarchical: bool) -> list[dict]:
     """Per class and planner: instances (where it ran), feasible plans, plans at the
-    reference (no more vehicles when ``hierarchical``, and no longer), vehicles above the
+    reference (no more vehicles when ``hierarchical``, and no longer), feasible plans with
+    no more vehicles than the reference, vehicles above the
     reference in sum, and the mean distance gap over the plans that are comparable: with the
     reference's vehicles under the hierarchical objective, every feasible plan under the
     distance objective."""
@@ -60,6 +61,7 @@ def summary(records: list[dict], planners, hierarchical: bool) -> list[dict]:
                          "at_reference": sum(
                              (not hierarchical or p["vehicles"] <= ref["vehicles"])
                              and p["distance"] <= ref["distance"] + 0.005 for p, ref in ok),
+                         "at_vehicles": sum(p["vehicles"] <= ref["vehicles"] for p, ref in ok),
                          "vehicles_above": sum(max(p["vehicles"] - ref["vehicles"], 0)
                                                for p, ref in ok),
                          "compared": len(same),
@@ -150,19 +152,24 @@ def section(doc: dict, machine: str) -> list[str]:
     rows = summary(records, planners, hierarchical)
     compared = ("over the plans with the reference's vehicles (how many)" if hierarchical
                 else "over the feasible plans")
-    lines += [f"Per class: plans at the reference value or better ({'vehicles, then distance' if hierarchical else 'distance'}), vehicles above the reference summed over "
-              f"the class, and the mean distance gap {compared}.", "",
-              "| class | planner | instances | feasible | at reference | vehicles above it, "
-              "in sum | mean distance gap |",
-              "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+    lines += [f"Per class: plans at the reference value or better ({'vehicles, then distance' if hierarchical else 'distance'}), plans with the reference's "
+              "vehicles or fewer, vehicles above the reference summed over the class, and the "
+              f"mean distance gap {compared}.", "",
+              "| class | planner | instances | feasible | at reference | at its vehicles | "
+              "vehicles above it, in sum | mean distance gap |",
+              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
     label = dict(planners)
     for r in rows:
         shown = "-" if r["mean_gap"] is None else f"{r['mean_gap']:+.2f} %"
         if hierarchical:
             shown += f" ({r['compared']})"
         lines.append(f"| {r['class']} | {label[r['planner']]} | {r['instances']} | "
-                     f"{r['feasible']} | {r['at_reference']} | {r['vehicles_above']} | "
-                     f"{shown} |")
+                     f"{r['feasible']} | {r['at_reference']} | {r['at_vehicles']} | "
+                     f"{r['vehicles_above']} | {shown} |")
+    lines += ["", "With the reference's vehicles or fewer, in all: " + ", ".join(
+        f"{label[p]}: {sum(r['at_vehicles'] for r in rows if r['planner'] == p)} of "
+        f"{sum(r['instances'] for r in rows if r['planner'] == p)}" for p, _ in planners)
+        + "."]
     figure = chart(rows, planners, f"Solomon, {customers} customers, {doc['budget_s']:g} s "
                                    "per planner: against the reference, per class",
                    "mean distance gap (%)" + (", plans with the reference's vehicles"
