@@ -578,9 +578,15 @@ SECTIONS = {"time_to_target": time_to_target_section, "variants": variants_secti
             "split_choice": split_choice_section, "astar_scaling": astar_scaling_section,
             "scaling": scaling_section, "profile_step": profile_step_section,
             "large": large_section, "fleets": fleets_section,
-            "replan": lambda doc: report_replan.section(doc, _machine(doc["machine"])),
-            **{f"solomon{n}": (lambda doc: report_solomon.section(doc, _machine(doc["machine"])))
-               for n in (25, 50, 100)}}
+            "replan": lambda doc: report_replan.section(doc, _machine(doc["machine"]))}
+
+
+def section_of(name: str):
+    """The function that writes the section of the results file ``name``, or None (a
+    Solomon file per cut and budget: ``solomon100-60s``...)."""
+    if name.startswith("solomon"):
+        return lambda doc: report_solomon.section(doc, _machine(doc["machine"]))
+    return SECTIONS.get(name)
 
 
 def main() -> None:
@@ -593,8 +599,8 @@ def main() -> None:
         lines += targets + [""]
     # The search's quality first, then the engine's speed and the rest.
     for name, doc in sorted(docs.items(), key=lambda item: item[0] != "time_to_target"):
-        if name in SECTIONS:
-            lines += SECTIONS[name](doc) + [""]
+        if section := section_of(name):
+            lines += section(doc) + [""]
     OUT.write_text("\n".join(lines))
     print(f"wrote {OUT}")
 

@@ -130,7 +130,7 @@ def _dates_of(doc: dict) -> str:
 
 
 def section(doc: dict, machine: str) -> list[str]:
-    """The section of one ``solomon<customers>.json``."""
+    """The section of one ``solomon<customers>-<budget>s.json``."""
     records, customers = doc["instances"], doc["customers"]
     planners = [p for p in PLANNERS if p[0] == "jaxga" or any(p[0] in r for r in records)]
     reference = ("best known values (`bks.csv`, hierarchical: vehicles, then distance; double "
@@ -174,7 +174,7 @@ def section(doc: dict, machine: str) -> list[str]:
                                    "per planner: against the reference, per class",
                    "mean distance gap (%)" + (", plans with the reference's vehicles"
                                               if hierarchical else ""),
-                   FIGURES / f"solomon-{customers}.png")
+                   FIGURES / f"solomon-{customers}-{doc['budget_s']:g}s.png")
     lines += ["", f"![distance gap per class](benchmarks/figures/{figure.name})", "",
               "| instance | reference | " + " | ".join(label for _, label in planners)
               + " | jaxga worst of 4 | jaxga generations | jaxga GA s |",

@@ -24,10 +24,11 @@ Planners, each given ``--budget`` seconds per instance:
 Every plan is scored by jaxga's reference evaluator: vehicles, distance (rounded to 2
 decimals, the literature's convention for double precision), feasibility.
 Run: ``python benchmarks/solomon.py [--budget SECONDS] [--customers 25|50|100]
-[--instances C101 R201 ...] [--data DIR] [--no-peers] [--update]``. With ``--update``, the
-instances run replace theirs in the results file of the same cut and budget, the others stay
-as they were measured (each record holds its date); with ``--no-peers`` as well, a rerun
-instance keeps its peers' earlier plans, and their date.
+[--instances C101 R201 ...] [--data DIR] [--no-peers] [--update]``; it writes
+``benchmarks/results/solomon<customers>-<budget>s.json``, a file per cut and budget. With
+``--update``, the instances run replace theirs in that file, the others stay as they were
+measured (each record holds its date); with ``--no-peers`` as well, a rerun instance keeps
+its peers' earlier plans, and their date.
 """
 
 from __future__ import annotations
@@ -200,6 +201,11 @@ def instance(data: Path, name: str, customers: int, budget: float, peers: bool) 
     return record
 
 
+def results_name(customers: int, budget: float) -> str:
+    """The results file's name of a cut and a budget: ``solomon100-60s``..."""
+    return f"solomon{customers}-{budget:g}s"
+
+
 def earlier_results(name: str, budget: float) -> dict:
     """The results file ``benchmarks/results/<name>.json`` ({} if there is none), each of its
     records with its date (a record without one is as old as the file); a file of another
@@ -247,7 +253,7 @@ def main() -> None:
         parser.error(f"--data {args.data}: no bks.csv there (give the Solomon data folder)")
     reference = references(args.data, args.customers)
     names = args.instances or instance_names(args.data)
-    name = f"solomon{args.customers}"
+    name = results_name(args.customers, args.budget)
     earlier = earlier_results(name, args.budget) if args.update else {}
     records = {r["instance"]: r for r in earlier.get("instances", [])}
     # The peers' versions are those of the plans kept, where the peers do not run.
