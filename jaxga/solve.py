@@ -126,8 +126,8 @@ def solve(scenario: Scenario | str, *, variant: str = "memetic", seeds: int | Se
         A :class:`Result` whose arrays have shape ``settings_shape + (number of seeds,)``.
 
     Examples:
-        >>> r = solve("factory20-open", seeds=2, variant="hybrid", population=20, generations=5,
-        ...           overrides={"speed": [0.8, 1.5]})
+        >>> r = solve("factory20-open", seeds=2, variant="hybrid", population=20, generations=4,
+        ...           overrides={"speed": [0.8, 3.0]})
         >>> r.batch_shape
         (2, 2)
     """

@@ -12,12 +12,14 @@ from jaxga.solve import solve
 from tests.test_memetic import RUN, SETTINGS, SMALL
 
 
-def test_an_infeasible_subpopulation_and_the_pool_report_feasible_plans_alone_as_in_a_batch(
+def test_an_infeasible_subpopulation_and_the_pool_report_feasible_plans_in_any_batch(
         open20):
     """With an infeasible subpopulation, and with it a child by route removal each
     generation (the ejection pool), the runs report feasible plans that the oracle scores as
-    their fitness; with both, a run alone gives exactly its result in a batch of settings
-    and seeds, and the population differs from the one without the pool."""
+    their fitness; with both, a run gives exactly its result in another batch of settings
+    and seeds, at another place beside other runs, and the population differs from the one
+    without the pool. (The other batch has as many runs, so that it runs the same compiled
+    program; tests/test_memetic.py checks a run alone against its batch.)"""
     without = dataclasses.replace(SMALL, infeasible=4, pool_steps=0)
     pooled = dataclasses.replace(without, pool_steps=20)
     results = {search: solve(open20, seeds=[5, 2], overrides=SETTINGS, **{**RUN, "search": search})
@@ -25,8 +27,8 @@ def test_an_infeasible_subpopulation_and_the_pool_report_feasible_plans_alone_as
     for result in results.values():
         assert result.feasible.all()
         np.testing.assert_allclose(result.fitness, result.cost, rtol=3e-5)
-    alone = solve(open20, seeds=[2], overrides=SETTINGS[1:], **{**RUN, "search": pooled})
+    other = solve(open20, seeds=[2, 9], overrides=SETTINGS[::-1], **{**RUN, "search": pooled})
     for field in ("tours", "best_history", "mean_history"):  # (setting, seed, ...)
-        np.testing.assert_array_equal(getattr(alone, field)[0, 0],
+        np.testing.assert_array_equal(getattr(other, field)[0, 0],
                                       getattr(results[pooled], field)[1, 1])
     assert not np.array_equal(results[pooled].mean_history, results[without].mean_history)

@@ -80,7 +80,7 @@ def test_a_killed_cli_run_resumes_to_the_same_outputs(tmp_path, capsys):
     finishes it, and its outputs equal those of a run never interrupted."""
     args = ["solve", "factory20-open", "--seeds", "2", "--variant", "hybrid", "--population", "30",
             "--generations",
-            "30", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
+            "20", "--policy", "flexible", "--descent-attempts", "1", "--quiet"]
     killed = tmp_path / "killed"
     env = devices_env(2)  # its checkpoint resumes here, on one device
     process = subprocess.Popen([sys.executable, "-m", "jaxga.cli", *args, "--out", str(killed)],

@@ -94,18 +94,22 @@ def _compositions(n, max_parts):
 
 
 @pytest.mark.parametrize("policy", POLICIES)
-@pytest.mark.parametrize("max_points", [None, 3])
+@pytest.mark.parametrize("max_points", [None, 5])
 def test_optimal_split_is_brute_force_minimum(policy, max_points):
     """For small tours, Prins' split equals the minimum over every partition into at most
     min(T, max_routes) routes (under the fleet limit), of at most ``max_points`` points each
-    when the split is bounded."""
+    when the split is bounded. (The sizes, batch and bounds of
+    test_decoder_equals_oracle_on_random_instances: its compiled decoders serve here; the
+    first tours of each batch are checked.)"""
     rng = np.random.default_rng(3)
-    for n in (4, 8, 6, 8, 6, 4):
+    max_routes = 4 if max_points is None else 8
+    for n in (3, 9, 9, 3, 9, 9):
         distances, params, ids = random_problem(rng, n, slack=float(rng.choice([0.3, 2.0])),
                                                 fleet=int(rng.integers(1, 4)))
-        tours = np.stack([rng.permutation(n) for _ in range(4)])
-        costs, _ = _decode_all(tours, distances, params, "optimal", policy, 4, max_points)
-        for tour, cost in zip(tours, costs):
+        tours = np.stack([rng.permutation(n) for _ in range(64)])
+        costs, _ = _decode_all(tours, distances, params, "optimal", policy, max_routes,
+                               max_points)
+        for tour, cost in zip(tours[:6], costs):
             def least(parts):
                 return min((penalised_cost(evaluate_indices(
                     distances, params, [list(tour[a:b] + 1) for a, b in zip(cut[:-1], cut[1:])],
@@ -113,9 +117,9 @@ def test_optimal_split_is_brute_force_minimum(policy, max_points):
                     for cut in _compositions(n, parts) if max(np.diff(cut)) <= (max_points or n)),
                     default=np.inf)
 
-            best = least(min(4, int(params.fleet)))
+            best = least(min(max_routes, int(params.fleet)))
             if not np.isfinite(best):  # no partition within the fleet: the penalised ones
-                best = least(4)
+                best = least(max_routes)
             assert cost == pytest.approx(best, rel=3e-5, abs=1e-3)
 
 
