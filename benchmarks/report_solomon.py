@@ -138,15 +138,19 @@ def section(doc: dict, machine: str) -> list[str]:
                  "the literature's values of the cut (`optimal_small.csv`: distance objective, "
                  "distances truncated to one decimal)")
     versions = ", ".join(f"{k} {v}" for k, v in doc["peer_versions"].items())
-    lines = [f"## Solomon VRPTW, {customers} customers, {doc['budget_s']:g} s per planner", "",
-             f"`benchmarks/solomon.py --customers {customers}`, {_dates_of(doc)}: {machine}"
-             + (f"; {versions}" if len(planners) > 1 else "") + f". Against {reference}. "
+    alone = len(planners) == 1
+    command = (f"benchmarks/solomon.py --customers {customers} --budget {doc['budget_s']:g}"
+               + (" --no-peers" if alone else ""))
+    lines = [f"## Solomon VRPTW, {customers} customers, {doc['budget_s']:g} s per "
+             + ("instance, jaxga alone" if alone else "planner"), "",
+             f"`{command}`, {_dates_of(doc)}: {machine}"
+             + ("" if alone else f"; {versions}") + f". Against {reference}. "
              f"jaxga: memetic, {doc['seeds']} seeds in one call, a time limit of "
              f"{doc['budget_s']:g} s of GA run time checked after every generation (the run "
              "ends with the generation in which it passed: its GA seconds are shown), "
              "compilation apart, "
              + _pool_of(records)
-             + ("; the peers get the budget of wall time" if len(planners) > 1 else "")
+             + ("" if alone else "; the peers get the budget of wall time")
              + ". Every plan scored by jaxga's evaluator: vehicles / distance (gap).", ""]
     hierarchical = customers == 100
     rows = summary(records, planners, hierarchical)
@@ -171,7 +175,8 @@ def section(doc: dict, machine: str) -> list[str]:
         f"{sum(r['instances'] for r in rows if r['planner'] == p)}" for p, _ in planners)
         + "."]
     figure = chart(rows, planners, f"Solomon, {customers} customers, {doc['budget_s']:g} s "
-                                   "per planner: against the reference, per class",
+                                   f"per {'instance' if alone else 'planner'}: against the "
+                                   "reference, per class",
                    "mean distance gap (%)" + (", plans with the reference's vehicles"
                                               if hierarchical else ""),
                    FIGURES / f"solomon-{customers}-{doc['budget_s']:g}s.png")

@@ -19,7 +19,8 @@ def test_an_infeasible_subpopulation_and_the_pool_report_feasible_plans_in_any_b
     their fitness; with both, a run gives exactly its result in another batch of settings
     and seeds, at another place beside other runs, and the population differs from the one
     without the pool. (The other batch has as many runs, so that it runs the same compiled
-    program; tests/test_memetic.py checks a run alone against its batch.)"""
+    program; tests/test_devices.py checks a run alone against its batch, with the default
+    search.)"""
     without = dataclasses.replace(SMALL, infeasible=4, pool_steps=0)
     pooled = dataclasses.replace(without, pool_steps=20)
     results = {search: solve(open20, seeds=[5, 2], overrides=SETTINGS, **{**RUN, "search": search})

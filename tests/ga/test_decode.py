@@ -103,9 +103,11 @@ def test_optimal_split_is_brute_force_minimum(policy, max_points):
     first tours of each batch are checked.)"""
     rng = np.random.default_rng(3)
     max_routes = 4 if max_points is None else 8
-    for n in (3, 9, 9, 3, 9, 9):
+    beyond_fleet = 0  # tours whose least cost needs more routes than the fleet
+    # A fleet of 1 with 9 points and routes of at most 5: only penalised partitions.
+    for n, fleet in ((3, 2), (9, 1), (9, 3), (3, 1), (9, 2), (9, 1)):
         distances, params, ids = random_problem(rng, n, slack=float(rng.choice([0.3, 2.0])),
-                                                fleet=int(rng.integers(1, 4)))
+                                                fleet=fleet)
         tours = np.stack([rng.permutation(n) for _ in range(64)])
         costs, _ = _decode_all(tours, distances, params, "optimal", policy, max_routes,
                                max_points)
@@ -119,8 +121,10 @@ def test_optimal_split_is_brute_force_minimum(policy, max_points):
 
             best = least(min(max_routes, int(params.fleet)))
             if not np.isfinite(best):  # no partition within the fleet: the penalised ones
+                beyond_fleet += 1
                 best = least(max_routes)
             assert cost == pytest.approx(best, rel=3e-5, abs=1e-3)
+    assert beyond_fleet or max_points is None  # the bounded split is checked beyond the fleet
 
 
 def test_infeasible_ranks_below_feasible(open20):
