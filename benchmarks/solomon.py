@@ -58,8 +58,12 @@ CLASSES = ("C1", "C2", "R1", "R2", "RC1", "RC2")
 
 def instance_names(data: Path) -> list[str]:
     """The 56 instance names of ``data``, class by class."""
-    return sorted((p.stem for p in data.glob("*.txt")),
-                  key=lambda name: (CLASSES.index(solomon_class(name)), name))
+    return sorted((p.stem for p in data.glob("*.txt")), key=class_order)
+
+
+def class_order(name: str) -> tuple[int, str]:
+    """The sort key of an instance name: class by class (C1, C2, R1...), then by name."""
+    return CLASSES.index(solomon_class(name)), name
 
 
 def solomon_class(name: str) -> str:
@@ -206,17 +210,16 @@ def results_name(customers: int, budget: float) -> str:
     return f"solomon{customers}-{budget:g}s"
 
 
-def earlier_results(name: str, budget: float) -> dict:
-    """The results file ``benchmarks/results/<name>.json`` ({} if there is none), each of its
-    records with its date (a record without one is as old as the file); a file of another
-    budget or number of seeds is refused."""
+def earlier_results(name: str) -> dict:
+    """The results file ``benchmarks/results/<name>.json`` ({} if there is none; its name
+    holds the cut and the budget), each of its records with its date (a record without one
+    is as old as the file); a file of another number of seeds is refused."""
     path = RESULTS / f"{name}.json"
     if not path.is_file():
         return {}
     doc = json.loads(path.read_text())
-    if (doc["budget_s"], doc["seeds"]) != (budget, SEEDS):
-        raise SystemExit(f"--update: {path} holds {doc['seeds']} seeds and a budget of "
-                         f"{doc['budget_s']:g} s, not {SEEDS} and {budget:g} s")
+    if doc["seeds"] != SEEDS:
+        raise SystemExit(f"--update: {path} holds {doc['seeds']} seeds, not {SEEDS}")
     return {**doc, "instances": [{"date": doc["date"], **r} for r in doc["instances"]]}
 
 
@@ -232,8 +235,7 @@ def updated(record: dict, before: dict, peers: bool, today: str) -> dict:
 
 def in_order(records: dict[str, dict]) -> list[dict]:
     """Records by instance name, class by class as :func:`instance_names` orders them."""
-    return [records[k] for k in sorted(records, key=lambda k: (
-        CLASSES.index(solomon_class(k)), k))]
+    return [records[k] for k in sorted(records, key=class_order)]
 
 
 def main() -> None:
@@ -254,7 +256,7 @@ def main() -> None:
     reference = references(args.data, args.customers)
     names = args.instances or instance_names(args.data)
     name = results_name(args.customers, args.budget)
-    earlier = earlier_results(name, args.budget) if args.update else {}
+    earlier = earlier_results(name) if args.update else {}
     records = {r["instance"]: r for r in earlier.get("instances", [])}
     # The peers' versions are those of the plans kept, where the peers do not run.
     versions = {} if args.peers or not earlier else {"peer_versions": earlier["peer_versions"]}
