@@ -103,20 +103,21 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
         return routes, scans, cost
 
     # Slot j % width holds the route that starts at position j; origin: that start (-1: none).
+    # The origins are a function of j alone, outside the loop's carry: batched with the tours,
+    # their gathers into ``best`` would be per-tour gathers (a third of a wait split's time).
     # With several kinds of UAV (centre and type), every slot's route is kept as each kind
     # flies it, and a segment costs what its cheapest kind pays (the kinds' counts aside:
     # the education gives each route its UAV).
     timed = timing(None) if kinds is None else jax.vmap(timing)(kinds)
     routes, scans = opened(timed[2]) if kinds is None else jax.vmap(lambda t: opened(t[2]))(timed)
-    origin = jnp.full(width, -1, jnp.int32)
     # best[k, q]: least cost of covering the first q points with exactly k routes.
     best = jnp.full((max_routes + 1, n + 1), jnp.inf, jnp.float32).at[0, 0].set(0.0)
     pred = jnp.zeros((max_routes + 1, n + 1), jnp.int32)
 
     def step(carry, j):
-        routes, scans, origin, best, pred = carry
+        routes, scans, best, pred = carry
         fresh = slots == j % width
-        origin = jnp.where(fresh, j, origin)
+        origin = j - (j - slots) % width
         active = origin >= 0
         if kinds is None:
             routes, scans, cost = grown(routes, scans, fresh, active, j, None, timed)
@@ -134,10 +135,10 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
             tied = jnp.where(active[None, :] & (through <= least[:, None]), origin[None, :], n)
             first = tied.min(axis=1)
             pred = pred.at[1:, j + 1].set(jnp.where(first < n, first, 0).astype(jnp.int32))
-        return (routes, scans, origin, best, pred), None
+        return (routes, scans, best, pred), None
 
-    init = varying((routes, scans, origin, best, pred), tour)
-    (_, _, _, best, pred), _ = jax.lax.scan(step, init, jnp.arange(n))
+    init = varying((routes, scans, best, pred), tour)
+    (_, _, best, pred), _ = jax.lax.scan(step, init, jnp.arange(n))
     # Under the fleet limit: partitions into more routes than the run's T are candidates only
     # when no partition into T or fewer exists (routes of at most max_points points), and then
     # they pay the fleet penalty.
