@@ -205,6 +205,7 @@ class PointAtCandidates(NamedTuple):
     count: jax.Array    # 1 where beyond the slack
     penalty: jax.Array  # window penalty, yuan
     inside: jax.Array   # bool: within the tolerance window (with slack)
+    slack: jax.Array    # () yuan a start rounded by TIME_TOL seconds may move a penalty by
 
 
 def at_candidates(cands: Candidates, stop: Stop, offset, position, inst: Instance
@@ -217,9 +218,11 @@ def at_candidates(cands: Candidates, stop: Stop, offset, position, inst: Instanc
     """
     start = jnp.where(cands.owner == position, cands.bound, cands.shift + offset)
     raw, flag = _outside(start, stop)
+    p = inst.params
     return PointAtCandidates(excess=raw, flagged=jnp.where(flag, raw, 0.0),
                              count=flag.astype(jnp.float32),
-                             penalty=window_penalty(start, stop, inst), inside=~flag)
+                             penalty=window_penalty(start, stop, inst), inside=~flag,
+                             slack=TIME_TOL * jnp.maximum(p.early_per_s, p.late_per_s))
 
 
 class TakeoffScan(NamedTuple):
@@ -233,11 +236,15 @@ class TakeoffScan(NamedTuple):
 
 
 class StartScan(NamedTuple):
-    """``flexible``: the dynamic program of one route over the candidate shifts."""
+    """``flexible``: the dynamic program of one route over the candidate shifts, and what
+    its schedule reads of it (:func:`last_shift`), kept as it grows so that a route is
+    priced without another pass over the candidates."""
 
     best: jax.Array      # (C,) least penalty of its points so far with the last shift <= d
     earliest: jax.Array  # () least, over its points so far, of each one's earliest best shift
     takeoff: jax.Array   # () the shift at which it takes off at its earliest
+    least: jax.Array     # () least penalty of its points so far (best's minimum)
+    last: jax.Array      # () earliest shift of a penalty within the tolerance of ``least``
 
 
 def open_scan(cands: Candidates | None, takeoff_shift, policy: str, airborne=False):
@@ -251,8 +258,11 @@ def open_scan(cands: Candidates | None, takeoff_shift, policy: str, airborne=Fal
         valid = jnp.where(airborne, cands.shift == takeoff_shift, valid)
     takeoff = jnp.asarray(takeoff_shift, cands.shift.dtype)
     if policy == "flexible":
+        any_valid = valid.any()
         return StartScan(best=jnp.where(valid, 0.0, jnp.inf),
-                         earliest=jnp.full((), jnp.inf, cands.shift.dtype), takeoff=takeoff)
+                         earliest=jnp.full((), jnp.inf, cands.shift.dtype), takeoff=takeoff,
+                         least=jnp.where(any_valid, 0.0, jnp.inf),
+                         last=jnp.where(valid | ~any_valid, cands.shift, jnp.inf).min())
     zero = jnp.zeros_like(cands.shift)
     return TakeoffScan(excess=jnp.where(valid, 0.0, jnp.inf), penalty=zero, count=zero,
                        flagged=zero, takeoff=takeoff)
@@ -260,7 +270,7 @@ def open_scan(cands: Candidates | None, takeoff_shift, policy: str, airborne=Fal
 
 def _prefix_minima(value, shift):
     """For each candidate, the least ``value`` (C,) over the candidates of shift at most its
-    own; and the least shift attaining the least value overall.
+    own; the least value; and the least shift attaining it.
 
     ``value`` is a convex function of the shift (a route's least penalty so far plus a
     point's convex window penalty, infinite outside an interval), so it falls to its least
@@ -271,7 +281,7 @@ def _prefix_minima(value, shift):
     """
     least = value.min()
     earliest = jnp.where(value == least, shift, jnp.inf).min()
-    return jnp.where(shift <= earliest, value, least), earliest
+    return jnp.where(shift <= earliest, value, least), least, earliest
 
 
 def accumulate_start(scan: StartScan, point: PointAtCandidates, cands: Candidates):
@@ -279,9 +289,13 @@ def accumulate_start(scan: StartScan, point: PointAtCandidates, cands: Candidate
     shift (the shift at which the earliest optimal schedule starts it, if no later point
     needs it earlier)."""
     value = jnp.where(point.inside, point.penalty, jnp.inf) + scan.best
-    best, earliest = _prefix_minima(value, cands.shift)
+    best, least, earliest = _prefix_minima(value, cands.shift)
+    # The earliest shift whose best is within the slack of the least: best is value up to
+    # ``earliest`` and the least after it, so that shift is the earliest of value's own.
+    slack = jnp.maximum(PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(least)), point.slack)
+    last = jnp.where(value <= least + slack, cands.shift, jnp.inf).min()
     return StartScan(best=best, earliest=jnp.minimum(scan.earliest, earliest),
-                     takeoff=scan.takeoff), earliest
+                     takeoff=scan.takeoff, least=least, last=last), earliest
 
 
 def accumulate(scan, point: PointAtCandidates, cands: Candidates | None):
@@ -305,18 +319,14 @@ class WindowTerms(NamedTuple):
     #                        flying on)
 
 
-def last_shift(scan: StartScan, cands: Candidates, inst: Instance):
+def last_shift(scan: StartScan):
     """``flexible``: (the route's least penalty, the shift of its last start in the earliest
-    optimal schedule). The schedule backwards: the last start at that shift, each earlier
-    one at the least of its own earliest best shift (:func:`accumulate_start`) and the next
-    one's (the values are convex)."""
-    optimum = scan.best.min()
-    # The earliest candidate within the tolerance of the optimum (argmin: least index of ties).
-    p = inst.params
-    slack = jnp.maximum(PENALTY_RTOL * jnp.maximum(1.0, jnp.abs(optimum)),
-                        TIME_TOL * jnp.maximum(p.early_per_s, p.late_per_s))
-    near = scan.best <= optimum + slack
-    return optimum, cands.shift[jnp.argmin(jnp.where(near, cands.shift, jnp.inf))]
+    optimal schedule: the earliest candidate whose penalty is within the tolerance of the
+    least, ``PENALTY_RTOL`` of it or a start's ``TIME_TOL`` at the dearer rate). The schedule
+    backwards: the last start at that shift, each earlier one at the least of its own
+    earliest best shift (:func:`accumulate_start`) and the next one's (the values are
+    convex)."""
+    return scan.least, scan.last
 
 
 def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instance,
@@ -335,7 +345,7 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instan
         k = jnp.argmin(jnp.where(cheapest, cands.shift, jnp.inf))
         return WindowTerms(scan.penalty[k], scan.count[k], scan.flagged[k],
                            in_air(cands.shift[k] - scan.takeoff))
-    optimum, last = last_shift(scan, cands, inst)
+    optimum, last = last_shift(scan)
     # The first start at min(earliest, last) (see last_shift); the UAV hovers for the difference.
     first = jnp.minimum(scan.earliest, last)
     waited = last - first + in_air(first - scan.takeoff)

@@ -131,7 +131,7 @@ def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
     keeps every start within tolerance (as the route's cost takes it); any value in empty
     slots."""
     t = _timed(route, inst, "flexible")
-    _, last = timing.last_shift(t.scan, t.cands, inst)
+    _, last = timing.last_shift(t.scan)
     shifts = jnp.minimum(jax.lax.cummin(t.own_shift, reverse=True), last)
     return jnp.where(t.state.fits_tolerance, t.offsets + shifts, t.wait_start)
 
