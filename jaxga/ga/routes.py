@@ -198,7 +198,8 @@ def candidates(stops: Stop, offsets, policy: str, ready=0.0) -> Candidates | Non
 
 
 class PointAtCandidates(NamedTuple):
-    """One point's criteria at every candidate shift, shape (C,) each."""
+    """One point's criteria at every candidate shift, shape (C,) each, and the rounding
+    slack of the instance's penalty rates."""
 
     excess: jax.Array   # raw seconds outside its tolerance window
     flagged: jax.Array  # those seconds where beyond the slack, else 0
@@ -243,8 +244,10 @@ class StartScan(NamedTuple):
     best: jax.Array      # (C,) least penalty of its points so far with the last shift <= d
     earliest: jax.Array  # () least, over its points so far, of each one's earliest best shift
     takeoff: jax.Array   # () the shift at which it takes off at its earliest
-    least: jax.Array     # () least penalty of its points so far (best's minimum)
-    last: jax.Array      # () earliest shift of a penalty within the tolerance of ``least``
+    least: jax.Array     # () yuan, least penalty of its points so far (best's minimum; an
+    #                      empty route: 0, inf where no shift is valid)
+    last: jax.Array      # () seconds, the earliest shift whose best is within the tolerance
+    #                      of ``least`` (an empty route: its earliest valid shift)
 
 
 def open_scan(cands: Candidates | None, takeoff_shift, policy: str, airborne=False):
@@ -322,7 +325,8 @@ class WindowTerms(NamedTuple):
 def last_shift(scan: StartScan):
     """``flexible``: (the route's least penalty, the shift of its last start in the earliest
     optimal schedule: the earliest candidate whose penalty is within the tolerance of the
-    least, ``PENALTY_RTOL`` of it or a start's ``TIME_TOL`` at the dearer rate). The schedule
+    least, the larger of ``PENALTY_RTOL`` times max(1, the least) and a start's
+    ``TIME_TOL`` at the dearer rate, yuan). The schedule
     backwards: the last start at that shift, each earlier one at the least of its own
     earliest best shift (:func:`accumulate_start`) and the next one's (the values are
     convex)."""
