@@ -325,11 +325,10 @@ class WindowTerms(NamedTuple):
 def last_shift(scan: StartScan):
     """``flexible``: (the route's least penalty, the shift of its last start in the earliest
     optimal schedule: the earliest candidate whose penalty is within the tolerance of the
-    least, the larger of ``PENALTY_RTOL`` times max(1, the least) and a start's
-    ``TIME_TOL`` at the dearer rate, yuan). The schedule
-    backwards: the last start at that shift, each earlier one at the least of its own
-    earliest best shift (:func:`accumulate_start`) and the next one's (the values are
-    convex)."""
+    least, the larger of ``PENALTY_RTOL`` times max(1, the least) and a start's ``TIME_TOL``
+    at the dearer rate, yuan). The schedule backwards: the last start at that shift, each
+    earlier one at the least of its own earliest best shift (:func:`accumulate_start`) and
+    the next one's (the values are convex)."""
     return scan.least, scan.last
 
 
