@@ -28,9 +28,9 @@ from ..params import SPLITS
 from .instance import Instance, airborne_of, at_row, ready_of
 from .loops import varying
 from .routes import (
-    accumulate, at_candidates, candidates, empty_route, extend, fleet_penalty, is_feasible,
-    no_wait_offsets, open_scan, route_cost, stops_along,
+    empty_route, extend, fleet_penalty, is_feasible, no_wait_offsets, route_cost, stops_along,
 )
+from .windows import accumulate, at_candidates, candidates, open_scan
 
 
 class Decoded(NamedTuple):

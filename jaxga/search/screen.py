@@ -23,7 +23,7 @@ import jax.numpy as jnp
 
 from ..ga.instance import Instance, at_row, flight_time, origin_of, ready_of
 from ..ga.loops import varying
-from ..ga.routes import TIME_TOL
+from ..ga.windows import TIME_TOL
 from .moves import Context
 from .timing import flexible_starts
 

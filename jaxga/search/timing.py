@@ -17,7 +17,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..ga import routes as timing
+from ..ga import routes as timing, windows
 from ..ga.instance import Instance, airborne_of, at_row, ready_of
 from ..ga.loops import varying
 from .routes import lengths
@@ -31,7 +31,7 @@ def route_stops(route: jax.Array, inst: Instance) -> timing.Stop:
 
 
 def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array, ready
-                     ) -> timing.Candidates:
+                     ) -> windows.Candidates:
     """The route's own candidate shifts, shape (4 L + 1,): the four window bounds of each
     point and the take-off at ``ready`` (seconds, its UAV's earliest).
 
@@ -48,7 +48,7 @@ def route_candidates(stops: timing.Stop, offsets: jax.Array, size: jax.Array, re
     shift = jnp.concatenate([jnp.where(real, (bounds - offsets).ravel(), takeoff), takeoff])
     bound = jnp.concatenate([jnp.where(real, bounds.ravel(), 0.0), jnp.zeros(1, offsets.dtype)])
     owner = jnp.concatenate([jnp.where(real, owner, -1), jnp.full(1, -1, jnp.int32)])
-    return timing.Candidates(shift, owner, bound)
+    return windows.Candidates(shift, owner, bound)
 
 
 class _Timed(NamedTuple):
@@ -56,7 +56,7 @@ class _Timed(NamedTuple):
 
     state: timing.RouteState
     scan: object                  # the policy's scan (None under ``wait``)
-    cands: timing.Candidates | None
+    cands: windows.Candidates | None
     offsets: jax.Array | None     # (L,) no-wait arrivals (None under ``wait``)
     wait_start: jax.Array         # (L,) each point's start in the wait schedule
     own_shift: jax.Array | None   # (L,) flexible: each point's earliest best shift (inf: empty)
@@ -73,7 +73,7 @@ def _timed(route: jax.Array, inst: Instance, policy: str) -> _Timed:
     else:
         offsets = timing.no_wait_offsets(stops)
         cands = route_candidates(stops, offsets, size, ready_of(inst))
-        scan = timing.open_scan(cands, jnp.asarray(ready_of(inst), jnp.float32), policy,
+        scan = windows.open_scan(cands, jnp.asarray(ready_of(inst), jnp.float32), policy,
                                 airborne_of(inst))
 
     def step(carry, x):
@@ -83,11 +83,11 @@ def _timed(route: jax.Array, inst: Instance, policy: str) -> _Timed:
         state = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown, state)
         own = jnp.full((), jnp.inf, jnp.float32)
         if scan is not None:
-            point = timing.at_candidates(cands, stop, x[3], position, inst)
+            point = windows.at_candidates(cands, stop, x[3], position, inst)
             if policy == "flexible":
-                grown_scan, own = timing.accumulate_start(scan, point, cands)
+                grown_scan, own = windows.accumulate_start(scan, point, cands)
             else:
-                grown_scan = timing.accumulate(scan, point, cands)
+                grown_scan = windows.accumulate(scan, point, cands)
             scan = jax.tree.map(lambda a, b: jnp.where(on, a, b), grown_scan, scan)
         return (state, scan), (grown.clock - stop.service, jnp.where(on, own, jnp.inf))
 
@@ -127,11 +127,11 @@ def route_cost_and_penalty(route: jax.Array, inst: Instance,
 
 def flexible_starts(route: jax.Array, inst: Instance) -> jax.Array:
     """(L,) each point's start in the route's ``flexible`` schedule, seconds: the earliest
-    optimal one (:func:`jaxga.ga.routes.last_shift`), or the wait schedule where no schedule
+    optimal one (:func:`jaxga.ga.windows.last_shift`), or the wait schedule where no schedule
     keeps every start within tolerance (as the route's cost takes it); any value in empty
     slots."""
     t = _timed(route, inst, "flexible")
-    _, last = timing.last_shift(t.scan)
+    _, last = windows.last_shift(t.scan)
     shifts = jnp.minimum(jax.lax.cummin(t.own_shift, reverse=True), last)
     return jnp.where(t.state.fits_tolerance, t.offsets + shifts, t.wait_start)
 
