@@ -105,7 +105,7 @@ def split_optimal(tour, inst: Instance, policy: str, max_routes: int, *,
     # Slot j % width holds the route that starts at position j; its origin is that start
     # (negative: none yet). The origins depend on j and the slot alone, so they stay outside
     # the loop's carry: batched with the tours, their gathers into ``best`` would be per-tour
-    # gathers (a quarter of the paper's GA's time under wait).
+    # gathers, a large share of a wait split's time.
     # With several kinds of UAV (centre and type), every slot's route is kept as each kind
     # flies it, and a segment costs what its cheapest kind pays (the kinds' counts aside:
     # the education gives each route its UAV).
