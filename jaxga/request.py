@@ -227,10 +227,12 @@ def record(scenario: Scenario, checked: Checked, ga: GAParams, overrides: Settin
 
 def identity(request: Mapping[str, Any], chunk: int) -> str:
     """The fingerprint of everything that decides a request's results: its record without
-    the time limit, and the chunk size where a patience makes it matter (it decides where
-    the stage ends)."""
-    return fingerprint({**{k: v for k, v in request.items() if k != "time_limit"},
-                        "chunk": chunk if request.get("run_patience") else None})
+    the time limit and the memetic search's lanes (which change how fast, never what), and
+    the chunk size where a patience makes it matter (it decides where the stage ends)."""
+    kept = {k: v for k, v in request.items() if k != "time_limit"}
+    if kept.get("search"):
+        kept["search"] = {k: v for k, v in kept["search"].items() if k != "lanes"}
+    return fingerprint({**kept, "chunk": chunk if request.get("run_patience") else None})
 
 
 def _search_of_its_day(search: dict) -> dict:

@@ -101,3 +101,16 @@ def test_a_killed_cli_run_resumes_to_the_same_outputs(tmp_path, capsys):
     straight = tmp_path / "straight"
     assert main(args + ["--out", str(straight)]) == 0
     assert _outputs(killed) == _outputs(straight)
+
+
+def test_a_checkpoint_fingerprint_ignores_only_what_cannot_change_results():
+    """Two memetic requests that differ in the search's lanes or the time limit have one
+    fingerprint (a checkpoint resumes across them); any other search option tells them
+    apart."""
+    from jaxga.request import identity
+
+    search = {"population": 16, "children": 16, "lanes": 2}
+    request = {"variant": "memetic", "search": search, "time_limit": None}
+    same = identity(request, 1)
+    assert identity({**request, "search": {**search, "lanes": None}, "time_limit": 5.0}, 1) == same
+    assert identity({**request, "search": {**search, "children": 8}}, 1) != same

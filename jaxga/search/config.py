@@ -38,6 +38,10 @@ class SearchConfig:
             many routes reaches its local optimum in fewer of them).
         route_points: points a route may hold (L, the padded route length); None: the run's
             ``Config.max_route_points``, else n.
+        lanes: solutions a local search moves at a time; a child that reaches its local
+            optimum gives its lane to the next (:func:`jaxga.search.local_search.local_search`),
+            so a generation pays about its children's average search rather than the
+            longest (None: every child at once). The results do not depend on it.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding.
         screen: moves of each of the 11 kinds of move priced exactly per local search
@@ -86,6 +90,7 @@ class SearchConfig:
     rounds: int = 8
     eject_moves: int | None = 25
     route_points: int | None = None
+    lanes: int | None = 2
     nnc_share: float = 0.25
     screen: int | None = 8
     wide: int | None = None
@@ -110,6 +115,8 @@ class SearchConfig:
              "None or a whole number >= 0"),
             ("route_points", self.route_points,
              self.route_points is None or whole(self.route_points, 1),
+             "None or a whole number >= 1"),
+            ("lanes", self.lanes, self.lanes is None or whole(self.lanes, 1),
              "None or a whole number >= 1"),
             ("nnc_share", self.nnc_share, isinstance(self.nnc_share, (int, float))
              and 0 <= self.nnc_share <= 1, "in [0, 1]"),

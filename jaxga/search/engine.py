@@ -110,51 +110,53 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     kinds = [(False, False)] + [(True, False)] * search.eject + [(False, True)] * (
         search.infeasible > 0)
 
-    def improve(routes, at, max_routes=config.max_routes, active=True,
-                max_moves=search.max_moves):
+    def improve(routes, at, max_routes, active=True, max_moves=search.max_moves):
         return local_search(routes, at, near, config.policy, max_routes,
                             max_moves, search.screen, search.wide_for(config.policy),
-                            active, search.rounds)
+                            active, search.rounds, search.lanes)
 
-    def one(tour, start=None, is_given=False):
+    def start_of(tour, start=None, is_given=False):
+        """A child's routes and the most it may use: its tour's split, or a given start."""
         split = split_optimal(tour, loose, config.policy, config.max_routes, max_points=slots)
         routes = from_split(tour, split.starts, config.max_routes + 1, slots)
-        cap = config.max_routes
-        if start is not None:  # a given start: searched within its own fleet
-            routes = jnp.where(is_given, start, routes)
-            cap = jnp.where(is_given, (lengths(start) > 0).sum(), cap)
-        if len(kinds) == 1:
-            better = improve(routes, inst, cap)
-            return better.routes, better.cost
+        if start is None:
+            return routes, jnp.int32(config.max_routes)
+        return (jnp.where(is_given, start, routes),
+                jnp.where(is_given, (lengths(start) > 0).sum(), config.max_routes))
 
-        def phase(best, kind):  # one trace of the local search serves every pass
-            ejecting, repairing = kind
-            at = loose._replace(weight=jnp.where(repairing, inst.weight, loose.weight),
-                                horizon=jnp.where(repairing, inst.horizon, loose.horizon))
-            if loose.warp is not None:
-                at = at._replace(warp=loose.warp & ~repairing)
-            start = jax.lax.cond(ejecting, lambda r: eject_smallest(r, at, config.policy),
-                                 lambda r: r, best[0])
-            # (An ejection that found no room elsewhere keeps the fleet, and is searched; a
-            # repair keeps the fleet of the local optimum, not to undo a UAV fewer.)
-            fleet = jnp.where(ejecting | repairing, (lengths(start) > 0).sum(), cap)
-            can_pay = True if search.infeasible else best[1] < inst.weight
-            idle = ejecting & can_pay & (
-                False if inst.fleet_floor is None else fleet < inst.fleet_floor)
-            if search.infeasible:
-                broken = ~feasible(violation(best[0], inst, config.policy)[1])
-                idle = idle | (repairing & ~broken)
-            better = improve(start, at, fleet, ~idle,
-                             jnp.where(ejecting, search.eject_cap(), search.max_moves))
-            taken = ~idle & ~repairing & (better.cost < best[1])
-            return (jnp.where(taken, better.routes, best[0]),
-                    jnp.where(taken, better.cost, best[1])), better.routes
+    def phase(best, kind):  # one trace of the local search serves every pass
+        ejecting, repairing = kind
+        at = loose._replace(weight=jnp.where(repairing, inst.weight, loose.weight),
+                            horizon=jnp.where(repairing, inst.horizon, loose.horizon))
+        if loose.warp is not None:
+            at = at._replace(warp=loose.warp & ~repairing)
+        start = jax.lax.cond(ejecting, jax.vmap(lambda r: eject_smallest(r, at, config.policy)),
+                             lambda r: r, best[0])
+        # (An ejection that found no room elsewhere keeps the fleet, and is searched; a
+        # repair keeps the fleet of the local optimum, not to undo a UAV fewer.)
+        fleet = jnp.where(ejecting | repairing, (start > 0).any(axis=2).sum(axis=1), cap)
+        can_pay = True if search.infeasible else best[1] < inst.weight
+        idle = ejecting & can_pay & (
+            False if inst.fleet_floor is None else fleet < inst.fleet_floor)
+        if search.infeasible:
+            broken = ~feasible(jax.vmap(lambda r: violation(r, inst, config.policy)[1])(best[0]))
+            idle = idle | (repairing & ~broken)
+        better = improve(start, at, fleet, ~idle,
+                         jnp.where(ejecting, search.eject_cap(), search.max_moves))
+        taken = ~idle & ~repairing & (better.cost < best[1])
+        return (jnp.where(taken[:, None, None], better.routes, best[0]),
+                jnp.where(taken, better.cost, best[1])), better.routes
 
-        first = (routes, varying(jnp.asarray(jnp.inf, jnp.float32), routes))
-        (routes, cost), searched = jax.lax.scan(phase, first, jnp.array(kinds))
-        if not search.infeasible:
-            return routes, cost
-        return routes, searched[-1]
+    routes, cap = (jax.vmap(start_of)(tours) if given is None
+                   else jax.vmap(start_of)(tours, *given))
+    if len(kinds) == 1:
+        better = improve(routes, inst, cap)
+        educated = better.routes, better.cost
+    else:
+        first = (routes, varying(jnp.full(tours.shape[0], jnp.inf, jnp.float32), routes))
+        educated, searched = jax.lax.scan(phase, first, jnp.array(kinds))
+        if search.infeasible:
+            educated = educated[0], searched[-1]
 
     def tours_of(routes):
         return jax.vmap(lambda r: to_tour(r, n)[0])(routes)
@@ -163,7 +165,6 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
         parts = jax.vmap(lambda r: terms(r, inst, config.policy))(routes)
         return Brood(tours_of(routes), routes, parts.full, parts.objective, parts.violation)
 
-    educated = jax.vmap(one)(tours) if given is None else jax.vmap(one)(tours, *given)
     # A child past the generation's own whose start is not given is absent.
     absent = (False if given is None
               else (jnp.arange(tours.shape[0]) >= search.children) & ~given[1])

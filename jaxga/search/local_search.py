@@ -23,7 +23,6 @@ reported cost is the oracle's cost of the returned routes.
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import jax
@@ -217,37 +216,91 @@ def local_search(routes: jax.Array, inst: Instance, near: jax.Array, policy: str
                  max_routes: int | jax.Array, max_moves: int | jax.Array,
                  screen: int | None = None,
                  wide: int | None = None, active: bool | jax.Array = True,
-                 rounds: int = 2) -> Educated:
-    """Improve ``routes`` (R, L) by best-improvement moves until none improves.
+                 rounds: int = 2, lanes: int | None = None) -> Educated:
+    """Improve each solution of ``routes`` (C, R, L) by best-improvement moves until none
+    improves, ``lanes`` of them at a time.
 
     With ``screen`` set, each iteration prices ``screen`` moves per kind, chosen by estimate;
     with ``wide`` set too, the search stops only once the ``wide`` best-ranked moves of each
     kind, ``screen`` per iteration, hold no improving move (see the module's docstring).
 
+    The solutions queue for the lanes: every iteration moves each lane's solution by one
+    :func:`_step`, and a lane whose solution has stopped takes the next one. Searches of a
+    batch need very different numbers of iterations (from children of one generation: 2 on
+    average, up to 10), and a batch searched at once, as ``vmap`` runs it, pays its slowest
+    one on every solution; the lanes pay about the average. Each solution goes through the
+    same iterations in any lane, so the result does not depend on ``lanes``.
+
     Args:
-        routes: (R, L) int32 a solution of all n points (R >= max_routes + 1 leaves a spare).
+        routes: (C, R, L) int32 solutions of all n points (R >= max_routes + 1 leaves a
+            spare).
         inst: the run's instance.
         near: (n, k) int32 granular neighbours.
         policy: timing policy (static).
-        max_routes: the most non-empty routes allowed (a number, or traced () int32).
-        max_moves: the most moves applied (a number, or traced () int32).
+        max_routes: the most non-empty routes allowed (a number, or traced () or (C,) int32).
+        max_moves: the most moves applied (a number, or traced () or (C,) int32).
         screen: moves of each kind priced exactly per iteration, chosen by estimate
             (static; None: every move, and ``wide`` is ignored).
         wide: moves of each kind, by estimate, among which the search is local-optimal
             when it stops (static; rounded up to a multiple of ``screen``; None: ``screen``).
-        active: False: no search, the routes as given (may be traced).
+        active: False: no search, the routes as given (may be traced, () or (C,)).
         rounds: the most moves, on different routes, an iteration applies (static, >= 1).
+        lanes: solutions searched at a time (static; None or more than C: C).
+
+    Returns:
+        :class:`Educated` with a leading axis C.
     """
+    count, _, slots = routes.shape
+    width = count if lanes is None else max(1, min(lanes, count))
     depth = 1 if screen is None or wide is None else max(1, -(-wide // screen))
-    step = functools.partial(_step, inst=inst, near=near, policy=policy,
-                             max_routes=max_routes, max_moves=max_moves, screen=screen,
-                             depth=depth, rounds=rounds)
-    costs = route_costs(routes, inst, policy)
-    carry = _Carry(routes, costs, *varying((jnp.zeros((), jnp.int32),
-                                            jnp.where(active, 0, depth).astype(jnp.int32),
-                                            _no_move(routes.shape[1])), routes))
-    carry = jax.lax.while_loop(lambda c: (c.rank < depth) & (c.applied < max_moves), step, carry)
-    return Educated(carry.routes, total_cost(carry.costs, carry.routes, inst), carry.applied)
+    per = lambda x: jnp.broadcast_to(jnp.asarray(x, jnp.int32), (count,))  # noqa: E731
+    max_routes, max_moves = per(max_routes), per(max_moves)
+    searched = jnp.broadcast_to(jnp.asarray(active), (count,)) & (max_moves > 0)
+    costs = jax.vmap(lambda r: route_costs(r, inst, policy))(routes)
+    # The queue: the solutions to search, in order; the others keep their routes.
+    queue = jnp.argsort(~searched, stable=True).astype(jnp.int32)
+    waiting = searched.sum(dtype=jnp.int32)
+    unmoved = varying((jnp.zeros((), jnp.int32), _no_move(slots)), routes)
+
+    def fresh(child):
+        """The carries (W,) of a search starting at the solutions ``child`` (W,)."""
+        none = jax.tree.map(lambda x: jnp.broadcast_to(x, child.shape + x.shape), unmoved)
+        return _Carry(routes[child], costs[child], none[0], none[0], none[1])
+
+    def step(carry, child):
+        return _step(carry, inst, near, policy, max_routes[child], max_moves[child], screen,
+                     depth, rounds)
+
+    def body(loop: _Queue) -> _Queue:
+        child = jnp.maximum(loop.child, 0)
+        busy = loop.child >= 0
+        moved = jax.vmap(step)(loop.lanes, child)
+        lanes = jax.tree.map(lambda a, b: jnp.where(_rows(busy, a), a, b), moved, loop.lanes)
+        done = busy & ((lanes.rank >= depth) | (lanes.applied >= max_moves[child]))
+        put = jnp.where(done, child, count)  # count: out of range, dropped
+        found = jax.tree.map(lambda out, new: out.at[put].set(new, mode="drop"), loop.found,
+                             (lanes.routes, lanes.costs, lanes.applied))
+        place = loop.taken + jnp.cumsum(done) - 1
+        refill = done & (place < waiting)
+        following = queue[jnp.clip(place, 0, count - 1)]
+        lanes = jax.tree.map(lambda a, b: jnp.where(_rows(refill, a), a, b), fresh(following),
+                             lanes)
+        return _Queue(lanes, jnp.where(refill, following, jnp.where(done, -1, loop.child)),
+                      loop.taken + refill.sum(dtype=jnp.int32), found)
+
+    first = queue[:width]
+    loop = _Queue(fresh(first), *varying((jnp.where(jnp.arange(width) < waiting, first, -1),
+                                          jnp.minimum(waiting, width)), routes),
+                  (routes, costs, varying(jnp.zeros(count, jnp.int32), routes)))
+    loop = jax.lax.while_loop(lambda q: (q.child >= 0).any(), body, loop)
+    routes, costs, applied = loop.found
+    return Educated(routes, jax.vmap(lambda c, r: total_cost(c, r, inst))(costs, routes),
+                    applied)
+
+
+def _rows(mask: jax.Array, like: jax.Array) -> jax.Array:
+    """``mask`` (W,) shaped to broadcast against ``like`` (W, ...)."""
+    return mask.reshape(mask.shape + (1,) * (like.ndim - 1))
 
 
 class _Carry(NamedTuple):
@@ -256,3 +309,10 @@ class _Carry(NamedTuple):
     applied: jax.Array  # () int32 moves applied
     rank: jax.Array     # () int32 which screen of each kind's ranking the next iteration prices
     pending: _Move      # the best move of the sweep of deeper ranks so far
+
+
+class _Queue(NamedTuple):
+    lanes: _Carry       # (W, ...) the search in each lane
+    child: jax.Array    # (W,) int32 the solution each lane searches; -1: none
+    taken: jax.Array    # () int32 solutions of the queue given a lane so far
+    found: tuple        # (C, R, L) routes, (C, R) their costs, (C,) moves applied

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 
+import chex
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -14,20 +15,29 @@ from jaxga.ga.instance import make_instance
 from jaxga.search.local_search import local_search
 from jaxga.search.neighbours import neighbours
 from jaxga.search.routes import from_split
+from jaxga.search.timing import route_costs, total_cost
 from tests.search.conftest import oracle, problems, rows_of
 
 MAX_ROUTES, SLOTS = 4, 12
 
 
+def _split(tours, inst, policy="wait"):
+    """The optimal splits (C, R, L) of ``tours`` (C, n)."""
+    def one(tour):
+        split = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS)
+        return from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
+
+    return jax.vmap(one)(tours)
+
+
 @functools.cache
 def _educate(policy):
-    def one(tour, inst):
-        split = split_optimal(tour, inst, policy, MAX_ROUTES, max_points=SLOTS)
-        routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
+    def educate(tours, inst):
+        routes = _split(tours, inst, policy)
         return routes, local_search(routes, inst, neighbours(inst, 6), policy, MAX_ROUTES, 40,
-                                    screen=4, wide=None if policy == "wait" else 16)
+                                    screen=4, wide=None if policy == "wait" else 16, lanes=3)
 
-    return jax.jit(jax.vmap(one, in_axes=(0, None)))
+    return jax.jit(educate)
 
 
 @pytest.mark.parametrize("policy", ["wait", "flexible"])
@@ -100,12 +110,8 @@ def test_many_moves_per_iteration_stay_exact_and_within_a_traced_cap(scenarios):
 
     @jax.jit
     def search(tours, cap):
-        def one(tour):
-            split = split_optimal(tour, inst, "wait", MAX_ROUTES, max_points=SLOTS)
-            routes = from_split(tour, split.starts, MAX_ROUTES + 1, SLOTS)
-            return local_search(routes, inst, near, "wait", MAX_ROUTES, cap, screen=4,
-                                rounds=8)
-        return jax.vmap(one)(tours)
+        return local_search(_split(tours, inst), inst, near, "wait", MAX_ROUTES, cap,
+                            screen=4, rounds=8)
 
     for cap in (3, 40):
         out = jax.tree.map(np.asarray, search(tours, jnp.int32(cap)))
@@ -115,3 +121,33 @@ def test_many_moves_per_iteration_stay_exact_and_within_a_traced_cap(scenarios):
             assert len(rows_of(routes)) <= MAX_ROUTES
             reference = oracle(distances, params, rows_of(routes), "wait", scenario.node_ids)
             assert cost == pytest.approx(reference, rel=3e-5, abs=1e-3)
+
+
+def test_the_lanes_change_nothing_but_the_order_of_work(scenarios):
+    """Searched a lane at a time, three at a time or all at once, with a move cap, a fleet
+    cap and whether to search given per solution, every solution comes out bit for bit the
+    same as searched alone; one not to search (inactive, or a cap of 0 moves) keeps its
+    routes, their cost and no move."""
+    _, inst, near, tours = _problem(scenarios["factory20-open"], 7, 7)
+    routes = jax.jit(_split)(tours, inst)
+    caps = jnp.array([40, 3, 0, 40, 40, 7, 40], jnp.int32)
+    fleets = jnp.array([4, 4, 4, 3, 4, 4, 4], jnp.int32)
+    active = jnp.array([True, True, True, True, False, True, True])
+
+    @functools.partial(jax.jit, static_argnums=(4,))
+    def search(routes, caps, fleets, active, lanes):
+        return local_search(routes, inst, near, "wait", fleets, caps, screen=4, wide=8,
+                            active=active, rounds=2, lanes=lanes)
+
+    alone = [search(routes[i:i + 1], caps[i:i + 1], fleets[i:i + 1], active[i:i + 1], 1)
+             for i in range(7)]
+    alone = jax.tree.map(lambda *x: np.concatenate(x), *alone)
+    for lanes in (1, 3, None):
+        chex.assert_trees_all_equal(search(routes, caps, fleets, active, lanes), alone)
+    still = ~np.asarray(active) | (np.asarray(caps) == 0)
+    np.testing.assert_array_equal(alone.routes[still], np.asarray(routes)[still])
+    assert (alone.moves[still] == 0).all() and (alone.moves[~still] > 0).all()
+    assert alone.moves[1] <= 3 and alone.moves[5] <= 7
+    for i in np.flatnonzero(still):
+        np.testing.assert_allclose(alone.cost[i], total_cost(route_costs(routes[i], inst, "wait"),
+                                                             routes[i], inst))
