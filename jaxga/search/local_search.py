@@ -1,10 +1,12 @@
-"""Education: best-improvement granular local search of one solution (Vidal et al. 2012).
+"""Education: best-improvement granular local search of solutions (Vidal et al. 2012).
 
 An iteration looks at every move of every point with its granular neighbours
 (:mod:`jaxga.search.moves`), prices them, and applies the best one when it lowers the
 penalised cost by more than a relative :data:`EPSILON`, then, up to ``rounds`` moves in
 all, the best moves on routes no earlier one changed while each still lowers the cost; the
-search stops at a local optimum or after ``max_moves`` moves (``lax.while_loop``).
+search stops at a local optimum or after ``max_moves`` moves. A batch of solutions is
+searched a few at a time, in lanes that each take the next solution once theirs has stopped
+(one ``lax.while_loop``; :func:`local_search`).
 
 Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each kind of move
 (a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the
