@@ -90,8 +90,8 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
     UAVs than ``inst.fleet_floor`` and the local optimum is feasible (or, with an infeasible
     subpopulation, whatever it is): every such plan is infeasible (by the float64 bound; one
     feasible only within the float32 slack of the GA's timing would be infeasible to the
-    oracle too), so it cannot pay, nor lead to a feasible plan of its fleet (a vmapped
-    search whose children all skip runs no iteration).
+    oracle too), so it cannot pay, nor lead to a feasible plan of its fleet (a search
+    whose children all skip runs no iteration).
 
     ``given`` (starts (B, R, L), whether given (B,)): where given, a child's search starts
     from those routes instead of its tour's split and keeps within their fleet (the child
@@ -124,6 +124,8 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
         return (jnp.where(is_given, start, routes),
                 jnp.where(is_given, (lengths(start) > 0).sum(), config.max_routes))
 
+    routes, cap = jax.vmap(start_of)(tours, *(given or ()))
+
     def phase(best, kind):  # one trace of the local search serves every pass
         ejecting, repairing = kind
         at = loose._replace(weight=jnp.where(repairing, inst.weight, loose.weight),
@@ -136,8 +138,7 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
         # repair keeps the fleet of the local optimum, not to undo a UAV fewer.)
         fleet = jnp.where(ejecting | repairing, (start > 0).any(axis=2).sum(axis=1), cap)
         can_pay = True if search.infeasible else best[1] < inst.weight
-        idle = ejecting & can_pay & (
-            False if inst.fleet_floor is None else fleet < inst.fleet_floor)
+        idle = ejecting & can_pay & (inst.fleet_floor is not None and fleet < inst.fleet_floor)
         if search.infeasible:
             broken = ~feasible(jax.vmap(lambda r: violation(r, inst, config.policy)[1])(best[0]))
             idle = idle | (repairing & ~broken)
@@ -147,8 +148,6 @@ def educate(tours: jax.Array, inst: Instance, config: Config, search: SearchConf
         return (jnp.where(taken[:, None, None], better.routes, best[0]),
                 jnp.where(taken, better.cost, best[1])), better.routes
 
-    routes, cap = (jax.vmap(start_of)(tours) if given is None
-                   else jax.vmap(start_of)(tours, *given))
     if len(kinds) == 1:
         better = improve(routes, inst, cap)
         educated = better.routes, better.cost
