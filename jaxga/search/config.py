@@ -44,7 +44,7 @@ class SearchConfig:
             longest (None: every child at once). The results do not depend on it.
         nnc_share: share of the initial population built by NNC when the run's GA parameters
             ask for NNC seeding.
-        screen: moves of each of the 11 kinds of move priced exactly per local search
+        screen: moves of each of the 13 kinds of move priced exactly per local search
             iteration, those of largest constant-time estimated gain (None: every move;
             see :mod:`jaxga.search.local_search`).
         wide: how deep into each kind's ranking by estimate the search looks, ``screen``

@@ -9,10 +9,11 @@ searched a few at a time, in lanes that each take the next solution once theirs 
 (one ``lax.while_loop``; :func:`local_search`).
 
 Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each kind of move
-(a variant of a family: relocate of 1, 2 or 3 points, after or before) is first ranked by the
-constant-time estimate of :mod:`jaxga.search.screen` and only its ``screen`` best moves are
-priced exactly (HGS prices every move in constant time; here the
-exact price is the policy's full schedule, so the estimate only chooses what to price). With
+(a variant of a family: relocate of 1, 2 or 3 points, after or before; swap of 1 or 2
+points with 1 or 2) is first ranked by the constant-time estimate of
+:mod:`jaxga.search.screen` and only its ``screen`` best moves are priced exactly (HGS
+prices every move in constant time; here the exact price is the policy's full schedule, so
+the estimate only chooses what to price). With
 ``wide`` set too, an iteration that finds no improving move goes deeper into each ranking,
 ``screen`` moves per iteration down to rank ``wide``, keeping the best move seen and applying
 it at the end of that sweep if it improves, before the search stops; after a move the search
@@ -55,9 +56,11 @@ class Family(NamedTuple):
 
 # relocate's (span, before): after a neighbour or the depot (a new route), or before one
 _RELOCATE = tuple((s, b) for s in (1, 2, 3) for b in (False, True))
+# swap's (span_u, span_v), those of HGS-CVRP
+_SWAP = ((1, 1), (2, 1), (2, 2))
 FAMILIES = (
     Family(moves.relocate, estimates.relocate, _RELOCATE, tuple(not b for _, b in _RELOCATE)),
-    Family(moves.swap, estimates.swap, ((),), (False,)),
+    Family(moves.swap, estimates.swap, _SWAP, (False,) * len(_SWAP)),
     Family(moves.two_opt, estimates.two_opt, ((),), (False,)),
     Family(moves.two_opt_star, estimates.two_opt_star, ((False,), (True,)), (True, False)),
     Family(moves.two_opt_star_swap, estimates.two_opt_star_swap, ((),), (False,)),

@@ -9,7 +9,7 @@ are gathers on fixed-size arrays and are priced by re-timing only the routes the
 
 - relocate of 1, 2 or 3 consecutive points starting at ``u``, after ``v`` or before it;
   ``v = 0`` (the depot) stands for the first empty route, so a move can open a UAV;
-- swap of ``u`` and ``v``;
+- swap of 1 or 2 consecutive points starting at ``u`` with 1 or 2 starting at ``v``;
 - 2-opt inside a route: reverse the points after ``u`` up to ``v`` (or after ``v`` up to
   ``u``), so that ``u`` and ``v`` become consecutive;
 - 2-opt*: exchange the tails of ``u``'s and ``v``'s routes, after ``v`` or from ``v`` on
@@ -82,7 +82,7 @@ def _splice(pieces, slots):
 
 
 def _route(pieces, slots):
-    """A new route from a list of pieces, padded to four (the most any move needs)."""
+    """A new route from a list of pieces, padded to at least four."""
     empty = jnp.zeros(3, jnp.int32)
     stacked = jnp.stack(list(pieces) + [empty] * (4 - len(pieces))).astype(jnp.int32)
     return _splice(stacked, slots)
@@ -121,16 +121,26 @@ def relocate(u, v, ctx: Context, span, before) -> Proposal:
     return _proposal(ru, rv, jnp.where(same, inside, a), b, same, valid)
 
 
-def swap(u, v, ctx: Context) -> Proposal:
-    """Exchange ``u`` and ``v``."""
+def swap(u, v, ctx: Context, span_u, span_v) -> Proposal:
+    """Exchange the ``span_u`` points from ``u`` on with the ``span_v`` points from ``v`` on
+    (both spans may be traced); inside one route the two segments must not overlap."""
     L = ctx.slots
     ru, pu, rv, pv, lu, lv = _pair(u, v, ctx)
-    a, _ = _route([_run(ru, 0, pu, L), _run(rv, pv, 1, L), _run(ru, pu + 1, lu - pu - 1, L)], L)
-    b, _ = _route([_run(rv, 0, pv, L), _run(ru, pu, 1, L), _run(rv, pv + 1, lv - pv - 1, L)], L)
-    j = jnp.arange(L)
-    inside = jnp.where(j < lu, ru * L + jnp.where(j == pu, pv, jnp.where(j == pv, pu, j)), -1)
+    a, la = _route([_run(ru, 0, pu, L), _run(rv, pv, span_v, L),
+                    _run(ru, pu + span_u, lu - pu - span_u, L)], L)
+    b, lb = _route([_run(rv, 0, pv, L), _run(ru, pu, span_u, L),
+                    _run(rv, pv + span_v, lv - pv - span_v, L)], L)
+    u_first = pu < pv
+    first, first_span = jnp.where(u_first, pu, pv), jnp.where(u_first, span_u, span_v)
+    second, second_span = jnp.where(u_first, pv, pu), jnp.where(u_first, span_v, span_u)
+    inside, _ = _route([_run(ru, 0, first, L), _run(ru, second, second_span, L),
+                        _run(ru, first + first_span, second - first - first_span, L),
+                        _run(ru, first, first_span, L),
+                        _run(ru, second + second_span, lu - second - second_span, L)], L)
     same = ru == rv
-    return _proposal(ru, rv, jnp.where(same, inside, a), b, same, (u != v) & (v != 0))
+    valid = ((u != v) & (v != 0) & (pu + span_u <= lu) & (pv + span_v <= lv)
+             & jnp.where(same, first + first_span <= second, (la <= L) & (lb <= L)))
+    return _proposal(ru, rv, jnp.where(same, inside, a), b, same, valid)
 
 
 def two_opt(u, v, ctx: Context) -> Proposal:

@@ -134,13 +134,22 @@ def relocate(u, v, e: Estimator, span, before):
     return jnp.where(valid, gain, -jnp.inf)
 
 
-def swap(u, v, e: Estimator):
-    """Estimated gain of :func:`jaxga.search.moves.swap`, yuan."""
-    s = e.sched
-    pu, su, pv, sv = s.pred[u], s.succ[u], s.pred[v], s.succ[v]
-    gain = (_edges(e, [(pu, u), (u, su), (pv, v), (v, sv)], [(pu, v), (v, su), (pv, u), (u, sv)])
-            - _follow(s, pu, v, e.inst) - _follow(s, pv, u, e.inst))
-    return jnp.where((u != v) & (v != 0), gain, -jnp.inf)
+def swap(u, v, e: Estimator, span_u, span_v):
+    """Estimated gain of :func:`jaxga.search.moves.swap`, yuan (-inf: surely invalid)."""
+    w_, s, ctx = e.ctx.where, e.sched, e.ctx
+    ru, pu, rv, pv = w_.row[u], w_.col[u], w_.row[v], w_.col[v]
+    lu, lv = ctx.size[ru], ctx.size[jnp.maximum(rv, 0)]
+    last_u = e.routes[ru, jnp.minimum(pu + span_u - 1, ctx.slots - 1)]
+    last_v = e.routes[rv, jnp.minimum(pv + span_v - 1, ctx.slots - 1)]
+    pu_, su, pv_, sv = s.pred[u], s.succ[last_u], s.pred[v], s.succ[last_v]
+    gain = (_edges(e, [(pu_, u), (last_u, su), (pv_, v), (last_v, sv)],
+                   [(pu_, v), (last_v, su), (pv_, u), (last_u, sv)])
+            - _follow(s, pu_, v, e.inst) - _follow(s, pv_, u, e.inst))
+    apart = jnp.where(pu < pv, pu + span_u <= pv, pv + span_v <= pu)
+    fits = (lu - span_u + span_v <= ctx.slots) & (lv - span_v + span_u <= ctx.slots)
+    valid = ((u != v) & (v != 0) & (pu + span_u <= lu) & (pv + span_v <= lv)
+             & jnp.where(ru == rv, apart, fits))
+    return jnp.where(valid, gain, -jnp.inf)
 
 
 def two_opt(u, v, e: Estimator):

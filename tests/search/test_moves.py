@@ -21,7 +21,9 @@ ROWS, SLOTS, MAX_ROUTES = 6, 10, 5
 MOVES = {
     **{f"relocate{s}{'-before' if b else ''}": functools.partial(mv.relocate, span=s, before=b)
        for s in (1, 2, 3) for b in (False, True)},
-    "swap": mv.swap, "two_opt": mv.two_opt,
+    **{f"swap{a}{b}": functools.partial(mv.swap, span_u=a, span_v=b)
+       for a, b in ((1, 1), (2, 1), (1, 2), (2, 2))},
+    "two_opt": mv.two_opt,
     "two_opt_star": functools.partial(mv.two_opt_star, before=False),
     "two_opt_star-before": functools.partial(mv.two_opt_star, before=True),
     "two_opt_star_swap": mv.two_opt_star_swap,
