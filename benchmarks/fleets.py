@@ -67,7 +67,7 @@ def ortools_run(scenario, fm, policy: str, budget: float) -> dict:
     typed = [type_params(params, scenario, t) for t in range(len(scenario.type_names))]
     vehicles = [(scenario.centre_node(centre), typed[t],
                  np.array([k is None or scenario.type_names[t] in k for k in allowed]))
-                for centre, t in fleet_uavs(scenario)]
+                for centre, t, _ in fleet_uavs(scenario)]
     routes, wall, objective = ortools_plan(fm.distances, params, budget,
                                            fuzzy=policy != "wait", vehicles=vehicles)
     if routes is None:
