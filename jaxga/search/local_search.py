@@ -13,15 +13,15 @@ Pricing a move exactly re-times its two routes (O(L)); with ``screen`` set, each
 points with 1 or 2) is first ranked by the constant-time estimate of
 :mod:`jaxga.search.screen` and only its ``screen`` best moves are priced exactly (HGS
 prices every move in constant time; here the exact price is the policy's full schedule, so
-the estimate only chooses what to price). With
-``wide`` set too, an iteration that finds no improving move goes deeper into each ranking,
-``screen`` moves per iteration down to rank ``wide``, keeping the best move seen and applying
-it at the end of that sweep if it improves, before the search stops; after a move the search
-prices the top of the rankings again. The search is then local-optimal among the ``wide``
-best-ranked moves of each kind, every iteration prices the same number of moves (one trace,
-and under ``vmap`` no child pays more than a screened iteration for another's deeper look),
-every applied move is priced exactly, and the cost of each route is kept exact, so the
-reported cost is the oracle's cost of the returned routes.
+the estimate only chooses what to price). With ``wide`` set too, an iteration that finds
+no improving move goes deeper into each ranking, ``screen`` moves per iteration down to rank
+``wide``, keeping the best move seen and applying it at the end of that sweep if it
+improves, before the search stops; after a move the search prices the top of the
+rankings again. The search is then local-optimal among the ``wide`` best-ranked moves of
+each kind, every iteration prices the same number of moves (one trace, and under ``vmap``
+no child pays more than a screened iteration for another's deeper look), every applied
+move is priced exactly, and the cost of each route is kept exact, so the reported cost is
+the oracle's cost of the returned routes.
 """
 
 from __future__ import annotations

@@ -82,7 +82,8 @@ def _splice(pieces, slots):
 
 
 def _route(pieces, slots):
-    """A new route from a list of pieces, padded to at least four."""
+    """A new route from a list of pieces (at most four, or five for a swap inside a route),
+    padded with empty pieces to four."""
     empty = jnp.zeros(3, jnp.int32)
     stacked = jnp.stack(list(pieces) + [empty] * (4 - len(pieces))).astype(jnp.int32)
     return _splice(stacked, slots)
