@@ -86,7 +86,10 @@ def _window(node, start, inst: Instance):
                + p.late_per_s * jnp.maximum(start - inst.window_end[node], 0.0))
     out = (jnp.maximum(inst.tolerance_start[node] - start, 0.0)
            + jnp.maximum(start - inst.tolerance_end[node], 0.0))
-    return penalty + jnp.where(out > TIME_TOL, inst.weight * (1.0 + out / inst.horizon), 0.0)
+    # By the reciprocal: XLA turns a division by a run's scalar into a product with its
+    # reciprocal in some batch shapes, not others, and a run must rank moves alike in any batch.
+    return penalty + jnp.where(out > TIME_TOL, inst.weight * (1.0 + out * (1.0 / inst.horizon)),
+                               0.0)
 
 
 def _follow(sched: Schedule, before, node, inst: Instance):

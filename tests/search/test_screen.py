@@ -30,6 +30,14 @@ def _open_windows(params):
                           hover_limit=np.float64(1e7), fleet=np.float64(ROWS))
 
 
+def _solution(rng):
+    """A random solution (ROWS, SLOTS) of the N points on ROWS - 1 routes."""
+    routes = np.zeros((ROWS, SLOTS), np.int32)
+    for row, part in enumerate(np.array_split(rng.permutation(N) + 1, ROWS - 1)):
+        routes[row, :len(part)] = part
+    return jnp.asarray(routes)
+
+
 @jax.jit
 def _estimates_and_gains(routes, inst, near):
     """Per variant of each move family, (estimate, exact gain, rows) of each of its moves
@@ -56,10 +64,7 @@ def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
     rng = np.random.default_rng(seed)
     distances, params, _ = random_problem(rng, N, capacity_share=1.0)
     inst = make_instance(distances, _open_windows(params))
-    routes = np.zeros((ROWS, SLOTS), np.int32)
-    for row, part in enumerate(np.array_split(rng.permutation(N) + 1, ROWS - 1)):
-        routes[row, :len(part)] = part
-    routes = jnp.asarray(routes)
+    routes = _solution(rng)
     compared = opened = emptied = 0
     for rough, gain, rows in _estimates_and_gains(routes, inst, neighbours(inst, 6)):
         rough, gain, rows = np.asarray(rough), np.asarray(gain), np.asarray(rows)
@@ -69,3 +74,26 @@ def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
         opened += (gain[between] < -50.0).sum()  # a UAV more: -100 yuan fixed
         emptied += (gain[between] > 50.0).sum()
     assert compared > 200 and opened > 5 and emptied > 5, (compared, opened, emptied)
+
+
+def test_estimates_of_a_run_alone_equal_its_estimates_in_a_batch():
+    """A run ranks its moves by the same float32 estimates alone and vmapped beside a run of
+    other parameters (a speed that moves the windows' timing), bit for bit: a rounding
+    difference between two close estimates would change which moves it prices, and so its
+    results, with the batch it is in."""
+    rng = np.random.default_rng(3)
+    distances, params, _ = random_problem(rng, N, capacity_share=1.0)
+    insts = [make_instance(distances, params),
+             make_instance(distances, params.replace(speed=params.speed * 1.5))]
+    solutions = [_solution(rng), _solution(rng)]
+    near = neighbours(insts[0], 6)
+
+    def estimates(routes, inst):
+        return [rough for rough, _, _ in _estimates_and_gains(routes, inst, near)]
+
+    alone = [jax.jit(estimates)(r, i) for r, i in zip(solutions, insts)]
+    batched = jax.jit(jax.vmap(estimates))(jnp.stack(solutions),
+                                           jax.tree.map(lambda *x: jnp.stack(x), *insts))
+    for run, own in enumerate(alone):
+        for one, both in zip(own, batched):
+            np.testing.assert_array_equal(np.asarray(one), np.asarray(both[run]))
