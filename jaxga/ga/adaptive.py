@@ -20,5 +20,6 @@ def adaptive_rate(fitness: jax.Array, f_max: jax.Array, f_avg: jax.Array, high: 
                   low: jax.Array) -> jax.Array:
     """Formula (15): ``high`` below the average, falling linearly to ``low`` at the best."""
     spread = f_max - f_avg
-    scale = jnp.where(spread > 0, (fitness - f_avg) / jnp.where(spread > 0, spread, 1.0), 0.0)
+    scale = jnp.where(spread > 0, (fitness - f_avg) * (1.0 / jnp.where(spread > 0, spread, 1.0)),
+                      0.0)
     return jnp.where((fitness >= f_avg) & (spread > 0), high - (high - low) * scale, high)

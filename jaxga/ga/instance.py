@@ -87,7 +87,7 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
     by_node = lambda x: jnp.concatenate([jnp.zeros((1,), x.dtype), x])  # noqa: E731
     return Instance(
         distances=distances,
-        travel=distances / params.speed,
+        travel=distances * (1.0 / params.speed),
         window_start=by_node(params.window_start),
         window_end=by_node(params.window_end),
         tolerance_start=by_node(params.tolerance_start),
@@ -151,5 +151,5 @@ def flight_time(inst: Instance, a, b) -> jax.Array:
     speed: ``travel``, or where a row's own speed has none, the same division of
     ``distances``."""
     if inst.travel is None:
-        return inst.distances[a, b] / inst.params.speed
+        return inst.distances[a, b] * (1.0 / inst.params.speed)
     return inst.travel[a, b]

@@ -137,8 +137,8 @@ def battery(route: RouteState, wait, inst: Instance):
     """Fraction of a battery the closed route uses (return leg included), hovering ``wait``
     seconds besides its inspections."""
     p = inst.params
-    flight = (route.dist + route.home) / p.speed
-    used = flight / p.cruise_limit + (route.service + wait) / p.hover_limit
+    flight = (route.dist + route.home) * (1.0 / p.speed)
+    used = flight * (1.0 / p.cruise_limit) + (route.service + wait) * (1.0 / p.hover_limit)
     return used if inst.launch is None else inst.launch.used + used
 
 
@@ -181,7 +181,7 @@ def window_terms(route: RouteState, scan, cands: Candidates | None, inst: Instan
 def overload(route: RouteState, inst: Instance):
     """How far the route's load exceeds the capacity, as a fraction of it (0 within it, with
     the battery's slack)."""
-    over = route.load / inst.params.capacity - 1.0
+    over = route.load * (1.0 / inst.params.capacity) - 1.0
     return jnp.where(over > BATTERY_TOL, over, 0.0)
 
 
@@ -209,7 +209,7 @@ def route_cost(route: RouteState, scan, cands, inst: Instance, policy: str):
     overloaded = overload(route, inst)
     cost = (p.fixed + p.flight_per_m * (route.dist + route.home) + p.hover_per_s * route.service
             + penalty)
-    size = excess / inst.horizon + jnp.where(over, use - 1.0, 0.0) + overloaded
+    size = excess * (1.0 / inst.horizon) + jnp.where(over, use - 1.0, 0.0) + overloaded
     # each point the UAV may not serve: a violation of size 1, as the oracle's ``type``
     return cost + inst.weight * (count + over + (overloaded > 0) + size + 2.0 * route.barred)
 
@@ -221,7 +221,7 @@ def idle_cost(inst: Instance):
         return jnp.zeros((), jnp.float32)
     p, launch = inst.params, inst.launch
     home = inst.distances[launch.origin, depot_of(inst)]
-    use = launch.used + home / p.speed / p.cruise_limit
+    use = launch.used + home * (1.0 / p.speed) * (1.0 / p.cruise_limit)
     over = use > 1.0 + BATTERY_TOL
     cost = p.flight_per_m * home + inst.weight * (over + jnp.where(over, use - 1.0, 0.0))
     return jnp.where(launch.airborne, cost, 0.0)

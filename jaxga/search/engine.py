@@ -235,7 +235,7 @@ def _standing(state: MemeticState, search: SearchConfig) -> jax.Array:
 
 def _share_rank(member: jax.Array, by: jax.Array) -> jax.Array:
     """(N,) each ``member``'s rank by ``by`` among the members, as a share of their number."""
-    return rank(jnp.where(member, by, jnp.inf)) / jnp.maximum(member.sum(), 1)
+    return rank(jnp.where(member, by, jnp.inf)) * (1.0 / jnp.maximum(member.sum(), 1))
 
 
 def _children(state: MemeticState, inst: Instance, ga: GAParams, config: Config):

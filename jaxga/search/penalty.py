@@ -79,7 +79,7 @@ def violation(routes: jax.Array, inst: Instance, policy: str) -> tuple[jax.Array
     difference is never lost in the cost's own rounding)."""
     objective = solution_cost(routes, relaxed(inst, jnp.zeros_like(inst.weight), policy), policy)
     weighted = solution_cost(routes, relaxed(inst, inst.weight, policy), policy)
-    return objective, (weighted - objective) / inst.weight
+    return objective, (weighted - objective) * (1.0 / inst.weight)
 
 
 def terms(routes: jax.Array, inst: Instance, policy: str) -> Terms:

@@ -76,11 +76,11 @@ def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
     assert compared > 200 and opened > 5 and emptied > 5, (compared, opened, emptied)
 
 
-def test_estimates_of_a_run_alone_equal_its_estimates_in_a_batch():
-    """A run ranks its moves by the same float32 estimates alone and vmapped beside a run of
-    other parameters (a speed that moves the windows' timing), bit for bit: a rounding
-    difference between two close estimates would change which moves it prices, and so its
-    results, with the batch it is in."""
+def test_estimates_and_prices_of_a_run_alone_equal_those_in_a_batch():
+    """A run ranks and prices its moves by the same float32 numbers alone and vmapped beside a
+    run of other parameters (a speed that moves the windows' timing), bit for bit: a
+    rounding difference between two close estimates or gains would change which moves it
+    prices or applies, and so its results, with the batch it is in."""
     rng = np.random.default_rng(3)
     distances, params, _ = random_problem(rng, N, capacity_share=1.0)
     insts = [make_instance(distances, params),
@@ -89,11 +89,11 @@ def test_estimates_of_a_run_alone_equal_its_estimates_in_a_batch():
     near = neighbours(insts[0], 6)
 
     def estimates(routes, inst):
-        return [rough for rough, _, _ in _estimates_and_gains(routes, inst, near)]
+        return [(rough, gain) for rough, gain, _ in _estimates_and_gains(routes, inst, near)]
 
     alone = [jax.jit(estimates)(r, i) for r, i in zip(solutions, insts)]
     batched = jax.jit(jax.vmap(estimates))(jnp.stack(solutions),
                                            jax.tree.map(lambda *x: jnp.stack(x), *insts))
     for run, own in enumerate(alone):
-        for one, both in zip(own, batched):
+        for one, both in zip(jax.tree.leaves(own), jax.tree.leaves(batched)):
             np.testing.assert_array_equal(np.asarray(one), np.asarray(both[run]))
