@@ -10,6 +10,7 @@ import pytest
 from jaxga.ga.instance import make_instance
 from jaxga.search import screen
 from jaxga.search.local_search import FAMILIES, _pairs
+from jaxga.search import moves
 from jaxga.search.moves import context, price
 from jaxga.search.neighbours import neighbours
 from jaxga.search.timing import route_costs
@@ -30,12 +31,29 @@ def _open_windows(params):
                           hover_limit=np.float64(1e7), fleet=np.float64(ROWS))
 
 
+def _always_late(params):
+    """``params`` with every point late from time 0 on (an agreed window of zero length at 0,
+    a tolerance window that never binds) and batteries that never bind: no point ever
+    waits, so a point's lateness moves second for second with its start."""
+    far = np.full_like(params.window_start, 1e6)
+    zero = np.zeros_like(far)
+    return params.replace(window_start=zero, tolerance_start=zero, window_end=zero,
+                          tolerance_end=far, early_per_s=np.float64(0.0),
+                          cruise_limit=np.float64(1e7), hover_limit=np.float64(1e7),
+                          fleet=np.float64(ROWS))
+
+
 def _solution(rng):
     """A random solution (ROWS, SLOTS) of the N points on ROWS - 1 routes."""
     routes = np.zeros((ROWS, SLOTS), np.int32)
     for row, part in enumerate(np.array_split(rng.permutation(N) + 1, ROWS - 1)):
         routes[row, :len(part)] = part
     return jnp.asarray(routes)
+
+
+def _variants():
+    """(family, variant) of each entry of :func:`_estimates_and_gains`, in its order."""
+    return [(family, extra) for family in FAMILIES for extra in family.variants]
 
 
 @jax.jit
@@ -74,6 +92,29 @@ def test_estimates_between_routes_are_exact_where_windows_never_bind(seed):
         opened += (gain[between] < -50.0).sum()  # a UAV more: -100 yuan fixed
         emptied += (gain[between] > 50.0).sum()
     assert compared > 200 and opened > 5 and emptied > 5, (compared, opened, emptied)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_estimates_count_the_lateness_of_the_points_after_a_move(seed):
+    """With every point late and none waiting, a move between two routes that moves single
+    points (relocate of one, swap of one with one, 2-opt*, 2-opt* with a swap) shifts the
+    points after each junction by the same seconds, and its estimate, which reads what the
+    shift does to them from the schedule's summaries, equals its exact gain."""
+    rng = np.random.default_rng(seed)
+    distances, params, _ = random_problem(rng, N, capacity_share=1.0)
+    assert params.late_per_s > 0
+    inst = make_instance(distances, _always_late(params))
+    routes = _solution(rng)
+    compared = 0
+    for (family, extra), (rough, gain, rows) in zip(
+            _variants(), _estimates_and_gains(routes, inst, neighbours(inst, 6))):
+        if family.propose in (moves.relocate, moves.swap) and extra[0] != 1:
+            continue  # a segment of 2 or 3: its points after the first are not summarised
+        rough, gain, rows = np.asarray(rough), np.asarray(gain), np.asarray(rows)
+        between = (rows[:, 0] != rows[:, 1]) & np.isfinite(gain)
+        np.testing.assert_allclose(rough[between], gain[between], rtol=1e-4, atol=1e-3)
+        compared += between.sum()
+    assert compared > 150, compared
 
 
 def test_estimates_and_prices_of_a_run_alone_equal_those_in_a_batch():
