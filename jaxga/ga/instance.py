@@ -87,6 +87,7 @@ def make_instance(distances: jax.Array, params: Params) -> Instance:
     by_node = lambda x: jnp.concatenate([jnp.zeros((1,), x.dtype), x])  # noqa: E731
     return Instance(
         distances=distances,
+        # Products with reciprocals, never divisions by a run's numbers: see docs/reliability.md.
         travel=distances * (1.0 / params.speed),
         window_start=by_node(params.window_start),
         window_end=by_node(params.window_end),

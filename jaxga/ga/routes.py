@@ -137,6 +137,7 @@ def battery(route: RouteState, wait, inst: Instance):
     """Fraction of a battery the closed route uses (return leg included), hovering ``wait``
     seconds besides its inspections."""
     p = inst.params
+    # Products with reciprocals, never divisions by a run's numbers: see docs/reliability.md.
     flight = (route.dist + route.home) * (1.0 / p.speed)
     used = flight * (1.0 / p.cruise_limit) + (route.service + wait) * (1.0 / p.hover_limit)
     return used if inst.launch is None else inst.launch.used + used
