@@ -32,15 +32,11 @@ def _open_windows(params):
 
 
 def _always_late(params):
-    """``params`` with every point late from time 0 on (an agreed window of zero length at 0,
-    a tolerance window that never binds) and batteries that never bind: no point ever
-    waits, so a point's lateness moves second for second with its start."""
-    far = np.full_like(params.window_start, 1e6)
-    zero = np.zeros_like(far)
-    return params.replace(window_start=zero, tolerance_start=zero, window_end=zero,
-                          tolerance_end=far, early_per_s=np.float64(0.0),
-                          cruise_limit=np.float64(1e7), hover_limit=np.float64(1e7),
-                          fleet=np.float64(ROWS))
+    """:func:`_open_windows` with every point late from time 0 on (an agreed window of zero
+    length at 0) at the problem's own late rate: no point ever waits, so a point's
+    lateness moves second for second with its start."""
+    return _open_windows(params).replace(window_end=np.zeros_like(params.window_end),
+                                         late_per_s=params.late_per_s)
 
 
 def _solution(rng):
